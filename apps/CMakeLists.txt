@@ -1,0 +1,11 @@
+# Each apps/<tool>.cpp is one tool: a thin main() over the library.
+file(GLOB TILELOC_APPS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src ${TILELOC_APPS})
+  get_filename_component(tool ${src} NAME_WE)
+  add_executable(${tool} ${src})
+  target_link_libraries(${tool} PRIVATE tileloc::tileloc)
+  set_target_properties(${tool} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  install(TARGETS ${tool} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  list(APPEND TILELOC_TOOL_TARGETS ${tool})
+endforeach()
+set(TILELOC_TOOL_TARGETS ${TILELOC_TOOL_TARGETS} PARENT_SCOPE)

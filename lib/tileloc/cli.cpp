@@ -1,0 +1,187 @@
+#include "tileloc/cli.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+#include "tileloc/errors.hpp"
+#include "tileloc/units.hpp"
+#include "tileloc/version.hpp"
+
+namespace tileloc {
+namespace {
+LogLevel g_level = LogLevel::normal;
+std::string g_tool = "tileloc";
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+void set_log_level(LogLevel l) { g_level = l; }
+LogLevel log_level() { return g_level; }
+void set_tool_name(const std::string& name) { g_tool = name; }
+const std::string& tool_name() { return g_tool; }
+void log_info(const std::string& msg) {
+  if (g_level >= LogLevel::normal) std::cerr << g_tool << ": " << msg << '\n';
+}
+void log_warn(const std::string& msg) {
+  if (g_level >= LogLevel::normal) std::cerr << g_tool << ": warning: " << msg << '\n';
+}
+void log_verbose(const std::string& msg) {
+  if (g_level >= LogLevel::verbose) std::cerr << g_tool << ": " << msg << '\n';
+}
+
+std::string version_line(const std::string& tool) {
+  return tool + " (tileloc) " + kVersionString;
+}
+
+std::string share_file(const std::string& name) {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("TILELOC_SHARE")) {
+    if (fs::exists(fs::path(env) / name)) return (fs::path(env) / name).string();
+  }
+  for (const char* dir : {TILELOC_SHARE_DIR, TILELOC_SOURCE_SHARE_DIR})
+    if (fs::exists(fs::path(dir) / name)) return (fs::path(dir) / name).string();
+  throw IoError("cannot find share/tileloc/" + name + " (set TILELOC_SHARE)");
+}
+
+void add_logging_options(CLI::App& app, CommonOptions& o) {
+  app.add_flag("-q,--quiet", o.quiet, "Print nothing on stderr but errors");
+  app.add_flag("-v,--verbose", o.verbose, "Print more detail on stderr");
+  app.set_version_flag("--version", version_line(app.get_name()), "Print the version and exit");
+}
+
+void add_record_options(CLI::App& app, CommonOptions& o) {
+  app.add_flag("--skip-invalid", o.skip_invalid,
+               "Skip bad records with a counted warning instead of stopping");
+  app.add_option("--root", o.root, "Resolve relative paths in records against DIR")->type_name("DIR");
+}
+
+void add_common_options(CLI::App& app, CommonOptions& o) {
+  add_logging_options(app, o);
+  add_record_options(app, o);
+}
+
+namespace {
+CLI::Option* add_parsed(CLI::App& app, const std::string& name, double& target, const std::string& desc,
+                        double (*parse)(const std::string&, const std::string&), const char* unit,
+                        const char* type) {
+  auto* opt = app.add_option_function<std::string>(
+      name,
+      [&target, parse, unit, name](const std::string& s) {
+        try {
+          target = parse(s, unit);
+        } catch (const UsageError& e) {
+          throw CLI::ValidationError(name, e.what());
+        }
+      },
+      desc);
+  opt->type_name(type);
+  return opt;
+}
+}  // namespace
+
+CLI::Option* add_length_option(CLI::App& app, const std::string& name, double& target, const std::string& desc) {
+  return add_parsed(app, name, target, desc, &parse_length, "m", "LEN");
+}
+CLI::Option* add_angle_option(CLI::App& app, const std::string& name, double& target, const std::string& desc) {
+  return add_parsed(app, name, target, desc, &parse_angle, "deg", "ANGLE");
+}
+CLI::Option* add_duration_option(CLI::App& app, const std::string& name, double& target, const std::string& desc) {
+  return add_parsed(app, name, target, desc, &parse_duration, "s", "TIME");
+}
+
+void add_tile_options(CLI::App& app, TileGrid& grid) {
+  app.add_option_function<std::string>(
+         "--tile",
+         [&grid](const std::string& s) {
+           try {
+             grid.period_x = grid.period_y = parse_length(s, "m");
+           } catch (const UsageError& e) {
+             throw CLI::ValidationError("--tile", e.what());
+           }
+           if (!(grid.period_x > 0)) throw CLI::ValidationError("--tile", "must be positive");
+         },
+         "Square tile period (default 12in)")
+      ->type_name("LEN");
+  add_length_option(app, "--tile-x", grid.period_x, "Tile period along world x (rectangular tiles)");
+  add_length_option(app, "--tile-y", grid.period_y, "Tile period along world y (rectangular tiles)");
+  app.add_option_function<std::string>(
+         "--grid-origin",
+         [&grid](const std::string& s) {
+           try {
+             auto v = parse_length_list(s, "m");
+             if (v.size() != 2) throw UsageError("expected X,Y");
+             grid.origin_x = v[0];
+             grid.origin_y = v[1];
+           } catch (const UsageError& e) {
+             throw CLI::ValidationError("--grid-origin", e.what());
+           }
+         },
+         "World position X,Y of one grid-line crossing (default 0,0)")
+      ->type_name("X,Y");
+}
+
+void add_plan_options(CLI::App& app, PlanGeometry& plan) {
+  add_length_option(app, "--plan-x-min", plan.x_min, "Plan view: nearest robot x (default 1.5ft)");
+  add_length_option(app, "--plan-x-max", plan.x_max, "Plan view: farthest robot x (default 11.5ft)");
+  add_length_option(app, "--plan-y-min", plan.y_min, "Plan view: rightmost robot y (default -4.5ft)");
+  add_length_option(app, "--plan-y-max", plan.y_max, "Plan view: leftmost robot y (default 4.5ft)");
+  add_length_option(app, "--plan-cell", plan.cell, "Plan view: cell size (default 0.01ft)");
+}
+
+int run_tool(CLI::App& app, int argc, char** argv, CommonOptions& common, const std::function<void()>& body) {
+  set_tool_name(app.get_name());
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << app.get_name() << ": " << e.what() << " (see --help)\n";
+    return static_cast<int>(ExitCode::usage);
+  }
+  set_log_level(common.quiet ? LogLevel::quiet : common.verbose ? LogLevel::verbose : LogLevel::normal);
+  try {
+    body();
+    return static_cast<int>(ExitCode::ok);
+  } catch (const Error& e) {
+    std::cerr << app.get_name() << ": " << e.what() << '\n';
+    return static_cast<int>(e.code());
+  } catch (const CLI::ParseError& e) {
+    std::cerr << app.get_name() << ": " << e.what() << '\n';
+    return static_cast<int>(ExitCode::usage);
+  } catch (const std::exception& e) {
+    std::cerr << app.get_name() << ": internal error: " << e.what() << '\n';
+    return static_cast<int>(ExitCode::internal);
+  }
+}
+
+Progress::Progress(std::string what, long total)
+    : what_(std::move(what)), total_(total), active_(isatty(STDERR_FILENO) && g_level >= LogLevel::normal) {}
+
+void Progress::step(long n) {
+  done_ += n;
+  if (!active_) return;
+  const double t = now_s();
+  if (t - last_ < 0.2 && done_ != total_) return;
+  last_ = t;
+  if (total_ > 0)
+    std::fprintf(stderr, "\r%s: %s %ld/%ld (%3.0f%%)", g_tool.c_str(), what_.c_str(), done_, total_,
+                 100.0 * double(done_) / double(total_));
+  else
+    std::fprintf(stderr, "\r%s: %s %ld", g_tool.c_str(), what_.c_str(), done_);
+}
+
+Progress::~Progress() {
+  if (active_ && done_ > 0) std::fprintf(stderr, "\n");
+}
+
+}  // namespace tileloc

@@ -1,0 +1,74 @@
+#pragma once
+// What every tool shares: option groups defined once, logging to stderr, and the mapping of
+// errors to the exit-code table (errors.hpp). A tool's main() is:
+//
+//   int main(int argc, char** argv) {
+//     CLI::App app{"one-line description", "tilefoo"};
+//     tileloc::CommonOptions common; tileloc::add_common_options(app, common);
+//     FooOptions opt; ...add its own options...
+//     return tileloc::run_tool(app, argc, argv, common, [&] { foo(opt, ...); });
+//   }
+#include <functional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "tileloc/geometry.hpp"
+
+namespace tileloc {
+
+struct CommonOptions {
+  bool quiet = false;
+  bool verbose = false;
+  bool skip_invalid = false;  // record-level errors become counted warnings
+  std::string root;           // base directory for relative paths in records
+};
+
+// --quiet, --verbose, --version (and --help from CLI11).
+void add_logging_options(CLI::App& app, CommonOptions& o);
+// --skip-invalid, --root DIR (for tools that read records).
+void add_record_options(CLI::App& app, CommonOptions& o);
+// Both of the above.
+void add_common_options(CLI::App& app, CommonOptions& o);
+// --tile LEN (square), --tile-x LEN, --tile-y LEN, --grid-origin X,Y.
+void add_tile_options(CLI::App& app, TileGrid& grid);
+// --plan-x-min ... --plan-cell: the plan-view area.
+void add_plan_options(CLI::App& app, PlanGeometry& plan);
+// A length/angle/duration option parsed with unit suffixes (units.hpp) into SI.
+CLI::Option* add_length_option(CLI::App& app, const std::string& name, double& target, const std::string& desc);
+CLI::Option* add_angle_option(CLI::App& app, const std::string& name, double& target, const std::string& desc);
+CLI::Option* add_duration_option(CLI::App& app, const std::string& name, double& target, const std::string& desc);
+
+// Parses, runs body, maps exceptions to exit codes and prints one line "tool: message" to stderr.
+int run_tool(CLI::App& app, int argc, char** argv, CommonOptions& common, const std::function<void()>& body);
+
+// Logging to stderr; level set by run_tool from --quiet/--verbose.
+enum class LogLevel { quiet = 0, normal = 1, verbose = 2 };
+void set_log_level(LogLevel l);
+LogLevel log_level();
+void set_tool_name(const std::string& name);
+const std::string& tool_name();
+void log_info(const std::string& msg);     // shown unless --quiet
+void log_warn(const std::string& msg);     // shown unless --quiet, prefixed "warning: "
+void log_verbose(const std::string& msg);  // shown with --verbose
+
+// A progress line on stderr, only when stderr is a terminal and not --quiet.
+class Progress {
+ public:
+  Progress(std::string what, long total);  // total <= 0: unknown
+  void step(long n = 1);
+  ~Progress();
+
+ private:
+  std::string what_;
+  long total_, done_ = 0;
+  bool active_;
+  double last_ = 0;
+};
+
+// The version line every tool prints for --version.
+std::string version_line(const std::string& tool);
+// Locates a file of share/tileloc/: $TILELOC_SHARE, then the installed dir, then the source tree.
+std::string share_file(const std::string& name);
+
+}  // namespace tileloc
