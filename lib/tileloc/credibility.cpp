@@ -1,0 +1,190 @@
+#include "tileloc/credibility.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "tileloc/errors.hpp"
+#include "tileloc/geometry.hpp"
+
+namespace tileloc {
+
+namespace {
+
+void check_index(const ConfidenceFunction& f, size_t peak_index, const char* who) {
+  if (f.values.empty()) throw std::invalid_argument(std::string(who) + ": empty confidence function");
+  if (peak_index >= f.values.size()) throw std::invalid_argument(std::string(who) + ": peak index out of range");
+}
+
+double finite_or_zero(double v) { return std::isfinite(v) ? v : 0.0; }
+
+}  // namespace
+
+double credibility_rms(const ConfidenceFunction& f, size_t peak_index) {
+  check_index(f, peak_index, "credibility_rms");
+  double mx = -std::numeric_limits<double>::infinity();
+  for (double v : f.values) mx = std::max(mx, finite_or_zero(v));
+  if (!(mx > 0)) return 1.0;
+  const size_t n = f.values.size();
+  double sum = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (i == peak_index) continue;  // f - g = 0 at the peak
+    const double d = finite_or_zero(f.values[i]) / mx;
+    sum += d * d;
+  }
+  return std::sqrt(sum / static_cast<double>(n));
+}
+
+double credibility_mse(const ConfidenceFunction& f, size_t peak_index) {
+  check_index(f, peak_index, "credibility_mse");
+  const size_t n = f.values.size();
+  const double r0 = f.at(peak_index);
+  double total = 0;
+  for (double v : f.values) total += std::max(0.0, finite_or_zero(v));
+  const bool uniform = !(total > 0);
+  double num = 0, den = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double w = uniform ? 1.0 : std::max(0.0, finite_or_zero(f.values[i]));
+    if (w == 0) continue;
+    const double r = f.at(i);
+    const double d = f.period > 0 ? cyclic_diff(r, r0, f.period) : r - r0;
+    num += w * d * d;
+    den += w;
+  }
+  return den > 0 ? num / den : 0.0;
+}
+
+size_t find_peak(const ConfidenceFunction& f) {
+  if (f.values.empty()) throw std::invalid_argument("find_peak: empty confidence function");
+  size_t best = 0;
+  double bv = -std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < f.values.size(); ++i) {
+    const double v = f.values[i];
+    if (std::isfinite(v) && v > bv) {
+      bv = v;
+      best = i;
+    }
+  }
+  return best;
+}
+
+size_t nearest_index(const ConfidenceFunction& f, double r) {
+  if (f.values.empty()) throw std::invalid_argument("nearest_index: empty confidence function");
+  size_t best = 0;
+  double bd = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < f.values.size(); ++i) {
+    const double d = std::abs(f.period > 0 ? cyclic_diff(f.at(i), r, f.period) : f.at(i) - r);
+    if (d < bd) {
+      bd = d;
+      best = i;
+    }
+  }
+  return best;
+}
+
+// ---- params -------------------------------------------------------------------------------
+
+namespace {
+
+AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const std::string& name,
+                                     AxisCredibilityParams def) {
+  auto it = doc.find(axis);
+  if (it == doc.end()) return def;
+  if (!it->is_object()) throw InputError(name, 0, axis, "expected an object");
+  auto num = [&](const char* key, double& target, bool positive) {
+    auto k = it->find(key);
+    if (k == it->end() || k->is_null()) return;
+    const std::string field = std::string(axis) + "." + key;
+    if (!k->is_number()) throw InputError(name, 0, field, "expected a number");
+    const double v = k->get<double>();
+    if (!std::isfinite(v) || v < 0 || (positive && v == 0))
+      throw InputError(name, 0, field, positive ? "must be a positive number" : "must be a non-negative number");
+    target = v;
+  };
+  num("rms_max", def.rms_max, false);
+  num("mse_max", def.mse_max, false);
+  num("variance", def.variance, true);
+  return def;
+}
+
+Json axis_to_json(const AxisCredibilityParams& p) {
+  return Json{{"rms_max", p.rms_max}, {"mse_max", p.mse_max}, {"variance", p.variance}};
+}
+
+}  // namespace
+
+CredibilityParams CredibilityParams::from_json(const Json& doc, const std::string& name) {
+  if (!doc.is_object()) throw InputError(name, 0, "", "a credibility parameter file must be a JSON object");
+  if (auto v = doc.find("version"); v != doc.end()) {
+    if (!v->is_number_integer() || v->get<long long>() != kRecordVersion)
+      throw InputError(name, 0, "version", "unsupported version (expected " + std::to_string(kRecordVersion) + ")");
+  }
+  CredibilityParams def, p;
+  p.x = axis_from_json(doc, "x", name, def.x);
+  p.y = axis_from_json(doc, "y", name, def.y);
+  p.theta = axis_from_json(doc, "theta", name, def.theta);
+  return p;
+}
+
+CredibilityParams CredibilityParams::load(const std::string& path) { return from_json(read_json_file(path), path); }
+
+Json CredibilityParams::to_json() const {
+  Json j;
+  j["version"] = kRecordVersion;
+  j["x"] = axis_to_json(x);
+  j["y"] = axis_to_json(y);
+  j["theta"] = axis_to_json(theta);
+  return j;
+}
+
+void CredibilityParams::save(const std::string& path) const { write_json_file(path, to_json()); }
+
+// ---- assessment ---------------------------------------------------------------------------
+
+AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, const AxisCredibilityParams& p) {
+  AxisCredibility a;
+  a.rms = credibility_rms(f, peak_index);
+  a.mse = credibility_mse(f, peak_index);
+  a.trusted = a.rms <= p.rms_max && a.mse <= p.mse_max;
+  if (a.trusted) a.variance = p.variance;
+  return a;
+}
+
+AxisCredibility assess_axis(const ConfidenceFunction& f, const AxisCredibilityParams& p) {
+  return assess_axis(f, find_peak(f), p);
+}
+
+CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
+                                     const ConfidenceFunction& y, const CredibilityParams& params) {
+  CredibilityResult r;
+  r.theta = assess_axis(theta, params.theta);
+  r.x = assess_axis(x, params.x);
+  r.y = assess_axis(y, params.y);
+  if (!r.theta.trusted) {
+    r.x.trusted = r.y.trusted = false;
+    r.x.variance.reset();
+    r.y.variance.reset();
+  }
+  return r;
+}
+
+CredibilityResult untrusted_credibility() { return CredibilityResult{}; }
+
+Json to_json(const AxisCredibility& a) {
+  Json j;
+  j["rms"] = std::isfinite(a.rms) ? Json(a.rms) : Json(nullptr);
+  j["mse"] = std::isfinite(a.mse) ? Json(a.mse) : Json(nullptr);
+  j["trusted"] = a.trusted;
+  j["variance"] = (a.trusted && a.variance) ? Json(*a.variance) : Json(nullptr);
+  return j;
+}
+
+Json to_json(const CredibilityResult& r) {
+  Json j;
+  j["x"] = to_json(r.x);
+  j["y"] = to_json(r.y);
+  j["theta"] = to_json(r.theta);
+  return j;
+}
+
+}  // namespace tileloc

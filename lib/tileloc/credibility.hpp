@@ -1,0 +1,89 @@
+#pragma once
+// Credibility of a template match (thesis chapter 5): two scalar functions of each confidence
+// function (RMS against an ideal spike, intensity-weighted MSE about the chosen peak), per-axis
+// thresholds on both, and the constant variance that a trusted axis gets.
+//
+// Record object written by tilecred (tileloc-records(5)):
+//   "cred": {"x": {"rms":r, "mse":m, "trusted":bool, "variance":m^2 | null},
+//            "y": {...}, "theta": {..., "variance": rad^2 | null}}
+// rms/mse are null when they could not be computed (e.g. a match that is not ok and has no
+// confidence functions). Units: mse in m^2 (x, y) and rad^2 (theta).
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <string>
+
+#include "tileloc/confidence.hpp"
+#include "tileloc/records.hpp"
+#include "tileloc/units.hpp"
+
+namespace tileloc {
+
+// Thesis eq. 5.3.1: sqrt((1/N) sum_i ((f_i - g_i) / max f)^2) with g = f at peak_index and 0
+// elsewhere. 0 for a perfect spike, -> 1 for a flat function (exactly sqrt((N-1)/N)).
+// A function whose maximum is not positive carries no evidence: returns 1.
+// Throws std::invalid_argument for an empty function or peak_index out of range.
+double credibility_rms(const ConfidenceFunction& f, size_t peak_index);
+
+// Thesis eq. 5.3.4: sum_i f_i (r_i - r*)^2 / sum_i f_i with r* = f.at(peak_index). Distances are
+// cyclic (smallest difference modulo f.period) when f.period > 0. Negative values weigh 0.
+// Two equal spikes at separation s give s^2 / 2. A function with no positive value is treated
+// as flat (uniform weights). Units: the square of the abscissa's unit.
+double credibility_mse(const ConfidenceFunction& f, size_t peak_index);
+
+// The default peak: the first index of the maximum value (argmax). Throws for an empty function.
+size_t find_peak(const ConfidenceFunction& f);
+// The sample nearest to abscissa r (cyclically when f.period > 0).
+size_t nearest_index(const ConfidenceFunction& f, double r);
+
+// Per-axis thresholds and trusted variance. Trusted when rms <= rms_max and mse <= mse_max.
+struct AxisCredibilityParams {
+  double rms_max = 0.5;
+  double mse_max = 1e-3;
+  double variance = 1e-5;  // m^2 (x, y) or rad^2 (theta)
+};
+
+struct CredibilityParams {
+  // Defaults: thesis variances (x 1e-5 m^2, y 2.25e-6 m^2, theta 0.0009 deg^2 in rad^2);
+  // thresholds are overwritten by share/tileloc/credibility.json (learned on tilesim floors).
+  AxisCredibilityParams x{0.5, 2.0e-4, 1.0e-5};
+  AxisCredibilityParams y{0.5, 2.0e-4, 2.25e-6};
+  AxisCredibilityParams theta{0.5, 3.0e-5, 0.0009 * (kPi / 180.0) * (kPi / 180.0)};
+
+  // File format (JSON document, SI units):
+  //   {"version":1, "x":{"rms_max":..,"mse_max":..,"variance":..}, "y":{...}, "theta":{...},
+  //    optional "learned":{...} (provenance written by tilecred learn, ignored on load)}
+  // Missing axis fields keep their defaults. Throws InputError / IoError naming the file.
+  static CredibilityParams from_json(const Json& doc, const std::string& name = "<params>");
+  static CredibilityParams load(const std::string& path);
+  Json to_json() const;
+  void save(const std::string& path) const;  // atomic
+};
+
+struct AxisCredibility {
+  double rms = std::numeric_limits<double>::quiet_NaN();  // NaN = not computed (JSON null)
+  double mse = std::numeric_limits<double>::quiet_NaN();
+  bool trusted = false;
+  std::optional<double> variance;  // set only when trusted
+};
+
+struct CredibilityResult {
+  AxisCredibility x, y, theta;
+};
+
+// Scores one axis with its own thresholds (no dependency on theta); peak = argmax.
+AxisCredibility assess_axis(const ConfidenceFunction& f, const AxisCredibilityParams& p);
+AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, const AxisCredibilityParams& p);
+
+// All three axes; x and y are trusted only when theta is trusted too. Peaks = argmax.
+CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
+                                     const ConfidenceFunction& y, const CredibilityParams& params);
+
+// A result with every axis untrusted and no values (a match that is not ok).
+CredibilityResult untrusted_credibility();
+
+// The "cred" record object (variance null when untrusted, rms/mse null when NaN).
+Json to_json(const CredibilityResult& r);
+Json to_json(const AxisCredibility& a);
+
+}  // namespace tileloc

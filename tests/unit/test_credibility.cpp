@@ -1,0 +1,160 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "tileloc/credibility.hpp"
+#include "tileloc/errors.hpp"
+
+using namespace tileloc;
+
+namespace {
+ConfidenceFunction make(size_t n, double start, double step, double period, double fill = 0) {
+  ConfidenceFunction f;
+  f.start = start;
+  f.step = step;
+  f.period = period;
+  f.values.assign(n, fill);
+  return f;
+}
+}  // namespace
+
+TEST_CASE("credibility: spike gives rms 0 and mse 0") {
+  auto f = make(100, 0.0, 0.003, 0.3);
+  f.values[37] = 5.0;
+  CHECK(find_peak(f) == 37);
+  CHECK(credibility_rms(f, 37) == doctest::Approx(0.0));
+  CHECK(credibility_mse(f, 37) == doctest::Approx(0.0));
+}
+
+TEST_CASE("credibility: flat function gives rms near 1") {
+  auto f = make(200, -0.03, 0.0003, 0.0, 2.5);
+  const double rms = credibility_rms(f, find_peak(f));
+  CHECK(rms == doctest::Approx(std::sqrt(199.0 / 200.0)));
+  CHECK(rms > 0.99);
+  // an all-zero function carries no evidence
+  auto z = make(50, 0, 1, 0, 0.0);
+  CHECK(credibility_rms(z, 0) == doctest::Approx(1.0));
+  // flat MSE (uniform weights, non-cyclic, peak at one end) = mean of squared distances
+  auto u = make(11, 0, 1, 0, 1.0);
+  CHECK(credibility_mse(u, 0) == doctest::Approx(385.0 / 11.0));
+  CHECK(credibility_mse(z, 0) == doctest::Approx(credibility_mse(make(50, 0, 1, 0, 1), 0)));
+}
+
+TEST_CASE("credibility: two equal peaks give mse of half the squared separation") {
+  auto f = make(100, 0.0, 0.001, 0.0);
+  f.values[20] = 3.0;
+  f.values[60] = 3.0;
+  const double s = 0.040;
+  CHECK(find_peak(f) == 20);
+  CHECK(credibility_mse(f, 20) == doctest::Approx(s * s / 2).epsilon(1e-9));
+  CHECK(credibility_mse(f, 60) == doctest::Approx(s * s / 2).epsilon(1e-9));
+  // rms barely notices the second peak: sqrt(1/N)
+  CHECK(credibility_rms(f, 20) == doctest::Approx(std::sqrt(1.0 / 100)));
+  // an unequal second peak weighs in proportion
+  f.values[60] = 1.0;
+  CHECK(credibility_mse(f, 20) == doctest::Approx(s * s / 4).epsilon(1e-9));
+}
+
+TEST_CASE("credibility: wrap-around peak with a period") {
+  // period 0.3 m, 100 samples of 3 mm; peak at the first sample, mass just below the period end
+  auto f = make(100, 0.0, 0.003, 0.3);
+  f.values[0] = 4.0;
+  f.values[99] = 4.0;  // 3 mm away cyclically, 297 mm away linearly
+  CHECK(credibility_mse(f, 0) == doctest::Approx(0.003 * 0.003 / 2).epsilon(1e-9));
+  auto lin = f;
+  lin.period = 0;
+  CHECK(credibility_mse(lin, 0) == doctest::Approx(0.297 * 0.297 / 2).epsilon(1e-9));
+  // cyclic distances never exceed half a period
+  auto flat = make(100, 0.0, 0.003, 0.3, 1.0);
+  const double m = credibility_mse(flat, 50);
+  CHECK(m == doctest::Approx(0.3 * 0.3 / 12).epsilon(0.01));
+  CHECK(nearest_index(f, 0.2995) == 0);
+  CHECK(nearest_index(f, -0.001) == 0);
+  CHECK(nearest_index(f, 0.1501) == 50);
+}
+
+TEST_CASE("credibility: assess gates x and y on theta") {
+  CredibilityParams p;
+  auto th = make(41, -0.035, 0.00175, 0);
+  th.values[20] = 10;
+  th.values[19] = th.values[21] = 3;
+  auto x = make(100, 0, 0.003048, 0.3048);
+  x.values[10] = 7;
+  auto y = make(100, 0, 0.003048, 0.3048);
+  y.values[80] = 7;
+  auto r = assess_credibility(th, x, y, p);
+  CHECK(r.theta.trusted);
+  CHECK(r.x.trusted);
+  CHECK(r.y.trusted);
+  REQUIRE(r.x.variance);
+  CHECK(*r.x.variance == doctest::Approx(1e-5));
+  CHECK(*r.y.variance == doctest::Approx(2.25e-6));
+  CHECK(*r.theta.variance == doctest::Approx(0.0009 * std::pow(kPi / 180, 2)));
+  Json j = to_json(r);
+  CHECK(j["x"]["trusted"] == true);
+  CHECK(j["theta"]["variance"].get<double>() == doctest::Approx(2.7416e-7).epsilon(1e-3));
+
+  // flat theta: nothing trusted, x/y keep their values but have null variance
+  auto flat = make(41, -0.035, 0.00175, 0, 1.0);
+  r = assess_credibility(flat, x, y, p);
+  CHECK_FALSE(r.theta.trusted);
+  CHECK_FALSE(r.x.trusted);
+  CHECK_FALSE(r.y.trusted);
+  CHECK_FALSE(r.x.variance);
+  j = to_json(r);
+  CHECK(j["x"]["variance"].is_null());
+  CHECK(j["x"]["rms"].get<double>() == doctest::Approx(0.0));
+  CHECK(j["theta"]["rms"].get<double>() > 0.9);
+  // field order of the record object
+  CHECK(j.begin().key() == "x");
+  CHECK(j["x"].begin().key() == "rms");
+
+  // a bimodal x fails its MSE threshold even though its RMS is tiny
+  auto bi = x;
+  bi.values[60] = 7;
+  r = assess_credibility(th, bi, y, p);
+  CHECK(r.theta.trusted);
+  CHECK_FALSE(r.x.trusted);
+  CHECK(r.y.trusted);
+
+  auto u = to_json(untrusted_credibility());
+  CHECK(u["theta"]["rms"].is_null());
+  CHECK(u["y"]["trusted"] == false);
+}
+
+TEST_CASE("credibility: empty function and bad index are rejected") {
+  ConfidenceFunction e;
+  CHECK_THROWS_AS(credibility_rms(e, 0), std::invalid_argument);
+  CHECK_THROWS_AS(credibility_mse(e, 0), std::invalid_argument);
+  CHECK_THROWS_AS(find_peak(e), std::invalid_argument);
+  auto f = make(3, 0, 1, 0, 1);
+  CHECK_THROWS_AS(credibility_rms(f, 3), std::invalid_argument);
+}
+
+TEST_CASE("credibility: params round-trip through JSON and reject bad files") {
+  CredibilityParams p;
+  p.x.rms_max = 0.31;
+  p.theta.mse_max = 1.5e-6;
+  p.y.variance = 4e-6;
+  const Json j = p.to_json();
+  CHECK(j.begin().key() == "version");
+  auto q = CredibilityParams::from_json(j);
+  CHECK(q.x.rms_max == 0.31);
+  CHECK(q.theta.mse_max == 1.5e-6);
+  CHECK(q.y.variance == 4e-6);
+  // missing fields keep defaults
+  auto d = CredibilityParams::from_json(Json::parse(R"({"x":{"rms_max":0.2}})"));
+  CHECK(d.x.rms_max == 0.2);
+  CHECK(d.x.variance == CredibilityParams{}.x.variance);
+  CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"x":{"rms_max":"a"}})")), InputError);
+  CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"y":{"variance":0}})")), InputError);
+  CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"version":2})")), InputError);
+  CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse("[1]")), InputError);
+  const auto path = std::filesystem::temp_directory_path() / "tileloc_test_cred_params.json";
+  p.save(path.string());
+  auto r = CredibilityParams::load(path.string());
+  CHECK(r.x.rms_max == 0.31);
+  std::filesystem::remove(path);
+  CHECK_THROWS_AS(CredibilityParams::load("/nonexistent/dir/x.json"), IoError);
+}
