@@ -85,8 +85,8 @@ TEST_CASE("odometry: reader reports file:line and goes on") {
   REQUIRE(r.next(s));
   REQUIRE(r.next(s));
   CHECK(s.t == 0.02);
-  CHECK_THROWS_WITH_AS(r.next(s), doctest::Contains(path + ":3: t: odometry out of order"), InputError);
-  CHECK_THROWS_WITH_AS(r.next(s), doctest::Contains(path + ":4: y"), InputError);
+  CHECK_THROWS_WITH_AS(r.next(s), doctest::Contains((path + ":3: t: odometry out of order").c_str()), InputError);
+  CHECK_THROWS_WITH_AS(r.next(s), doctest::Contains((path + ":4: y").c_str()), InputError);
   REQUIRE(r.next(s));
   CHECK(s.t == 0.06);
   CHECK_FALSE(r.next(s));
