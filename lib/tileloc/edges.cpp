@@ -1,0 +1,218 @@
+#include "tileloc/edges.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "tileloc/errors.hpp"
+
+namespace tileloc {
+
+std::string to_string(EdgeDetector d) {
+  switch (d) {
+    case EdgeDetector::sobel: return "sobel";
+    case EdgeDetector::canny: return "canny";
+    case EdgeDetector::laplace: return "laplace";
+    case EdgeDetector::wlv: return "wlv";
+  }
+  return "?";
+}
+
+EdgeDetector parse_edge_detector(const std::string& s) {
+  if (s == "sobel") return EdgeDetector::sobel;
+  if (s == "canny") return EdgeDetector::canny;
+  if (s == "laplace") return EdgeDetector::laplace;
+  if (s == "wlv") return EdgeDetector::wlv;
+  throw UsageError("unknown edge detector '" + s + "' (expected sobel, canny, laplace or wlv)");
+}
+
+EdgeThresholds default_thresholds(EdgeDetector d) {
+  switch (d) {
+    case EdgeDetector::sobel: return {40, 250};
+    case EdgeDetector::canny: return {40, 100};
+    case EdgeDetector::laplace: return {24, 255};
+    case EdgeDetector::wlv: return {6, 40};
+  }
+  return {0, 0};
+}
+
+namespace {
+
+void check_inputs(const cv::Mat& gray, const EdgeOptions& o) {
+  if (gray.empty() || gray.type() != CV_8UC1)
+    throw InputError("edge detection needs an 8-bit single-channel image");
+  if (!o.mask.empty() && (o.mask.type() != CV_8UC1 || o.mask.size() != gray.size()))
+    throw InputError("mask: expected an 8-bit single-channel image of " + std::to_string(gray.cols) + "x" +
+                     std::to_string(gray.rows) + " pixels, got " + std::to_string(o.mask.cols) + "x" +
+                     std::to_string(o.mask.rows) + " with " + std::to_string(o.mask.channels()) + " channel(s)");
+}
+
+// 3x3 Sobel derivatives in integer arithmetic; borders 0.
+void sobel3(const cv::Mat& gray, cv::Mat& gx, cv::Mat& gy) {
+  const int w = gray.cols, h = gray.rows;
+  gx = cv::Mat::zeros(h, w, CV_16SC1);
+  gy = cv::Mat::zeros(h, w, CV_16SC1);
+  for (int v = 1; v < h - 1; ++v) {
+    const uchar* r0 = gray.ptr<uchar>(v - 1);
+    const uchar* r1 = gray.ptr<uchar>(v);
+    const uchar* r2 = gray.ptr<uchar>(v + 1);
+    short* dx = gx.ptr<short>(v);
+    short* dy = gy.ptr<short>(v);
+    for (int u = 1; u < w - 1; ++u) {
+      dx[u] = static_cast<short>((r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]));
+      dy[u] = static_cast<short>((r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]));
+    }
+  }
+}
+
+std::vector<long> magnitude_histogram(const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& mask) {
+  std::vector<long> hist(1450, 0);  // max magnitude sqrt(2) * 1020 < 1443
+  for (int v = 1; v < gx.rows - 1; ++v) {
+    const short* a = gx.ptr<short>(v);
+    const short* b = gy.ptr<short>(v);
+    const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(v);
+    for (int u = 1; u < gx.cols - 1; ++u) {
+      if (m && m[u]) continue;
+      const int m2 = a[u] * a[u] + b[u] * b[u];
+      ++hist[static_cast<size_t>(std::sqrt(static_cast<double>(m2)))];
+    }
+  }
+  return hist;
+}
+
+}  // namespace
+
+EdgeThresholds auto_thresholds(const std::vector<long>& hist, const EdgeOptions& o) {
+  long total = 0;
+  for (long n : hist) total += n;
+  EdgeThresholds t = default_thresholds(o.detector);
+  if (total == 0) return t;
+  // median with linear interpolation inside the bin
+  long acc = 0;
+  double median = 0;
+  for (size_t m = 0; m < hist.size(); ++m) {
+    if (acc + hist[m] >= (total + 1) / 2) {
+      const double frac = hist[m] ? double((total + 1) / 2 - acc) / double(hist[m]) : 0.5;
+      median = double(m) + frac;
+      break;
+    }
+    acc += hist[m];
+  }
+  median = std::max(median, 1.0);
+  t.low = o.auto_low_factor * median;
+  t.high = std::max(o.auto_high_factor * median, t.low + 1);
+  return t;
+}
+
+EdgeThresholds resolve_thresholds(const cv::Mat& gray, const EdgeOptions& o) {
+  EdgeThresholds t = default_thresholds(o.detector);
+  if (o.auto_threshold && (o.detector == EdgeDetector::sobel || o.detector == EdgeDetector::canny)) {
+    check_inputs(gray, o);
+    cv::Mat gx, gy;
+    sobel3(gray, gx, gy);
+    t = auto_thresholds(magnitude_histogram(gx, gy, o.mask), o);
+  }
+  if (!std::isnan(o.low)) t.low = o.low;
+  if (!std::isnan(o.high)) t.high = o.high;
+  return t;
+}
+
+EdgeMap detect_edges(const cv::Mat& gray, const EdgeOptions& o) {
+  check_inputs(gray, o);
+  EdgeMap e;
+  const int w = gray.cols, h = gray.rows;
+  sobel3(gray, e.gx, e.gy);
+  EdgeThresholds t = default_thresholds(o.detector);
+  if (o.auto_threshold && (o.detector == EdgeDetector::sobel || o.detector == EdgeDetector::canny))
+    t = auto_thresholds(magnitude_histogram(e.gx, e.gy, o.mask), o);
+  if (!std::isnan(o.low)) t.low = o.low;
+  if (!std::isnan(o.high)) t.high = o.high;
+  e.thresholds = t;
+  e.strength = cv::Mat::zeros(h, w, CV_32FC1);
+  const double lo2 = t.low * t.low, hi2 = t.high * t.high;
+
+  switch (o.detector) {
+    case EdgeDetector::sobel: {
+      for (int v = 1; v < h - 1; ++v) {
+        const short* a = e.gx.ptr<short>(v);
+        const short* b = e.gy.ptr<short>(v);
+        float* s = e.strength.ptr<float>(v);
+        for (int u = 1; u < w - 1; ++u) {
+          const int m2 = a[u] * a[u] + b[u] * b[u];
+          if (m2 >= lo2 && m2 <= hi2) s[u] = std::sqrt(static_cast<float>(m2));
+        }
+      }
+      break;
+    }
+    case EdgeDetector::canny: {
+      cv::Mat edges;
+      cv::Canny(e.gx, e.gy, edges, t.low, t.high, true);
+      for (int v = 1; v < h - 1; ++v) {
+        const short* a = e.gx.ptr<short>(v);
+        const short* b = e.gy.ptr<short>(v);
+        const uchar* c = edges.ptr<uchar>(v);
+        float* s = e.strength.ptr<float>(v);
+        for (int u = 1; u < w - 1; ++u)
+          if (c[u]) s[u] = std::max(1.0f, std::sqrt(static_cast<float>(a[u] * a[u] + b[u] * b[u])));
+      }
+      break;
+    }
+    case EdgeDetector::laplace: {
+      cv::Mat lap(h, w, CV_32SC1, cv::Scalar(0));
+      for (int v = 1; v < h - 1; ++v) {
+        const uchar* r0 = gray.ptr<uchar>(v - 1);
+        const uchar* r1 = gray.ptr<uchar>(v);
+        const uchar* r2 = gray.ptr<uchar>(v + 1);
+        int* d = lap.ptr<int>(v);
+        for (int u = 1; u < w - 1; ++u) d[u] = r0[u] + r2[u] + r1[u - 1] + r1[u + 1] - 4 * r1[u];
+      }
+      auto mark = [&](int v, int u, int lp, int lq, int vq, int uq) {
+        if ((lp > 0 && lq < 0) || (lp < 0 && lq > 0) || (lp == 0 && lq != 0)) {
+          const double jump = std::abs(lp - lq);
+          if (jump < t.low || jump > t.high) return;
+          // mark the pixel nearer to the zero (ties: the first one)
+          const bool at_p = std::abs(lp) <= std::abs(lq);
+          const int mv = at_p ? v : vq, mu = at_p ? u : uq;
+          if (mv < 1 || mu < 1 || mv >= h - 1 || mu >= w - 1) return;
+          float& s = e.strength.at<float>(mv, mu);
+          s = std::max(s, static_cast<float>(jump));
+        }
+      };
+      for (int v = 1; v < h - 1; ++v) {
+        const int* d = lap.ptr<int>(v);
+        const int* dn = lap.ptr<int>(v + 1);
+        for (int u = 1; u < w - 1; ++u) {
+          if (u + 1 < w - 1) mark(v, u, d[u], d[u + 1], v, u + 1);
+          if (v + 1 < h - 1) mark(v, u, d[u], dn[u], v + 1, u);
+        }
+      }
+      break;
+    }
+    case EdgeDetector::wlv: {
+      cv::Mat f, mean, mean2;
+      gray.convertTo(f, CV_32F);
+      cv::GaussianBlur(f, mean, cv::Size(0, 0), o.wlv_sigma, o.wlv_sigma, cv::BORDER_REFLECT_101);
+      cv::GaussianBlur(f.mul(f), mean2, cv::Size(0, 0), o.wlv_sigma, o.wlv_sigma, cv::BORDER_REFLECT_101);
+      for (int v = 1; v < h - 1; ++v) {
+        const float* m = mean.ptr<float>(v);
+        const float* m2 = mean2.ptr<float>(v);
+        float* s = e.strength.ptr<float>(v);
+        for (int u = 1; u < w - 1; ++u) {
+          const float sd = std::sqrt(std::max(0.0f, m2[u] - m[u] * m[u]));
+          if (sd >= t.low && sd <= t.high) s[u] = sd;
+        }
+      }
+      break;
+    }
+  }
+  if (!o.mask.empty()) e.strength.setTo(0, o.mask);
+  e.count = cv::countNonZero(e.strength);
+  return e;
+}
+
+DirectionFilter::DirectionFilter(double heading, double tolerance)
+    : enabled_(tolerance > 0), c_(std::cos(heading)), s_(std::sin(heading)),
+      tan_tol_(std::tan(std::min(tolerance, 0.25 * 3.14159265358979323846))) {}
+
+}  // namespace tileloc

@@ -1,0 +1,105 @@
+#pragma once
+// Edge detectors for the floor-tile pipeline (thesis 4.3 and appendix B), all behind EdgeOptions.
+//
+// Strength scales (the thresholds are in these units):
+//  sobel   : L2 magnitude of the 3x3 Sobel gradient, sqrt(gx^2 + gy^2); a clean step of height h
+//            gray levels gives 4h, a one-pixel dark line of depth d gives 4d on each side.
+//            Kept when low <= magnitude <= high: the grout lines are thin and faint, so the very
+//            strongest gradients are usually clutter (walls, furniture, shadows' edges).
+//  canny   : cv::Canny on the same Sobel gradient (L2), hysteresis thresholds low/high; strength =
+//            the Sobel magnitude.
+//  laplace : zero crossings of the 4-neighbour Laplacian (kernel [0 1 0; 1 -4 1; 0 1 0]); a crossing
+//            between a pixel and its right or lower neighbour is kept when the jump of the
+//            Laplacian across it is within [low, high]; the pixel nearer to zero is marked and
+//            its strength is the jump.
+//  wlv     : weighted local variance: the Gaussian-weighted (sigma wlv_sigma) standard deviation
+//            of the gray levels around each pixel, kept within [low, high].
+// One-pixel image borders are never edges (no full neighbourhood).
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace tileloc {
+
+enum class EdgeDetector { sobel, canny, laplace, wlv };
+std::string to_string(EdgeDetector d);
+// "sobel", "canny", "laplace", "wlv"; throws UsageError otherwise.
+EdgeDetector parse_edge_detector(const std::string& s);
+
+struct EdgeThresholds {
+  double low = 0, high = 0;
+};
+// The defaults, tuned on tilesim floors (thin low-contrast grout, strong speckle).
+EdgeThresholds default_thresholds(EdgeDetector d);
+
+struct EdgeOptions {
+  EdgeDetector detector = EdgeDetector::sobel;
+  // Thresholds in the detector's strength units; NaN = the detector's default (or automatic).
+  double low = std::numeric_limits<double>::quiet_NaN();
+  double high = std::numeric_limits<double>::quiet_NaN();
+  // Automatic thresholds from the strength histogram of the frame (sobel and canny: from the
+  // median gradient magnitude, a robust estimate of the speckle level; see auto_thresholds()).
+  // An explicit low/high overrides the automatic value of that bound.
+  bool auto_threshold = false;
+  double auto_low_factor = 2.5;   // low = factor * median magnitude
+  double auto_high_factor = 8.0;  // high = factor * median magnitude
+  double wlv_sigma = 1.0;         // Gaussian sigma of the weighted local variance, pixels
+  // Gradient-direction filter (applied where the image->floor mapping is known, i.e. by
+  // plan_edges): keep an edge pixel only when its gradient, mapped to the floor, is within
+  // direction_tolerance of a grid-line normal, given the robot's heading relative to the grid.
+  // <= 0: off. The heading is the robot's world theta (grid lines along world x and y).
+  double direction_tolerance = 0;
+  std::optional<double> heading;
+  // Static mask, CV_8UC1 of the image size: nonzero = never floor (robot parts, walls).
+  cv::Mat mask;
+};
+
+struct EdgeMap {
+  cv::Mat strength;  // CV_32FC1, image size; 0 = no edge, else the detector's strength
+  cv::Mat gx, gy;    // CV_16SC1 3x3 Sobel derivatives (for the direction filter)
+  EdgeThresholds thresholds;  // what was applied
+  long count = 0;             // nonzero pixels of strength
+};
+
+// The thresholds detect_edges() would use for this frame (defaults, explicit or automatic).
+EdgeThresholds resolve_thresholds(const cv::Mat& gray, const EdgeOptions& o);
+// Automatic thresholds for sobel/canny from a histogram of the Sobel magnitude (integer bins).
+// hist[m] = number of pixels with floor(magnitude) == m.
+EdgeThresholds auto_thresholds(const std::vector<long>& hist, const EdgeOptions& o);
+
+// Runs the selected detector on an 8-bit gray image. Throws InputError when the image is not
+// CV_8UC1 or the mask has the wrong size/type.
+EdgeMap detect_edges(const cv::Mat& gray, const EdgeOptions& o);
+
+// The grid-direction test of the direction filter.
+class DirectionFilter {
+ public:
+  DirectionFilter() = default;
+  // heading: robot world theta; tolerance (rad, in (0, pi/4)): allowed angle between a floor
+  // gradient and the nearest grid normal.
+  DirectionFilter(double heading, double tolerance);
+  bool enabled() const { return enabled_; }
+  // g: gradient direction in robot-frame floor coordinates (any scale, any sign).
+  bool keep(double gx_floor, double gy_floor) const {
+    if (!enabled_) return true;
+    // rotate into the grid frame (world axes): grid normals are the coordinate axes there
+    const double a = c_ * gx_floor - s_ * gy_floor, b = s_ * gx_floor + c_ * gy_floor;
+    const double aa = a < 0 ? -a : a, bb = b < 0 ? -b : b;
+    return (aa < bb ? aa : bb) <= tan_tol_ * (aa < bb ? bb : aa);
+  }
+  // Image gradient (gu, gv) at a pixel whose local image->floor Jacobian is
+  // J = [dx/du dx/dv; dy/du dy/dv]: floor gradient = J^-T (gu, gv) (up to the factor 1/det J).
+  bool keep_image_gradient(double gu, double gv, double xu, double xv, double yu, double yv) const {
+    if (!enabled_) return true;
+    return keep(yv * gu - yu * gv, -xv * gu + xu * gv);
+  }
+
+ private:
+  bool enabled_ = false;
+  double c_ = 1, s_ = 0, tan_tol_ = 0;
+};
+
+}  // namespace tileloc

@@ -1,0 +1,202 @@
+#include "tileloc/plan.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+
+#include <opencv2/imgproc.hpp>
+
+#include "tileloc/errors.hpp"
+
+namespace tileloc {
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Maps accepted edge pixels to floor points: the part shared by the fused and the generic path.
+class PointSink {
+ public:
+  PointSink(const CalibTable& calib, const PlanOptions& opt, EdgeThresholds thr, PlanEdges& out, PlanStats& st)
+      : F_(calib.image_to_floor), opt_(opt), out_(out), st_(st),
+        filter_(opt.edges.direction_tolerance > 0 && opt.edges.heading
+                    ? DirectionFilter(*opt.edges.heading, opt.edges.direction_tolerance)
+                    : DirectionFilter()),
+        need_jacobian_(filter_.enabled() || opt.weight_area),
+        inv_cell2_(1.0 / (calib.plan.cell * calib.plan.cell)),
+        inv_high_(thr.high > 0 ? 1.0 / thr.high : 0.0) {}
+
+  // (u, v): pixel; gu, gv: image gradient; strength: detector strength.
+  void add(int u, int v, int gu, int gv, double strength) {
+    ++st_.image_edges;
+    const cv::Vec2f f = F_.at<cv::Vec2f>(v, u);
+    if (std::isnan(f[0])) {
+      ++st_.off_floor;
+      return;
+    }
+    double w = 1.0;
+    if (need_jacobian_) {
+      double xu, yu, xv, yv;
+      if (!diff(u, v, 1, 0, f, xu, yu) || !diff(u, v, 0, 1, f, xv, yv)) {
+        ++st_.off_floor;  // an isolated floor pixel: no local geometry
+        return;
+      }
+      if (!filter_.keep_image_gradient(gu, gv, xu, xv, yu, yv)) {
+        ++st_.direction_rejected;
+        return;
+      }
+      if (opt_.weight_area) w *= std::abs(xu * yv - xv * yu) * inv_cell2_;
+    }
+    if (opt_.weight_strength) w *= std::min(1.0, strength * inv_high_);
+    out_.points.push_back({f[0], f[1], static_cast<float>(w)});
+  }
+
+ private:
+  // Central (or one-sided at a gap) difference of image_to_floor along (du, dv).
+  bool diff(int u, int v, int du, int dv, cv::Vec2f f, double& dx, double& dy) const {
+    const int u1 = u + du, v1 = v + dv, u0 = u - du, v0 = v - dv;
+    const bool has1 = u1 < F_.cols && v1 < F_.rows && !std::isnan(F_.at<cv::Vec2f>(v1, u1)[0]);
+    const bool has0 = u0 >= 0 && v0 >= 0 && !std::isnan(F_.at<cv::Vec2f>(v0, u0)[0]);
+    if (has1 && has0) {
+      const cv::Vec2f a = F_.at<cv::Vec2f>(v1, u1), b = F_.at<cv::Vec2f>(v0, u0);
+      dx = 0.5 * (double(a[0]) - b[0]);
+      dy = 0.5 * (double(a[1]) - b[1]);
+    } else if (has1) {
+      const cv::Vec2f a = F_.at<cv::Vec2f>(v1, u1);
+      dx = double(a[0]) - f[0];
+      dy = double(a[1]) - f[1];
+    } else if (has0) {
+      const cv::Vec2f b = F_.at<cv::Vec2f>(v0, u0);
+      dx = double(f[0]) - b[0];
+      dy = double(f[1]) - b[1];
+    } else {
+      return false;
+    }
+    return true;
+  }
+
+  const cv::Mat& F_;
+  const PlanOptions& opt_;
+  PlanEdges& out_;
+  PlanStats& st_;
+  DirectionFilter filter_;
+  bool need_jacobian_;
+  double inv_cell2_, inv_high_;
+};
+
+void check_sizes(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt) {
+  if (gray.empty() || gray.type() != CV_8UC1) throw InputError("image: expected an 8-bit single-channel image");
+  if (calib.image_to_floor.type() != CV_32FC2 || calib.image_to_floor.rows != calib.image_height ||
+      calib.image_to_floor.cols != calib.image_width)
+    throw InputError("calibration: image_to_floor table missing or of the wrong size");
+  calib.check_image_size(gray.cols, gray.rows, "image");
+  const cv::Mat& m = opt.edges.mask;
+  if (!m.empty() && (m.type() != CV_8UC1 || m.size() != gray.size()))
+    throw InputError("mask: expected an 8-bit single-channel image of " + std::to_string(gray.cols) + "x" +
+                     std::to_string(gray.rows) + " pixels, got " + std::to_string(m.cols) + "x" +
+                     std::to_string(m.rows));
+}
+
+}  // namespace
+
+PlanEdges plan_edges_from_map(const EdgeMap& e, const CalibTable& calib, const PlanOptions& opt, PlanStats* stats) {
+  PlanStats local;
+  PlanStats& st = stats ? *stats : local;
+  const auto t0 = std::chrono::steady_clock::now();
+  st = PlanStats{};
+  st.thresholds = e.thresholds;
+  PlanEdges out;
+  out.plan = calib.plan;
+  if (e.strength.size() != cv::Size(calib.image_width, calib.image_height))
+    calib.check_image_size(e.strength.cols, e.strength.rows, "image");
+  out.points.reserve(static_cast<size_t>(e.count));
+  PointSink sink(calib, opt, e.thresholds, out, st);
+  for (int v = 0; v < e.strength.rows; ++v) {
+    const float* s = e.strength.ptr<float>(v);
+    const short* a = e.gx.ptr<short>(v);
+    const short* b = e.gy.ptr<short>(v);
+    for (int u = 0; u < e.strength.cols; ++u)
+      if (s[u] > 0) sink.add(u, v, a[u], b[u], s[u]);
+  }
+  st.plan_edges = static_cast<long>(out.points.size());
+  st.plan_ms = ms_since(t0);
+  return out;
+}
+
+PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt, PlanStats* stats) {
+  check_sizes(gray, calib, opt);
+  PlanStats local;
+  PlanStats& st = stats ? *stats : local;
+  if (opt.edges.detector != EdgeDetector::sobel) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const EdgeMap e = detect_edges(gray, opt.edges);
+    const double edges_ms = ms_since(t0);
+    PlanEdges out = plan_edges_from_map(e, calib, opt, &st);
+    st.edges_ms = edges_ms;
+    return out;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  st = PlanStats{};
+  const EdgeThresholds thr = resolve_thresholds(gray, opt.edges);
+  st.thresholds = thr;
+  // Integer bounds equivalent to low^2 <= m2 <= high^2 for integer m2.
+  const double lo2d = std::max(0.0, thr.low) * std::max(0.0, thr.low);
+  const double hi2d = thr.high < 0 ? -1.0 : thr.high * thr.high;
+  const int32_t lo2 = static_cast<int32_t>(std::min(std::ceil(lo2d), 4.0e6));
+  const int32_t hi2 = static_cast<int32_t>(std::min(std::floor(hi2d), 4.0e6));
+  PlanEdges out;
+  out.plan = calib.plan;
+  out.points.reserve(16384);
+  PointSink sink(calib, opt, thr, out, st);
+  const int w = gray.cols, h = gray.rows;
+  std::vector<int32_t> m2buf(static_cast<size_t>(w), 0);
+  int32_t* m2 = m2buf.data();
+  const bool masked = !opt.edges.mask.empty();
+  for (int v = 1; v < h - 1; ++v) {
+    const uchar* r0 = gray.ptr<uchar>(v - 1);
+    const uchar* r1 = gray.ptr<uchar>(v);
+    const uchar* r2 = gray.ptr<uchar>(v + 1);
+    // Pass 1 (vectorizable): squared gradient magnitude, 0 when outside [lo2, hi2].
+    for (int u = 1; u < w - 1; ++u) {
+      const int32_t gx = (r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]);
+      const int32_t gy = (r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]);
+      const int32_t q = gx * gx + gy * gy;
+      m2[u] = (q >= lo2 && q <= hi2) ? q : 0;
+    }
+    if (masked) {
+      const uchar* mk = opt.edges.mask.ptr<uchar>(v);
+      for (int u = 1; u < w - 1; ++u)
+        if (mk[u]) m2[u] = 0;
+    }
+    // Pass 2: the (few) accepted pixels.
+    for (int u = 1; u < w - 1; ++u) {
+      const int32_t q = m2[u];
+      if (q == 0) continue;
+      const int gx = (r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]);
+      const int gy = (r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]);
+      sink.add(u, v, gx, gy, std::sqrt(static_cast<double>(q)));
+    }
+  }
+  st.plan_edges = static_cast<long>(out.points.size());
+  st.edges_ms = ms_since(t0);
+  st.plan_ms = 0;
+  return out;
+}
+
+cv::Mat plan_view_gray(const cv::Mat& gray, const CalibTable& calib) {
+  if (gray.empty() || gray.type() != CV_8UC1) throw InputError("image: expected an 8-bit single-channel image");
+  calib.check_image_size(gray.cols, gray.rows, "image");
+  cv::Mat map = calib.plan_to_image.clone();
+  for (int r = 0; r < map.rows; ++r) {
+    cv::Vec2f* p = map.ptr<cv::Vec2f>(r);
+    for (int c = 0; c < map.cols; ++c)
+      if (std::isnan(p[c][0]) || std::isnan(p[c][1])) p[c] = cv::Vec2f(-10.f, -10.f);
+  }
+  cv::Mat out;
+  cv::remap(gray, out, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+  return out;
+}
+
+}  // namespace tileloc

@@ -1,0 +1,47 @@
+#pragma once
+// The plan-view stage (thesis 3.3 and 4.4): edge pixels of a camera frame -> robot-frame floor
+// points through the calibration table.
+//
+// Instead of remapping the whole edge image into the plan raster (cv::remap of ~0.9 M cells),
+// only the edge pixels are mapped, through CalibTable::image_to_floor (pixels without a floor
+// point, NaN, are skipped). With PlanOptions::weight_area each point carries the number of plan
+// cells its pixel covers (|det J| / cell^2, J = local Jacobian of image -> floor), so the votes
+// add up as those of a full remap; by default every edge pixel is one vote.
+#include <opencv2/core.hpp>
+
+#include "tileloc/calib_table.hpp"
+#include "tileloc/edges.hpp"
+#include "tileloc/plan_edges.hpp"
+
+namespace tileloc {
+
+struct PlanOptions {
+  EdgeOptions edges;
+  bool weight_strength = false;  // multiply the vote by min(1, strength / high threshold)
+  bool weight_area = false;      // multiply the vote by the pixel's floor area in plan cells
+};
+
+struct PlanStats {
+  EdgeThresholds thresholds;   // thresholds applied
+  long image_edges = 0;        // edge pixels in the image (after the mask)
+  long off_floor = 0;          // edge pixels without a floor point (NaN in image_to_floor)
+  long direction_rejected = 0; // dropped by the direction filter
+  long plan_edges = 0;         // points handed on
+  double edges_ms = 0;         // edge detection (in the fused sobel path: edges + mapping)
+  double plan_ms = 0;          // mapping to the floor
+};
+
+// Gray frame -> plan-view edge points. The sobel detector runs as one fused integer pass
+// (gradient, dual threshold, mask, table lookup); other detectors go through detect_edges().
+// Throws InputError when the image size does not match the table (or the mask).
+PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt,
+                     PlanStats* stats = nullptr);
+// An edge map (any detector) -> plan-view edge points.
+PlanEdges plan_edges_from_map(const EdgeMap& edges, const CalibTable& calib, const PlanOptions& opt,
+                              PlanStats* stats = nullptr);
+
+// The gray plan view (bilinear cv::remap through plan_to_image), CV_8UC1 plan rows x cols,
+// 0 where a cell sees no floor. For previews.
+cv::Mat plan_view_gray(const cv::Mat& gray, const CalibTable& calib);
+
+}  // namespace tileloc

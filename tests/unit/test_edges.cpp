@@ -1,0 +1,156 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include <opencv2/core.hpp>
+
+#include "tileloc/edges.hpp"
+#include "tileloc/errors.hpp"
+#include "tileloc/units.hpp"
+
+using namespace tileloc;
+
+namespace {
+// Vertical step: value a left of column c, b from column c on.
+cv::Mat step_image(int a, int b, int c = 50, int w = 100, int h = 40) {
+  cv::Mat img(h, w, CV_8UC1, cv::Scalar(a));
+  img.colRange(c, w).setTo(b);
+  return img;
+}
+// One-pixel dark vertical line of the given depth at column c on a flat background.
+cv::Mat line_image(int depth, int c = 50, int w = 100, int h = 40, int bg = 150) {
+  cv::Mat img(h, w, CV_8UC1, cv::Scalar(bg));
+  img.col(c).setTo(bg - depth);
+  return img;
+}
+// Columns holding edges in row v.
+std::vector<int> edge_cols(const EdgeMap& e, int v) {
+  std::vector<int> cols;
+  for (int u = 0; u < e.strength.cols; ++u)
+    if (e.strength.at<float>(v, u) > 0) cols.push_back(u);
+  return cols;
+}
+}  // namespace
+
+TEST_CASE("edges: sobel dual threshold keeps medium steps, drops faint and strong ones") {
+  EdgeOptions o;  // sobel, defaults
+  const EdgeThresholds d = default_thresholds(EdgeDetector::sobel);
+  REQUIRE(d.low < 80);
+  REQUIRE(d.high > 80);
+  REQUIRE(d.high < 400);
+  // a step of 20 gray levels: magnitude 4 * 20 = 80 at the two columns around the step
+  EdgeMap e = detect_edges(step_image(100, 120), o);
+  CHECK(edge_cols(e, 20) == std::vector<int>{49, 50});
+  CHECK(e.strength.at<float>(20, 49) == doctest::Approx(80));
+  CHECK(e.count == 2 * 38);  // border rows are never edges
+  // a step of 100: magnitude 400 > high (clutter), a step of 5: 20 < low (speckle)
+  CHECK(detect_edges(step_image(100, 200), o).count == 0);
+  CHECK(detect_edges(step_image(100, 105), o).count == 0);
+  // explicit thresholds override the defaults
+  o.high = 1000;
+  CHECK(detect_edges(step_image(100, 200), o).count == 2 * 38);
+}
+
+TEST_CASE("edges: sobel on a thin grout line gives one edge on each side, none on the line") {
+  EdgeMap e = detect_edges(line_image(20), EdgeOptions{});
+  CHECK(edge_cols(e, 10) == std::vector<int>{49, 51});
+  CHECK(e.gx.at<short>(10, 49) == -80);  // darker to the right
+  CHECK(e.gx.at<short>(10, 51) == 80);
+}
+
+TEST_CASE("edges: canny thins a step to one pixel per row") {
+  EdgeOptions o;
+  o.detector = EdgeDetector::canny;
+  EdgeMap e = detect_edges(step_image(100, 130), o);
+  for (int v = 2; v < 38; ++v) {
+    const auto cols = edge_cols(e, v);
+    REQUIRE(cols.size() == 1);
+    CHECK((cols[0] == 49 || cols[0] == 50));
+  }
+  CHECK(detect_edges(step_image(100, 105), o).count == 0);
+}
+
+TEST_CASE("edges: laplace marks the zero crossing of a step and both sides of a line") {
+  EdgeOptions o;
+  o.detector = EdgeDetector::laplace;
+  // Laplacian +20 at column 49, -20 at column 50: one crossing (jump 40), marked at 49 (tie)
+  EdgeMap e = detect_edges(step_image(100, 120), o);
+  CHECK(edge_cols(e, 20) == std::vector<int>{49});
+  CHECK(e.strength.at<float>(20, 49) == doctest::Approx(40));
+  // a line of depth 20: Laplacian -20, +40, -20: crossings on both sides (jump 60)
+  e = detect_edges(line_image(20), o);
+  const auto cols = edge_cols(e, 20);
+  REQUIRE(cols.size() == 2);
+  CHECK(cols[0] == 49);
+  CHECK(cols[1] == 51);
+  // a faint step (jump 2*4 = 8 < low) gives nothing
+  CHECK(detect_edges(step_image(100, 104), o).count == 0);
+}
+
+TEST_CASE("edges: weighted local variance responds in a band around the step only") {
+  EdgeOptions o;
+  o.detector = EdgeDetector::wlv;
+  EdgeMap e = detect_edges(step_image(100, 130), o);
+  const auto cols = edge_cols(e, 20);
+  REQUIRE(!cols.empty());
+  CHECK(cols.front() >= 47);
+  CHECK(cols.back() <= 52);
+  CHECK(e.strength.at<float>(20, 49) > e.strength.at<float>(20, 47));
+  CHECK(detect_edges(step_image(100, 100), o).count == 0);
+}
+
+TEST_CASE("edges: the static mask removes edges") {
+  EdgeOptions o;
+  o.mask = cv::Mat::zeros(40, 100, CV_8UC1);
+  o.mask.rowRange(0, 20).setTo(255);
+  EdgeMap e = detect_edges(step_image(100, 120), o);
+  CHECK(e.count == 2 * 19);  // rows 20..38
+  CHECK(edge_cols(e, 10).empty());
+  o.mask = cv::Mat::zeros(10, 10, CV_8UC1);
+  CHECK_THROWS_AS(detect_edges(step_image(100, 120), o), InputError);
+}
+
+TEST_CASE("edges: automatic thresholds follow the speckle level") {
+  cv::RNG rng(7);
+  cv::Mat quiet(120, 160, CV_8UC1), loud(120, 160, CV_8UC1);
+  rng.fill(quiet, cv::RNG::NORMAL, 128, 2);
+  rng.fill(loud, cv::RNG::NORMAL, 128, 8);
+  EdgeOptions o;
+  o.auto_threshold = true;
+  const EdgeThresholds tq = resolve_thresholds(quiet, o), tl = resolve_thresholds(loud, o);
+  // Sobel of white noise: each derivative has sd sqrt(12) sigma; magnitude median ~ 1.18 * that
+  CHECK(tl.low == doctest::Approx(o.auto_low_factor * 1.1774 * std::sqrt(12.0) * 8).epsilon(0.1));
+  CHECK(tl.low > 3 * tq.low);
+  CHECK(tl.high > tl.low);
+  // on the loud image the automatic low threshold keeps few pure-noise pixels
+  EdgeMap e = detect_edges(loud, o);
+  CHECK(e.count < 0.1 * 118 * 158);
+  o.low = 10;  // explicit bound wins
+  CHECK(resolve_thresholds(loud, o).low == 10);
+}
+
+TEST_CASE("edges: direction filter keeps gradients near the grid normals") {
+  const DirectionFilter off;
+  CHECK(off.keep(1, 1));
+  const DirectionFilter f0(0.0, deg2rad(10));
+  CHECK(f0.keep(1, 0));
+  CHECK(f0.keep(0, -3));
+  CHECK(f0.keep(std::cos(deg2rad(8)), std::sin(deg2rad(8))));
+  CHECK_FALSE(f0.keep(std::cos(deg2rad(12)), std::sin(deg2rad(12))));
+  CHECK_FALSE(f0.keep(1, 1));
+  // heading 30 deg: world x is at -30 deg in the robot frame
+  const DirectionFilter f30(deg2rad(30), deg2rad(5));
+  CHECK(f30.keep(std::cos(deg2rad(-30)), std::sin(deg2rad(-30))));
+  CHECK(f30.keep(std::cos(deg2rad(60)), std::sin(deg2rad(60))));
+  CHECK_FALSE(f30.keep(1, 0));
+  // image gradient through a Jacobian: a floor that is the image rotated by 90 deg
+  // (x = -v, y = -u): image gradient (1, 0) is floor gradient along -y
+  CHECK(f0.keep_image_gradient(1, 0, 0, -1, -1, 0));
+  CHECK_FALSE(f30.keep_image_gradient(1, 0, 0, -1, -1, 0));
+}
+
+TEST_CASE("edges: detector names") {
+  CHECK(parse_edge_detector("wlv") == EdgeDetector::wlv);
+  CHECK(to_string(EdgeDetector::laplace) == "laplace");
+  CHECK_THROWS_AS(parse_edge_detector("prewitt"), UsageError);
+}

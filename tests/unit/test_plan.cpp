@@ -1,0 +1,237 @@
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <opencv2/core.hpp>
+
+#include "tileloc/calib_table.hpp"
+#include "tileloc/camera.hpp"
+#include "tileloc/errors.hpp"
+#include "tileloc/plan.hpp"
+
+using namespace tileloc;
+
+namespace {
+
+// The thesis camera, its exact table over the default plan view, and every pixel's floor point
+// (beyond the plan area too), computed once for all test cases.
+struct Rig {
+  CameraModel cam;
+  CalibTable table;
+  cv::Mat floor;  // CV_64FC2 robot-frame floor point per pixel centre
+  Rig() : table(CalibTable::from_camera(cam, PlanGeometry{})) {
+    const auto& in = cam.intrinsics();
+    floor.create(in.height, in.width, CV_64FC2);
+    for (int v = 0; v < in.height; ++v)
+      for (int u = 0; u < in.width; ++u) {
+        Vec2 f;
+        const double nan = std::numeric_limits<double>::quiet_NaN();
+        floor.at<cv::Vec2d>(v, u) = cam.pixel_to_floor({double(u), double(v)}, f) ? cv::Vec2d(f.x, f.y) : cv::Vec2d(nan, nan);
+      }
+  }
+};
+const Rig& rig() {
+  static const Rig r;
+  return r;
+}
+
+struct Scene {
+  Pose2 pose{0.13, -0.07, 0.3};
+  TileGrid grid;           // 12 in tiles
+  double grout = 0.004;    // grout line width, m
+  double tile = 150, line = 115;
+  double noise = 3;        // speckle, gray-level sd
+};
+
+double overlap(double a0, double a1, double b0, double b1) { return std::max(0.0, std::min(a1, b1) - std::max(a0, b0)); }
+
+// Renders the floor as the camera sees it: each pixel's footprint (from the local Jacobian)
+// averaged over the grout strips along the footprint's extent across each line family.
+cv::Mat render(const Scene& s) {
+  const cv::Mat& F = rig().floor;
+  cv::Mat img(F.rows, F.cols, CV_8UC1);
+  cv::RNG rng(12345);
+  const double c = std::cos(s.pose.theta), sn = std::sin(s.pose.theta);
+  for (int v = 0; v < F.rows; ++v)
+    for (int u = 0; u < F.cols; ++u) {
+      const cv::Vec2d f = F.at<cv::Vec2d>(v, u);
+      const cv::Vec2d fu = F.at<cv::Vec2d>(v, std::min(u + 1, F.cols - 1)) - F.at<cv::Vec2d>(v, std::max(u - 1, 0));
+      const cv::Vec2d fv = F.at<cv::Vec2d>(std::min(v + 1, F.rows - 1), u) - F.at<cv::Vec2d>(std::max(v - 1, 0), u);
+      const double su = (u == 0 || u == F.cols - 1) ? 1.0 : 0.5, sv = (v == 0 || v == F.rows - 1) ? 1.0 : 0.5;
+      const Vec2 w = s.pose.apply({f[0], f[1]});
+      // world-frame derivatives of the footprint
+      const double xu = su * (c * fu[0] - sn * fu[1]), yu = su * (sn * fu[0] + c * fu[1]);
+      const double xv = sv * (c * fv[0] - sn * fv[1]), yv = sv * (sn * fv[0] + c * fv[1]);
+      const double ex = 0.5 * (std::abs(xu) + std::abs(xv)), ey = 0.5 * (std::abs(yu) + std::abs(yv));
+      const double dx = cyclic_diff(w.x, s.grid.origin_x, s.grid.period_x);
+      const double dy = cyclic_diff(w.y, s.grid.origin_y, s.grid.period_y);
+      const double g = 0.5 * s.grout;
+      const double cx = overlap(dx - ex, dx + ex, -g, g) / (2 * ex), cy = overlap(dy - ey, dy + ey, -g, g) / (2 * ey);
+      double cov = cx + cy - cx * cy;
+      if (!std::isfinite(cov)) cov = 0;  // above the horizon: plain wall
+      const double val = s.tile * (1 - cov) + s.line * cov + (s.noise > 0 ? rng.gaussian(s.noise) : 0.0);
+      img.at<uchar>(v, u) = cv::saturate_cast<uchar>(val);
+    }
+  return img;
+}
+
+struct LineStats {
+  long n = 0, near = 0, near_x = 0, near_y = 0;
+  double mean_dx = 0, mean_dy = 0;
+};
+// Folds world positions of the points onto the grid.
+LineStats line_stats(const PlanEdges& e, const Scene& s) {
+  LineStats st;
+  for (const EdgePoint& p : e.points) {
+    const Vec2 w = s.pose.apply({p.x, p.y});
+    const double dx = cyclic_diff(w.x, s.grid.origin_x, s.grid.period_x);
+    const double dy = cyclic_diff(w.y, s.grid.origin_y, s.grid.period_y);
+    ++st.n;
+    if (std::min(std::abs(dx), std::abs(dy)) < 0.02) ++st.near;
+    if (std::abs(dx) < 0.02 && std::abs(dy) > 0.04) {
+      ++st.near_x;
+      st.mean_dx += dx;
+    }
+    if (std::abs(dy) < 0.02 && std::abs(dx) > 0.04) {
+      ++st.near_y;
+      st.mean_dy += dy;
+    }
+  }
+  if (st.near_x) st.mean_dx /= double(st.near_x);
+  if (st.near_y) st.mean_dy /= double(st.near_y);
+  return st;
+}
+
+}  // namespace
+
+TEST_CASE("plan: edge points of a rendered frame lie on the true grid lines (within a cell)") {
+  const Scene s;
+  const cv::Mat img = render(s);
+  PlanOptions o;
+  PlanStats st;
+  const PlanEdges e = plan_edges(img, rig().table, o, &st);
+  CHECK(e.plan.cols() == 1000);
+  const LineStats ls = line_stats(e, s);
+  MESSAGE("points " << ls.n << " near lines " << ls.near << " x-line mean " << ls.mean_dx << " y-line mean "
+                    << ls.mean_dy << " off floor " << st.off_floor);
+  CHECK(ls.n > 2000);
+  CHECK(st.plan_edges == ls.n);
+  CHECK(st.image_edges >= ls.n);
+  CHECK(double(ls.near) / double(ls.n) > 0.9);
+  CHECK(ls.near_x > 300);
+  CHECK(ls.near_y > 300);
+  const double cell = e.plan.cell;
+  CHECK(std::abs(ls.mean_dx) < cell);
+  CHECK(std::abs(ls.mean_dy) < cell);
+  // every point is inside the plan view
+  for (const EdgePoint& p : e.points) {
+    REQUIRE(p.x >= e.plan.x_min);
+    REQUIRE(p.x < e.plan.x_max);
+    REQUIRE(p.y > e.plan.y_min);
+    REQUIRE(p.y <= e.plan.y_max);
+    REQUIRE(p.w == 1.0f);
+  }
+  // The same scene seen from a pose 4 cm to the side: the folded positions no longer match.
+  Scene wrong = s;
+  wrong.pose.y += 0.04;
+  wrong.pose.x += 0.04;
+  CHECK(double(line_stats(e, wrong).near) / double(ls.n) < 0.5);
+}
+
+TEST_CASE("plan: the fused sobel pass equals detect_edges + plan_edges_from_map") {
+  const Scene s;
+  const cv::Mat img = render(s);
+  PlanOptions o;
+  o.weight_strength = true;
+  o.weight_area = true;
+  o.edges.mask = cv::Mat::zeros(img.size(), CV_8UC1);
+  o.edges.mask.rowRange(400, 480).setTo(1);
+  PlanStats a, b;
+  const PlanEdges fused = plan_edges(img, rig().table, o, &a);
+  const PlanEdges generic = plan_edges_from_map(detect_edges(img, o.edges), rig().table, o, &b);
+  REQUIRE(fused.points.size() == generic.points.size());
+  for (size_t i = 0; i < fused.points.size(); ++i) {
+    REQUIRE(fused.points[i].x == generic.points[i].x);
+    REQUIRE(fused.points[i].y == generic.points[i].y);
+    REQUIRE(fused.points[i].w == doctest::Approx(generic.points[i].w).epsilon(1e-5));
+  }
+  CHECK(a.image_edges == b.image_edges);
+  CHECK(a.off_floor == b.off_floor);
+}
+
+TEST_CASE("plan: area weights add up to the cells a full remap would fill") {
+  const CalibTable& t = rig().table;
+  EdgeMap all;
+  all.strength = cv::Mat::ones(t.image_height, t.image_width, CV_32FC1);
+  all.gx = cv::Mat::zeros(t.image_height, t.image_width, CV_16SC1);
+  all.gy = cv::Mat::zeros(t.image_height, t.image_width, CV_16SC1);
+  all.thresholds = {0, 1};
+  all.count = long(all.strength.total());
+  PlanOptions o;
+  o.weight_area = true;
+  const PlanEdges e = plan_edges_from_map(all, t, o);
+  double sum = 0;
+  for (const EdgePoint& p : e.points) sum += p.w;
+  long cells = 0;
+  for (int r = 0; r < t.plan_to_image.rows; ++r)
+    for (int c = 0; c < t.plan_to_image.cols; ++c) {
+      const cv::Vec2f uv = t.plan_to_image.at<cv::Vec2f>(r, c);
+      if (!std::isnan(uv[0]) && uv[0] >= 0 && uv[1] >= 0 && uv[0] <= t.image_width - 1 && uv[1] <= t.image_height - 1)
+        ++cells;
+    }
+  MESSAGE("area-weight sum " << sum << " plan cells " << cells);
+  CHECK(sum == doctest::Approx(double(cells)).epsilon(0.03));
+}
+
+TEST_CASE("plan: direction filter keeps the grid's edges and drops the rest") {
+  Scene s;
+  const cv::Mat img = render(s);
+  PlanOptions o;
+  const LineStats base = line_stats(plan_edges(img, rig().table, o), s);
+  o.edges.direction_tolerance = deg2rad(20);
+  o.edges.heading = s.pose.theta;
+  PlanStats st;
+  const LineStats kept = line_stats(plan_edges(img, rig().table, o, &st), s);
+  MESSAGE("near-line points " << base.near << " of " << base.n << " -> " << kept.near << " of " << kept.n);
+  CHECK(st.direction_rejected > 0);
+  CHECK(kept.near > 0.8 * base.near);
+  CHECK(double(kept.near) / kept.n >= double(base.near) / base.n);
+  // a heading 45 deg off: the grid's own edges are rejected
+  o.edges.heading = s.pose.theta + deg2rad(45);
+  const LineStats off = line_stats(plan_edges(img, rig().table, o), s);
+  CHECK(off.near < 0.2 * base.near);
+}
+
+TEST_CASE("plan: gray plan view shows the grout lines; bad sizes are input errors") {
+  Scene s;
+  s.noise = 0;
+  s.grout = 0.01;
+  const cv::Mat img = render(s);
+  const cv::Mat pv = plan_view_gray(img, rig().table);
+  const PlanGeometry& g = rig().table.plan;
+  REQUIRE(pv.rows == g.rows());
+  REQUIRE(pv.cols == g.cols());
+  double on = 0, off = 0;
+  long n_on = 0, n_off = 0;
+  for (int r = 0; r < pv.rows; r += 3)
+    for (int c = 0; c < pv.cols; c += 3) {
+      const uchar val = pv.at<uchar>(r, c);
+      if (val == 0) continue;  // no floor seen
+      const Vec2 w = s.pose.apply({g.col_x(c), g.row_y(r)});
+      const double d = std::min(std::abs(cyclic_diff(w.x, 0, s.grid.period_x)), std::abs(cyclic_diff(w.y, 0, s.grid.period_y)));
+      if (d < 0.002) on += val, ++n_on;
+      if (d > 0.03) off += val, ++n_off;
+    }
+  REQUIRE(n_on > 100);
+  CHECK(on / n_on < off / n_off - 15);
+  CHECK(pv.at<uchar>(0, 0) == 0);  // far left corner: outside the image
+
+  const cv::Mat small(240, 320, CV_8UC1, cv::Scalar(100));
+  CHECK_THROWS_WITH_AS(plan_edges(small, rig().table, PlanOptions{}), doctest::Contains("320x240"), InputError);
+  PlanOptions o;
+  o.edges.mask = cv::Mat::zeros(10, 10, CV_8UC1);
+  CHECK_THROWS_AS(plan_edges(img, rig().table, o), InputError);
+  CHECK_THROWS_AS(plan_view_gray(small, rig().table), InputError);
+}
