@@ -286,7 +286,7 @@ void SvgChart::Impl::render_into(std::ostringstream& o, double ox, double oy, do
   if (logy) {
     ylo = std::log10(ylo);
     yhi = std::log10(yhi);
-    if (has_bars) ylo = std::min(ylo, 0.0);  // counts: from 1
+    if (has_bars) ylo = std::min(ylo, 0.0) - 0.3;  // counts: a bar of 1 stays visible
     ylo = std::floor(ylo);
     yhi = std::max(std::ceil(yhi + 1e-9), ylo + 1);
   } else {

@@ -1,0 +1,260 @@
+// tilecred: credibility of template matches (thesis chapter 5).
+//   tilecred [options] [INPUT]        add "cred" to records that carry "match"
+//   tilecred learn [options] INPUT... learn thresholds and variances from ground truth
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "tileloc/cli.hpp"
+#include "tileloc/cred_learn.hpp"
+#include "tileloc/credibility.hpp"
+#include "tileloc/errors.hpp"
+#include "tileloc/geometry.hpp"
+#include "tileloc/records.hpp"
+#include "tileloc/units.hpp"
+
+using namespace tileloc;
+
+namespace {
+
+struct AxisOverride {
+  std::optional<double> rms_max, mse_max, variance;
+};
+
+void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o, const std::string& unit2) {
+  app.add_option("--" + axis + "-rms-max", o.rms_max, "Trust " + axis + " only when its RMS credibility is <= this")
+      ->type_name("R")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--" + axis + "-mse-max", o.mse_max,
+                 "Trust " + axis + " only when its MSE credibility is <= this (" + unit2 + ")")
+      ->type_name("M")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--" + axis + "-variance", o.variance, "Variance of a trusted " + axis + " (" + unit2 + ")")
+      ->type_name("VAR")
+      ->check(CLI::PositiveNumber);
+}
+
+void apply_override(AxisCredibilityParams& p, const AxisOverride& o) {
+  if (o.rms_max) p.rms_max = *o.rms_max;
+  if (o.mse_max) p.mse_max = *o.mse_max;
+  if (o.variance) p.variance = *o.variance;
+}
+
+CredibilityParams load_params(const std::string& path) {
+  const std::string file = path.empty() ? share_file("credibility.json") : path;
+  log_verbose("credibility parameters from " + file);
+  return CredibilityParams::load(file);
+}
+
+// Runs `body` on each record of each input; InputErrors become counted warnings with --skip-invalid.
+template <class F>
+long for_each_record(const std::vector<std::string>& inputs, const CommonOptions& common, F&& body) {
+  long skipped = 0;
+  for (const auto& in : inputs) {
+    auto reader = RecordReader::open(in, common.root);
+    Json rec;
+    while (true) {
+      try {
+        if (!reader->next(rec)) break;
+        body(rec, reader->where(), *reader);
+      } catch (const InputError& e) {
+        if (!common.skip_invalid) throw;
+        ++skipped;
+        log_warn(std::string(e.what()) + " (skipped)");
+      }
+    }
+  }
+  if (skipped) log_warn("skipped " + std::to_string(skipped) + " invalid record(s)");
+  return skipped;
+}
+
+struct ApplyOptions {
+  std::string input = "-", output = "-", params, plot_dir;
+  AxisOverride x, y, theta;
+};
+
+void run_apply(const ApplyOptions& o, const CommonOptions& common) {
+  CredibilityParams p = load_params(o.params);
+  apply_override(p.x, o.x);
+  apply_override(p.y, o.y);
+  apply_override(p.theta, o.theta);
+  RecordOutput out(o.output);
+  std::vector<EstimatePoint> pts;
+  long n = 0, trusted[3] = {0, 0, 0}, no_result = 0;
+  for_each_record({o.input}, common, [&](Json& rec, const Where& w, const RecordReader&) {
+    const MatchView m = read_match(rec, w);
+    const CredibilityResult r = assess_match(m, p);
+    rec["cred"] = to_json(r);
+    out.write(rec);
+    ++n;
+    if (!m.ok) ++no_result;
+    trusted[kAxisX] += r.x.trusted;
+    trusted[kAxisY] += r.y.trusted;
+    trusted[kAxisTheta] += r.theta.trusted;
+    if (!o.plot_dir.empty() && m.ok)
+      pts.push_back({m.pose.x, m.pose.y, m.pose.theta, {r.x.trusted, r.y.trusted, r.theta.trusted}});
+  });
+  out.commit();
+  if (!o.plot_dir.empty()) write_estimate_plots(o.plot_dir, pts);
+  log_info(std::to_string(n) + " records, trusted x " + std::to_string(trusted[kAxisX]) + ", y " +
+           std::to_string(trusted[kAxisY]) + ", theta " + std::to_string(trusted[kAxisTheta]) + " (" +
+           std::to_string(no_result) + " without a result)");
+}
+
+struct LearnCli {
+  std::vector<std::string> inputs{"-"};
+  std::string truth, static_pose, output, report, plot_dir, params;
+  std::optional<double> good_position;
+  int bins = 40;
+  LearnOptions opt;
+};
+
+std::map<long long, Pose2> read_truth(const std::string& path, const CommonOptions& common) {
+  std::map<long long, Pose2> t;
+  auto reader = RecordReader::open(path, common.root);
+  Json rec;
+  long lines = 0;
+  while (reader->next(rec)) {
+    ++lines;
+    const Where& w = reader->where();
+    const Json* kind = find_field(rec, "kind");
+    if (!kind || !kind->is_string()) throw_field_error(w, "kind", "missing (not a tilesim truth file?)");
+    if (kind->get<std::string>() != "frame") continue;
+    const long long f = require_int(rec, "frame", w);
+    Pose2 p{require_number(rec, "x", w), require_number(rec, "y", w), require_number(rec, "theta", w)};
+    if (t.count(f)) throw_field_error(w, "frame", "frame " + std::to_string(f) + " appears twice");
+    t[f] = p;
+  }
+  if (t.empty()) throw InputError(path, 0, "", "no \"kind\":\"frame\" truth records");
+  log_verbose(path + ": " + std::to_string(t.size()) + " frame truths (" + std::to_string(lines) + " records)");
+  return t;
+}
+
+void print_summary(const LearnResult& r) {
+  log_info("learned on " + std::to_string(r.samples) + " measurements (" + std::to_string(r.not_ok) +
+           " without a result)");
+  log_info("axis   rms_max    mse_max      variance     trusted good/bad  untrusted good/bad");
+  for (int a = 0; a < 3; ++a) {
+    const AxisLearnStats& s = r.axes[a];
+    const AxisCredibilityParams& p = a == kAxisX ? r.params.x : a == kAxisY ? r.params.y : r.params.theta;
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%-6s %-10.4g %-12.4g %-12.4g %6zu/%-6zu        %6zu/%-6zu", kCredAxisNames[a],
+                  p.rms_max, p.mse_max, p.variance, s.trusted_good, s.trusted_bad, s.untrusted_good, s.untrusted_bad);
+    log_info(buf);
+    for (const auto& n : s.notes) {
+      if (n.rfind("good and bad overlap", 0) == 0 || n.rfind("no good", 0) == 0)
+        log_warn(std::string(kCredAxisNames[a]) + ": " + n);
+      else
+        log_info(std::string(kCredAxisNames[a]) + ": " + n);
+    }
+  }
+}
+
+void run_learn(LearnCli& c, const CommonOptions& common) {
+  if (c.truth.empty() == c.static_pose.empty()) throw UsageError("learn: give exactly one of --truth and --static-pose");
+  if (c.good_position) c.opt.label.good_x = c.opt.label.good_y = *c.good_position;
+  if (!(c.opt.label.good_x > 0 && c.opt.label.good_y > 0 && c.opt.label.good_theta > 0))
+    throw UsageError("learn: the good-measurement tolerances must be positive");
+  if (!(c.opt.margin >= 0 && c.opt.margin < 1)) throw UsageError("--margin: must be in [0, 1)");
+  if (c.bins < 1) throw UsageError("--bins: must be positive");
+  c.opt.base = load_params(c.params);
+  std::map<long long, Pose2> truth;
+  std::optional<Pose2> fixed;
+  if (!c.truth.empty())
+    truth = read_truth(c.truth, common);
+  else
+    fixed = parse_pose(c.static_pose);
+  std::vector<CredSample> samples;
+  for_each_record(c.inputs, common, [&](Json& rec, const Where& w, const RecordReader&) {
+    Pose2 t;
+    if (fixed) {
+      t = *fixed;
+    } else {
+      const long long f = require_int(rec, "frame", w);
+      auto it = truth.find(f);
+      if (it == truth.end())
+        throw_field_error(w, "frame", "frame " + std::to_string(f) + " is not in the truth file " + c.truth);
+      t = it->second;
+    }
+    samples.push_back(make_sample(rec, w, t, c.opt.label));
+  });
+  if (samples.empty()) throw InputError("learn: no measurements to learn from");
+  const LearnResult r = learn_credibility(samples, c.opt);
+  write_json_file(c.output, learned_params_json(r, c.opt));
+  if (!c.plot_dir.empty()) write_learn_plots(c.plot_dir, samples, r, c.opt, c.bins);
+  const Json report = learn_report(r, c.opt);
+  if (!c.report.empty()) {
+    write_json_file(c.report, report);
+  } else {
+    std::cout << report.dump(2) << '\n' << std::flush;
+    if (!std::cout) throw IoError("<stdout>: write failed");
+  }
+  print_summary(r);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Credibility of template matches: trusted flags and measurement variances", "tilecred"};
+  CommonOptions common;
+  add_common_options(app, common);
+  ApplyOptions ap;
+  app.add_option("input", ap.input, "Records with a \"match\" object (default - = stdin)")->type_name("INPUT");
+  app.add_option("-o,--output", ap.output, "Write the records here (default - = stdout)")->type_name("FILE");
+  app.add_option("--params", ap.params, "Thresholds and variances (default share/tileloc/credibility.json)")
+      ->type_name("FILE");
+  add_axis_overrides(app, "x", ap.x, "m^2");
+  add_axis_overrides(app, "y", ap.y, "m^2");
+  add_axis_overrides(app, "theta", ap.theta, "rad^2");
+  app.add_option("--plot-dir", ap.plot_dir, "Write scatter pictures of the estimates coloured by trust into DIR")
+      ->type_name("DIR");
+
+  CLI::App* learn = app.add_subcommand("learn", "Learn thresholds and variances from measurements with ground truth");
+  LearnCli lc;
+  add_common_options(*learn, common);
+  learn->add_option("inputs", lc.inputs, "Records with a \"match\" object (default - = stdin)")->type_name("INPUT...");
+  learn->add_option("--truth", lc.truth, "Ground truth (tilesim truth.jsonl), joined by frame id")->type_name("FILE");
+  learn->add_option("--static-pose", lc.static_pose, "The robot sat at this world pose for every frame")
+      ->type_name("X,Y,THETA");
+  learn->add_option("-o,--output", lc.output, "Write the learned parameter file here")->type_name("FILE")->required();
+  learn->add_option("--report", lc.report, "Write the report (confusion table) here instead of stdout")
+      ->type_name("FILE");
+  learn->add_option("--plot-dir", lc.plot_dir, "Write histogram and scatter pictures into DIR")->type_name("DIR");
+  learn->add_option("--params", lc.params, "Variances to keep when too few samples (default the shipped file)")
+      ->type_name("FILE");
+  learn->add_option_function<std::string>(
+           "--good-position",
+           [&lc](const std::string& s) {
+             try {
+               lc.good_position = parse_length(s, "m");
+             } catch (const UsageError& e) {
+               throw CLI::ValidationError("--good-position", e.what());
+             }
+           },
+           "A position error up to this is good, on x and y (default 0.5in)")
+      ->type_name("LEN");
+  add_length_option(*learn, "--good-x", lc.opt.label.good_x, "An x error up to this is good (default 0.5in)");
+  add_length_option(*learn, "--good-y", lc.opt.label.good_y, "A y error up to this is good (default 0.5in)");
+  add_angle_option(*learn, "--good-heading", lc.opt.label.good_theta, "A heading error up to this is good (default 0.5deg)");
+  learn->add_flag("--world-error", lc.opt.label.world_error,
+                  "Label by the plain world error (default: modulo the tile period and grid symmetry)");
+  learn->add_option("--margin", lc.opt.margin, "Fraction of the good-bad gap the thresholds move into (default 0.5)")
+      ->type_name("F");
+  learn->add_option("--bins", lc.bins, "Histogram bins (default 40)")->type_name("N");
+  learn->add_option("--min-variance-samples", lc.opt.min_variance_samples,
+                    "Estimate a variance only from at least N good trusted measurements (default 5)")
+      ->type_name("N");
+  add_tile_options(*learn, lc.opt.label.grid);
+
+  return run_tool(app, argc, argv, common, [&] {
+    if (learn->parsed())
+      run_learn(lc, common);
+    else
+      run_apply(ap, common);
+  });
+}

@@ -1,0 +1,558 @@
+#include "tileloc/cred_learn.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include "tileloc/errors.hpp"
+#include "tileloc/svg_plot.hpp"
+
+namespace tileloc {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+Json num_or_null(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+}  // namespace
+
+// ---- apply -------------------------------------------------------------------------------
+
+MatchView read_match(const Json& rec, const Where& w) {
+  require_object(rec, "match", w);
+  MatchView v;
+  v.ok = require_bool(rec, "match.ok", w);
+  const Json* conf = find_field(rec, "match.conf");
+  if (conf && !conf->is_null()) {
+    if (!conf->is_object()) throw_field_error(w, "match.conf", "expected an object");
+    v.theta = ConfidenceFunction::from_json(rec, "match.conf.theta", w);
+    v.x = ConfidenceFunction::from_json(rec, "match.conf.x", w);
+    v.y = ConfidenceFunction::from_json(rec, "match.conf.y", w);
+    v.has_conf = true;
+  } else if (v.ok) {
+    throw_field_error(w, "match.conf", "missing (an ok match must carry its confidence functions)");
+  }
+  if (v.ok) {
+    v.pose.x = require_number(rec, "match.pose.x", w);
+    v.pose.y = require_number(rec, "match.pose.y", w);
+    v.pose.theta = require_number(rec, "match.pose.theta", w);
+  }
+  return v;
+}
+
+CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
+  if (!m.has_conf) return untrusted_credibility();
+  CredibilityResult r = assess_credibility(m.theta, m.x, m.y, p);
+  if (!m.ok) {
+    for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) {
+      a->trusted = false;
+      a->variance.reset();
+    }
+  }
+  return r;
+}
+
+CredibilityResult add_cred(Json& rec, const Where& w, const CredibilityParams& p) {
+  const MatchView m = read_match(rec, w);
+  CredibilityResult r = assess_match(m, p);
+  rec["cred"] = to_json(r);
+  return r;
+}
+
+// ---- samples -----------------------------------------------------------------------------
+
+CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, const LabelOptions& opt) {
+  const MatchView m = read_match(rec, w);
+  CredSample s;
+  s.where = w;
+  if (const Json* f = find_field(rec, "frame"); f && f->is_number_integer()) s.frame = f->get<long long>();
+  s.ok = m.ok && m.has_conf;
+  s.truth = {truth.x, truth.y, truth.theta};
+  s.rms.fill(kNaN);
+  s.mse.fill(kNaN);
+  s.est.fill(kNaN);
+  s.err.fill(kNaN);
+  s.world_err.fill(kNaN);
+  s.good.fill(false);
+  if (m.has_conf) {
+    const ConfidenceFunction* fs[3] = {&m.x, &m.y, &m.theta};
+    for (int a = 0; a < 3; ++a) {
+      const size_t pk = find_peak(*fs[a]);
+      s.rms[a] = credibility_rms(*fs[a], pk);
+      s.mse[a] = credibility_mse(*fs[a], pk);
+    }
+  }
+  if (!s.ok) return s;
+  s.est = {m.pose.x, m.pose.y, m.pose.theta};
+  s.world_err = {m.pose.x - truth.x, m.pose.y - truth.y, angle_diff(m.pose.theta, truth.theta)};
+  if (opt.world_error) {
+    s.err = s.world_err;
+  } else {
+    const double sym = opt.grid.square() ? 0.5 * kPi : kPi;
+    s.err = {cyclic_diff(m.pose.x, truth.x, opt.grid.period_x), cyclic_diff(m.pose.y, truth.y, opt.grid.period_y),
+             cyclic_diff(m.pose.theta, truth.theta, sym)};
+  }
+  const double tol[3] = {opt.good_x, opt.good_y, opt.good_theta};
+  for (int a = 0; a < 3; ++a) s.good[a] = std::abs(s.err[a]) <= tol[a];
+  return s;
+}
+
+// ---- threshold search --------------------------------------------------------------------
+
+ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
+                                  const std::vector<bool>& good, double margin) {
+  struct P {
+    double r, m;
+  };
+  std::vector<P> G, B;
+  for (size_t i = 0; i < rms.size(); ++i) {
+    if (!std::isfinite(rms[i]) || !std::isfinite(mse[i])) continue;
+    (good[i] ? G : B).push_back({rms[i], mse[i]});
+  }
+  ThresholdChoice c;
+  if (G.empty()) return c;  // nothing to trust: 0, 0
+  auto by_r = [](const P& a, const P& b) { return a.r < b.r || (a.r == b.r && a.m < b.m); };
+  std::sort(G.begin(), G.end(), by_r);
+  std::sort(B.begin(), B.end(), by_r);
+  // sweep R over the goods' rms values; M = the smallest mse among bads with rms <= R
+  size_t best = 0;
+  double bestR = -1, bestM = kInf;
+  size_t bi = 0;
+  double mbad = kInf;
+  for (size_t gi = 0; gi < G.size(); ++gi) {
+    const double R = G[gi].r;
+    if (gi + 1 < G.size() && G[gi + 1].r == R) continue;  // evaluate each distinct R once
+    while (bi < B.size() && B[bi].r <= R) mbad = std::min(mbad, B[bi++].m);
+    size_t count = 0;
+    for (size_t k = 0; k <= gi; ++k)
+      if (G[k].m < mbad) ++count;
+    if (count > best) {
+      best = count;
+      bestR = R;
+      bestM = mbad;
+    }
+  }
+  if (best == 0) return c;
+  // the trusted set's extent
+  double Rg = 0, Mg = 0;
+  for (const P& g : G)
+    if (g.r <= bestR && g.m < bestM) Rg = std::max(Rg, g.r), Mg = std::max(Mg, g.m);
+  // Each threshold moves from the trusted goods' extreme into the gap towards the next bad value
+  // above it (any bad). Safe: a bad with rms <= R' < Rb has rms <= Rg, so its mse >= bestM > Mg,
+  // and every bad mse above Mg is >= Mb > M'.
+  double Rb = kInf, Mb = kInf;
+  for (const P& b : B) {
+    if (b.r > Rg) Rb = std::min(Rb, b.r);
+    if (b.m > Mg) Mb = std::min(Mb, b.m);
+  }
+  double R = std::isfinite(Rb) ? Rg + margin * (Rb - Rg) : std::min(1.0, Rg * (1.0 + margin));
+  if (std::isfinite(Rb) && !(R < Rb)) R = Rg;
+  double M;
+  if (std::isfinite(Mb))
+    M = Mg > 0 ? Mg * std::pow(Mb / Mg, margin) : margin * Mb;
+  else
+    M = Mg > 0 ? Mg * std::pow(4.0, margin) : 0.0;
+  if (std::isfinite(Mb) && !(M < Mb)) M = Mg;
+  c.rms_max = R;
+  c.mse_max = M;
+  for (const P& g : G)
+    if (g.r <= R && g.m <= M) ++c.trusted_good;
+  c.lost_good = G.size() - c.trusted_good;
+  return c;
+}
+
+// ---- learning ----------------------------------------------------------------------------
+
+namespace {
+
+bool passes(double rms, double mse, const AxisCredibilityParams& p) {
+  return std::isfinite(rms) && std::isfinite(mse) && rms <= p.rms_max && mse <= p.mse_max;
+}
+
+AxisCredibilityParams& axis_params(CredibilityParams& p, int a) { return a == kAxisX ? p.x : a == kAxisY ? p.y : p.theta; }
+const AxisCredibilityParams& axis_params(const CredibilityParams& p, int a) {
+  return a == kAxisX ? p.x : a == kAxisY ? p.y : p.theta;
+}
+AxisCredibility& axis_result(CredibilityResult& r, int a) { return a == kAxisX ? r.x : a == kAxisY ? r.y : r.theta; }
+const AxisCredibility& axis_result(const CredibilityResult& r, int a) {
+  return a == kAxisX ? r.x : a == kAxisY ? r.y : r.theta;
+}
+
+std::string fmt(double v) {
+  std::ostringstream o;
+  o.precision(4);
+  o << v;
+  return o.str();
+}
+
+}  // namespace
+
+LearnResult learn_credibility(const std::vector<CredSample>& samples, const LearnOptions& opt) {
+  if (!(opt.margin >= 0 && opt.margin < 1)) throw UsageError("--margin: must be in [0, 1)");
+  LearnResult res;
+  res.params = opt.base;
+  res.samples = samples.size();
+  for (const auto& s : samples)
+    if (!s.ok) ++res.not_ok;
+  std::vector<bool> theta_trusted(samples.size(), false);
+  for (int a : {kAxisTheta, kAxisX, kAxisY}) {
+    AxisLearnStats& st = res.axes[a];
+    std::vector<double> r, m;
+    std::vector<bool> g;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const auto& s = samples[i];
+      if (!s.ok) continue;
+      if (a != kAxisTheta && !theta_trusted[i]) continue;
+      r.push_back(s.rms[a]);
+      m.push_back(s.mse[a]);
+      g.push_back(s.good[a]);
+    }
+    st.learn_samples = r.size();
+    st.learn_good = static_cast<size_t>(std::count(g.begin(), g.end(), true));
+    const ThresholdChoice c = choose_thresholds(r, m, g, opt.margin);
+    AxisCredibilityParams& p = axis_params(res.params, a);
+    p.rms_max = c.rms_max;
+    p.mse_max = c.mse_max;
+    st.lost_good = c.lost_good;
+    // single-function separability on the learn set
+    double grm = -kInf, brm = kInf, gmm = -kInf, bmm = kInf;
+    size_t ng = 0, nb = 0;
+    for (size_t i = 0; i < r.size(); ++i) {
+      if (g[i]) {
+        ++ng;
+        grm = std::max(grm, r[i]);
+        gmm = std::max(gmm, m[i]);
+      } else {
+        ++nb;
+        brm = std::min(brm, r[i]);
+        bmm = std::min(bmm, m[i]);
+      }
+    }
+    st.good_rms_max = ng ? grm : kNaN;
+    st.good_mse_max = ng ? gmm : kNaN;
+    st.bad_rms_min = nb ? brm : kNaN;
+    st.bad_mse_min = nb ? bmm : kNaN;
+    st.rms_separates = ng && nb && grm < brm;
+    st.mse_separates = ng && nb && gmm < bmm;
+    st.separable = ng && c.lost_good == 0;
+    if (a == kAxisTheta)
+      for (size_t i = 0; i < samples.size(); ++i)
+        theta_trusted[i] = samples[i].ok && passes(samples[i].rms[a], samples[i].mse[a], p);
+  }
+
+  // final assessment with the learned thresholds, confusion, variances
+  res.assessed.resize(samples.size());
+  const double tol[3] = {opt.label.good_x, opt.label.good_y, opt.label.good_theta};
+  std::array<std::vector<double>, 3> errs;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const auto& s = samples[i];
+    CredibilityResult& cr = res.assessed[i];
+    for (int a = 0; a < 3; ++a) {
+      AxisCredibility& ac = axis_result(cr, a);
+      ac.rms = s.rms[a];
+      ac.mse = s.mse[a];
+      ac.trusted = s.ok && passes(s.rms[a], s.mse[a], axis_params(res.params, a));
+    }
+    if (!cr.theta.trusted) cr.x.trusted = cr.y.trusted = false;
+    for (int a = 0; a < 3; ++a) {
+      AxisLearnStats& st = res.axes[a];
+      const bool t = axis_result(cr, a).trusted;
+      ++st.samples;
+      if (!s.ok) continue;
+      (s.good[a] ? st.good : st.bad)++;
+      if (t && s.good[a]) ++st.trusted_good, errs[a].push_back(s.err[a]);
+      if (t && !s.good[a]) ++st.trusted_bad;
+      if (!t && s.good[a]) ++st.untrusted_good;
+      if (!t && !s.good[a]) ++st.untrusted_bad;
+      if (t && !opt.label.world_error && std::abs(s.world_err[a]) > tol[a]) ++st.alias_errors;
+    }
+  }
+  for (int a = 0; a < 3; ++a) {
+    AxisLearnStats& st = res.axes[a];
+    AxisCredibilityParams& p = axis_params(res.params, a);
+    const auto& e = errs[a];
+    st.variance_samples = e.size();
+    if (!e.empty()) {
+      double sum = 0, sq = 0;
+      for (double v : e) sum += v, sq += v * v;
+      const double n = static_cast<double>(e.size());
+      st.err_mean = sum / n;
+      st.err_rms = std::sqrt(sq / n);
+      st.err_std = e.size() > 1 ? std::sqrt(std::max(0.0, (sq - n * st.err_mean * st.err_mean) / (n - 1))) : 0.0;
+    } else {
+      st.err_mean = st.err_std = st.err_rms = kNaN;
+    }
+    if (e.size() >= std::max<size_t>(opt.min_variance_samples, 1) && st.err_rms > 0) {
+      p.variance = st.err_rms * st.err_rms;
+      st.variance_estimated = true;
+    }
+    for (size_t i = 0; i < samples.size(); ++i) {
+      AxisCredibility& ac = axis_result(res.assessed[i], a);
+      if (ac.trusted) ac.variance = p.variance;
+    }
+    // findings
+    const std::string name = kCredAxisNames[a];
+    if (st.good == 0) st.notes.push_back("no good measurements: nothing will be trusted on " + name);
+    if (st.bad == 0)
+      st.notes.push_back("no bad measurements: the thresholds are extrapolated from the good ones (margin " +
+                         fmt(opt.margin) + ") and were not tested against any failure");
+    if (st.lost_good > 0)
+      st.notes.push_back("good and bad overlap: " + std::to_string(st.lost_good) + " of " +
+                         std::to_string(st.learn_good) +
+                         " good measurements cannot be trusted without trusting a bad one");
+    if (st.good && st.bad && !st.rms_separates && !st.mse_separates && st.lost_good == 0)
+      st.notes.push_back("neither rms nor mse alone separates good from bad, but the pair of thresholds does");
+    if (a != kAxisTheta && st.untrusted_good > st.lost_good)
+      st.notes.push_back(std::to_string(st.untrusted_good - std::min(st.untrusted_good, st.lost_good)) +
+                         " good measurements are untrusted because their theta is");
+    if (!st.variance_estimated && !e.empty() && e.size() >= opt.min_variance_samples)
+      st.notes.push_back("the good trusted measurements have no error at all; kept the variance " + fmt(p.variance));
+    else if (!st.variance_estimated)
+      st.notes.push_back("too few good trusted measurements (" + std::to_string(e.size()) +
+                         ") to estimate the variance; kept " + fmt(p.variance));
+    if (st.alias_errors)
+      st.notes.push_back(std::to_string(st.alias_errors) +
+                         " trusted measurements are right modulo the tile but wrong in the world (alias "
+                         "resolution against the prior, which the credibility test cannot see)");
+  }
+  return res;
+}
+
+Json learn_report(const LearnResult& r, const LearnOptions& opt) {
+  Json j;
+  j["version"] = kRecordVersion;
+  j["samples"] = r.samples;
+  j["no_result"] = r.not_ok;
+  j["labels"] = Json{{"good_x", opt.label.good_x},
+                     {"good_y", opt.label.good_y},
+                     {"good_theta", opt.label.good_theta},
+                     {"errors", opt.label.world_error ? "world" : "mod"}};
+  j["margin"] = opt.margin;
+  j["params"] = r.params.to_json();
+  Json axes = Json::object();
+  for (int a = 0; a < 3; ++a) {
+    const AxisLearnStats& s = r.axes[a];
+    Json x;
+    x["learn_samples"] = s.learn_samples;
+    x["good"] = s.good;
+    x["bad"] = s.bad;
+    x["confusion"] = Json{{"trusted_good", s.trusted_good},
+                          {"trusted_bad", s.trusted_bad},
+                          {"untrusted_good", s.untrusted_good},
+                          {"untrusted_bad", s.untrusted_bad}};
+    x["trusted_fraction"] = r.samples ? double(s.trusted_good + s.trusted_bad) / double(r.samples) : 0.0;
+    x["good_trusted_fraction"] = s.good ? double(s.trusted_good) / double(s.good) : 0.0;
+    x["alias_errors"] = s.alias_errors;
+    x["separable"] = s.separable;
+    x["lost_good"] = s.lost_good;
+    x["rms_separates"] = s.rms_separates;
+    x["mse_separates"] = s.mse_separates;
+    x["good_rms_max"] = num_or_null(s.good_rms_max);
+    x["bad_rms_min"] = num_or_null(s.bad_rms_min);
+    x["good_mse_max"] = num_or_null(s.good_mse_max);
+    x["bad_mse_min"] = num_or_null(s.bad_mse_min);
+    x["error"] = Json{{"n", s.variance_samples},
+                      {"mean", num_or_null(s.err_mean)},
+                      {"std", num_or_null(s.err_std)},
+                      {"rms", num_or_null(s.err_rms)}};
+    const AxisCredibilityParams& p = axis_params(r.params, a);
+    x["variance"] = p.variance;
+    x["variance_estimated"] = s.variance_estimated;
+    x["notes"] = s.notes;
+    axes[kCredAxisNames[a]] = x;
+  }
+  j["axes"] = axes;
+  return j;
+}
+
+Json learned_params_json(const LearnResult& r, const LearnOptions& opt) {
+  Json j = r.params.to_json();
+  Json l;
+  l["samples"] = r.samples;
+  l["no_result"] = r.not_ok;
+  l["labels"] = Json{{"good_x", opt.label.good_x},
+                     {"good_y", opt.label.good_y},
+                     {"good_theta", opt.label.good_theta},
+                     {"errors", opt.label.world_error ? "world" : "mod"}};
+  l["margin"] = opt.margin;
+  Json conf = Json::object();
+  for (int a = 0; a < 3; ++a) {
+    const AxisLearnStats& s = r.axes[a];
+    conf[kCredAxisNames[a]] = Json{{"trusted_good", s.trusted_good},
+                                   {"trusted_bad", s.trusted_bad},
+                                   {"untrusted_good", s.untrusted_good},
+                                   {"untrusted_bad", s.untrusted_bad},
+                                   {"separable", s.separable}};
+  }
+  l["confusion"] = conf;
+  j["learned"] = l;
+  return j;
+}
+
+// ---- pictures ------------------------------------------------------------------------------
+
+namespace {
+
+const char* kGood = "#2ca02c";
+const char* kBad = "#d62728";
+
+struct Hist {
+  std::vector<double> edges, good, bad;
+};
+
+Hist histogram(const std::vector<double>& v, const std::vector<bool>& good, double lo, double hi, int bins) {
+  Hist h;
+  if (!(hi > lo)) hi = lo + 1;
+  bins = std::max(bins, 1);
+  h.edges.resize(static_cast<size_t>(bins) + 1);
+  for (int i = 0; i <= bins; ++i) h.edges[static_cast<size_t>(i)] = lo + (hi - lo) * i / bins;
+  h.good.assign(static_cast<size_t>(bins), 0);
+  h.bad.assign(static_cast<size_t>(bins), 0);
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v[i])) continue;
+    int b = static_cast<int>(std::floor((v[i] - lo) / (hi - lo) * bins));
+    b = std::clamp(b, 0, bins - 1);
+    (good[i] ? h.good : h.bad)[static_cast<size_t>(b)] += 1;
+  }
+  return h;
+}
+
+SvgChart hist_chart(const std::string& title, const std::string& xlabel, const std::vector<double>& v,
+                    const std::vector<bool>& good, double threshold, const std::string& threshold_text, double lo,
+                    double hi, int bins) {
+  Hist h = histogram(v, good, lo, hi, bins);
+  size_t ng = 0, nb = 0;
+  for (bool g : good) (g ? ng : nb)++;
+  SvgChart c(560, 360);
+  c.title(title).x_label(xlabel).y_label("measurements").log_y();
+  c.subtitle("good " + std::to_string(ng) + ", bad " + std::to_string(nb) + ", threshold " + threshold_text);
+  c.bars(h.edges, h.good, bar_style(kGood, 0.6), "good");
+  c.bars(h.edges, h.bad, bar_style(kBad, 0.6), "bad");
+  c.vline(threshold, line_style("#000000", 1.5, "5 3"), "threshold");
+  c.x_range(lo, hi);
+  return c;
+}
+
+}  // namespace
+
+void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredSample>& samples,
+                       const LearnResult& r, const LearnOptions& opt, int bins) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw IoError(dir.string() + ": cannot create directory: " + ec.message());
+  std::vector<SvgChart> all;
+  // theta's learn set first, as learned
+  std::vector<bool> theta_trusted(samples.size());
+  for (size_t i = 0; i < samples.size(); ++i) theta_trusted[i] = r.assessed[i].theta.trusted;
+  const char* unit2[3] = {"m^2", "m^2", "rad^2"};
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> rv, mv;
+    std::vector<bool> gv;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const auto& s = samples[i];
+      if (!s.ok || (a != kAxisTheta && !theta_trusted[i])) continue;
+      rv.push_back(s.rms[a]);
+      mv.push_back(std::log10(std::max(s.mse[a], 1e-15)));
+      gv.push_back(s.good[a]);
+    }
+    const AxisCredibilityParams& p = axis_params(r.params, a);
+    const std::string name = kCredAxisNames[a];
+    double rhi = p.rms_max;
+    for (double v : rv) rhi = std::max(rhi, v);
+    rhi = std::min(1.0, rhi * 1.05 + 1e-3);
+    double mlo = kInf, mhi = -kInf;
+    for (double v : mv) mlo = std::min(mlo, v), mhi = std::max(mhi, v);
+    const double lt = std::log10(std::max(p.mse_max, 1e-15));
+    mlo = std::min(mlo, lt), mhi = std::max(mhi, lt);
+    if (!std::isfinite(mlo)) mlo = lt - 1, mhi = lt + 1;
+    mlo = std::floor(mlo * 2) / 2, mhi = std::ceil(mhi * 2 + 1e-9) / 2;
+    const std::string suffix = a == kAxisTheta ? "" : " (theta trusted)";
+    SvgChart hr = hist_chart("RMS credibility, " + name + suffix, "rms", rv, gv, p.rms_max, fmt(p.rms_max), 0.0, rhi, bins);
+    SvgChart hm = hist_chart("MSE credibility, " + name + suffix, std::string("log10 mse (") + unit2[a] + ")", mv, gv,
+                             lt, fmt(p.mse_max) + " " + unit2[a], mlo, mhi, bins);
+    hr.save(dir / ("hist_" + name + "_rms.svg"));
+    hm.save(dir / ("hist_" + name + "_mse.svg"));
+    all.push_back(hr);
+    all.push_back(hm);
+  }
+  save_svg_grid(dir / "histograms.svg", all, 2);
+
+  // scatter of the errors coloured by trusted/untrusted
+  for (int a = 0; a < 3; ++a) {
+    const std::string name = kCredAxisNames[a];
+    std::vector<double> tx, ty, ux, uy;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const auto& s = samples[i];
+      if (!s.ok) continue;
+      const bool t = axis_result(r.assessed[i], a).trusted;
+      double px, py;
+      if (a == kAxisTheta) {
+        px = static_cast<double>(s.frame >= 0 ? s.frame : static_cast<long long>(i));
+        py = rad2deg(s.err[a]);
+      } else {
+        px = s.err[kAxisX] * 1000;
+        py = s.err[kAxisY] * 1000;
+      }
+      (t ? tx : ux).push_back(px);
+      (t ? ty : uy).push_back(py);
+    }
+    const std::string space = opt.label.world_error ? "world" : "modulo the tile";
+    SvgChart c(640, 560);
+    if (a == kAxisTheta) {
+      c.title("Heading error, coloured by theta credibility").x_label("frame").y_label("heading error (deg, " + space + ")");
+      const double g = rad2deg(opt.label.good_theta);
+      c.hline(g, line_style("#888888", 1, "3 3"), "tolerance");
+      c.hline(-g, line_style("#888888", 1, "3 3"));
+    } else {
+      c.title("Position error, coloured by " + name + " credibility")
+          .x_label("x error (mm, " + space + ")")
+          .y_label("y error (mm)")
+          .equal_aspect();
+    }
+    c.subtitle("trusted " + std::to_string(tx.size()) + ", untrusted " + std::to_string(ux.size()) +
+               " (no result: " + std::to_string(r.not_ok) + ")");
+    c.scatter(ux, uy, point_style(kBad, 2.0, "circle", 0.7), "untrusted");
+    c.scatter(tx, ty, point_style(kGood, 2.0, "circle", 0.7), "trusted");
+    if (a != kAxisTheta) {
+      // zoom on the tolerance box
+      const double zx = 2000 * opt.label.good_x, zy = 2000 * opt.label.good_y;
+      SvgChart z(200, 200);
+      z.title("zoom").x_range(-zx, zx).y_range(-zy, zy).legend(false);
+      z.scatter(ux, uy, point_style(kBad, 1.5, "circle", 0.7));
+      z.scatter(tx, ty, point_style(kGood, 1.5, "circle", 0.7));
+      const double bx = 1000 * opt.label.good_x, by = 1000 * opt.label.good_y;
+      z.polyline({-bx, bx, bx, -bx, -bx}, {-by, -by, by, by, -by}, line_style("#888888", 1, "3 3"));
+      c.inset(z, 0.02, 0.02, 0.36, 0.36);
+    }
+    c.save(dir / ("scatter_" + name + ".svg"));
+  }
+}
+
+void write_estimate_plots(const std::filesystem::path& dir, const std::vector<EstimatePoint>& pts) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw IoError(dir.string() + ": cannot create directory: " + ec.message());
+  for (int a = 0; a < 3; ++a) {
+    const std::string name = kCredAxisNames[a];
+    std::vector<double> tx, ty, ux, uy;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const auto& p = pts[i];
+      const double px = a == kAxisTheta ? static_cast<double>(i) : p.x;
+      const double py = a == kAxisTheta ? rad2deg(p.theta) : p.y;
+      (p.trusted[a] ? tx : ux).push_back(px);
+      (p.trusted[a] ? ty : uy).push_back(py);
+    }
+    SvgChart c(640, 560);
+    if (a == kAxisTheta)
+      c.title("Heading estimates, coloured by theta credibility").x_label("record").y_label("heading (deg)");
+    else
+      c.title("Position estimates, coloured by " + name + " credibility").x_label("x (m)").y_label("y (m)").equal_aspect();
+    c.subtitle("trusted " + std::to_string(tx.size()) + ", untrusted " + std::to_string(ux.size()));
+    c.scatter(ux, uy, point_style(kBad, 2.0, "circle", 0.7), "untrusted");
+    c.scatter(tx, ty, point_style(kGood, 2.0, "circle", 0.7), "trusted");
+    c.save(dir / ("estimates_" + name + ".svg"));
+  }
+}
+
+}  // namespace tileloc

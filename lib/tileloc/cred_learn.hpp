@@ -1,0 +1,137 @@
+#pragma once
+// Applying and learning the credibility test (thesis sections 5.3-5.4).
+//
+// apply: a record with a "match" object gains a "cred" object (credibility.hpp).
+// learn: measurements with known true poses are labelled good or bad by their true error; per axis
+// the thresholds (rms_max, mse_max) are chosen so that NO bad measurement of the training set is
+// trusted while as many good ones as possible are, then widened into the gap towards the nearest
+// bad values by a safety margin; the trusted variances are the mean squared error of the good,
+// trusted measurements. Theta is learned first; x and y are learned on the measurements whose
+// theta is trusted (they need it anyway).
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tileloc/credibility.hpp"
+#include "tileloc/geometry.hpp"
+#include "tileloc/records.hpp"
+
+namespace tileloc {
+
+enum CredAxisIndex : int { kAxisX = 0, kAxisY = 1, kAxisTheta = 2 };
+inline constexpr std::array<const char*, 3> kCredAxisNames = {"x", "y", "theta"};
+
+// What tilecred reads from one record's "match" object.
+struct MatchView {
+  bool ok = false;
+  bool has_conf = false;
+  Pose2 pose;  // world pose (when ok)
+  ConfidenceFunction theta, x, y;
+};
+// Parses rec["match"]; throws InputError naming the field (no "match", malformed confidence
+// functions, an ok match without "pose"/"conf").
+MatchView read_match(const Json& rec, const Where& w);
+
+// Scores one record: not ok -> all axes untrusted (rms/mse still reported when the confidence
+// functions are present).
+CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p);
+
+// Adds (or replaces in place) rec["cred"]. Returns the result.
+CredibilityResult add_cred(Json& rec, const Where& w, const CredibilityParams& p);
+
+// ---- learning ------------------------------------------------------------------------------
+
+struct LabelOptions {
+  double good_x = 0.5 * kInch;        // m: |x error| <= this is good
+  double good_y = 0.5 * kInch;        // m
+  double good_theta = deg2rad(0.5);   // rad
+  bool world_error = false;           // false: errors modulo the tile period (and the grid's
+                                      // heading symmetry), which is what the confidence functions
+                                      // see; true: plain world errors (alias errors count as bad)
+  TileGrid grid;
+};
+
+struct CredSample {
+  Where where;
+  long long frame = -1;
+  bool ok = false;        // match ok with confidence functions (else never trusted, neither good
+                          // nor bad, not learned on; counted as "no_result")
+  std::array<double, 3> rms{}, mse{};   // per axis (x, y, theta); NaN when absent
+  std::array<double, 3> est{}, truth{};  // world pose estimate and truth
+  std::array<double, 3> err{};           // labelling error (mod-space unless world_error)
+  std::array<double, 3> world_err{};     // plain world error (theta wrapped to [-pi, pi))
+  std::array<bool, 3> good{};
+};
+
+// Builds a sample from a record with "match" and its true pose.
+CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, const LabelOptions& opt);
+
+struct LearnOptions {
+  LabelOptions label;
+  double margin = 0.5;     // fraction of the gap between the last trusted good value and the
+                           // nearest bad value that the threshold moves into (0 = tight)
+  size_t min_variance_samples = 5;  // fewer good trusted: keep base.variance
+  CredibilityParams base;  // variances used when they cannot be estimated
+};
+
+struct AxisLearnStats {
+  size_t samples = 0;          // all records
+  size_t learn_samples = 0;    // used for this axis (ok; for x/y also theta trusted)
+  size_t learn_good = 0;       // goods among them
+  size_t good = 0, bad = 0;    // labels over the samples with a result (ok matches)
+  size_t trusted_good = 0, trusted_bad = 0, untrusted_good = 0, untrusted_bad = 0;
+  size_t alias_errors = 0;     // trusted with a world error beyond the tolerance (mod-space labels)
+  size_t lost_good = 0;        // learn-set goods that no threshold pair could trust
+  bool rms_separates = false;  // a threshold on rms alone separates good from bad
+  bool mse_separates = false;
+  bool separable = false;      // the (rms, mse) rule trusts every good and no bad
+  double good_rms_max = 0, bad_rms_min = 0, good_mse_max = 0, bad_mse_min = 0;  // NaN when none
+  // errors of the good trusted measurements (labelling error)
+  size_t variance_samples = 0;
+  double err_mean = 0, err_std = 0, err_rms = 0;
+  bool variance_estimated = false;
+  std::vector<std::string> notes;  // human-readable findings (overlap, no bad data, ...)
+};
+
+struct LearnResult {
+  CredibilityParams params;
+  std::array<AxisLearnStats, 3> axes;
+  size_t samples = 0, not_ok = 0;
+  std::vector<CredibilityResult> assessed;  // per sample, with the learned params
+};
+
+// The core threshold search on one axis: returns {rms_max, mse_max} so that no bad sample has
+// rms <= rms_max && mse <= mse_max while the number of good ones that do is maximal; `lost`
+// receives the number of goods left out. Exposed for tests.
+struct ThresholdChoice {
+  double rms_max = 0, mse_max = 0;
+  size_t trusted_good = 0, lost_good = 0;
+};
+ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
+                                  const std::vector<bool>& good, double margin);
+
+LearnResult learn_credibility(const std::vector<CredSample>& samples, const LearnOptions& opt);
+
+// The report: {"version":1,"samples":..,"not_ok":..,"params":{...},"axes":{"x":{confusion,...}}}.
+Json learn_report(const LearnResult& r, const LearnOptions& opt);
+// The params file content with provenance ("learned": summary).
+Json learned_params_json(const LearnResult& r, const LearnOptions& opt);
+
+// Pictures (SVG, atomic): histograms of each credibility value for good and bad with the chosen
+// threshold (hist_<axis>_<rms|mse>.svg and all six in histograms.svg), scatter of the errors
+// coloured by trusted/untrusted (scatter_x.svg, scatter_y.svg, scatter_theta.svg).
+void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredSample>& samples,
+                       const LearnResult& r, const LearnOptions& opt, int bins = 40);
+
+// Scatter of estimates coloured by trusted/untrusted without ground truth (apply mode):
+// estimates_x.svg / estimates_y.svg (world x, y of the estimates coloured by that axis's flag)
+// and estimates_theta.svg (heading against record index).
+struct EstimatePoint {
+  double x = 0, y = 0, theta = 0;
+  std::array<bool, 3> trusted{};
+};
+void write_estimate_plots(const std::filesystem::path& dir, const std::vector<EstimatePoint>& pts);
+
+}  // namespace tileloc

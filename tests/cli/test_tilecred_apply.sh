@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# tilecred (apply): constructed match records get a "cred" object with the right flags; not-ok
+# matches are untrusted; bad input exits 3 (or is skipped with --skip-invalid).
+source "$TILELOC_SRC/tests/cli/lib.sh"
+
+python3 - <<'PY'
+import json, math
+P = 0.3048
+def cf(start, step, n, period, peaks, floor):
+    v = [floor] * n
+    for c, a, w in peaks:
+        for i in range(n):
+            d = start + i * step - c
+            if period > 0: d = (d + period / 2) % period - period / 2
+            v[i] += a * math.exp(-0.5 * (d / w) ** 2)
+    return {"start": start, "step": step, "period": period, "values": v}
+with open("match.jsonl", "w") as out:
+    for f in range(6):
+        kind = ["good", "good", "bimodal_x", "flat_theta", "not_ok", "good"][f]
+        th = 0.01
+        thc = cf(th - 0.035, 0.00175, 41, 0, [] if kind == "flat_theta" else [(th, 10, 0.0015)], 1.0 if kind == "flat_theta" else 0.02)
+        xc = cf(0, P / 100, 100, P, [(0.1, 10, 0.003)] + ([(0.25, 10, 0.003)] if kind == "bimodal_x" else []), 0.02)
+        yc = cf(0, P / 100, 100, P, [(0.2, 10, 0.003)], 0.02)
+        m = {"ok": kind != "not_ok"}
+        if kind == "not_ok":
+            m["reason"] = "too few edge points"
+        else:
+            m["pose"] = {"x": 1.0, "y": 2.0, "theta": th}
+            m["conf"] = {"theta": thc, "x": xc, "y": yc}
+        out.write(json.dumps({"version": 1, "frame": f, "t": 0.1 * f, "image": "f.pgm", "match": m}) + "\n")
+PY
+
+expect_exit 0 tilecred match.jsonl -o out.jsonl
+[ "$(jq_py out.jsonl 'len(recs)')" = 6 ] || fail "record count"
+# field order: existing fields unchanged, cred appended
+[ "$(jq_py out.jsonl 'list(recs[0].keys())')" = "['version', 'frame', 't', 'image', 'match', 'cred']" ] || fail "field order"
+[ "$(jq_py out.jsonl '[r["cred"]["x"]["trusted"] for r in recs]')" = "[True, True, False, False, False, True]" ] || fail "x flags"
+[ "$(jq_py out.jsonl '[r["cred"]["y"]["trusted"] for r in recs]')" = "[True, True, True, False, False, True]" ] || fail "y flags"
+[ "$(jq_py out.jsonl '[r["cred"]["theta"]["trusted"] for r in recs]')" = "[True, True, True, False, False, True]" ] || fail "theta flags"
+# thesis variances from the shipped file on trusted axes, null on untrusted
+jq_py out.jsonl 'recs[0]["cred"]["theta"]["variance"]' | python3 -c "import sys; v=float(sys.stdin.read()); assert 1e-8 < v < 1e-5, v" || fail "theta variance"
+[ "$(jq_py out.jsonl 'recs[2]["cred"]["x"]["variance"]')" = None ] || fail "untrusted variance not null"
+[ "$(jq_py out.jsonl 'recs[4]["cred"]["x"]["rms"]')" = None ] || fail "not-ok rms not null"
+# two equal x peaks 0.15 m apart: mse about half the squared separation
+jq_py out.jsonl 'recs[2]["cred"]["x"]["mse"]' | python3 -c "import sys; v=float(sys.stdin.read()); assert 0.008 < v < 0.013, v" || fail "bimodal mse"
+jq_py out.jsonl 'recs[3]["cred"]["theta"]["rms"]' | python3 -c "import sys; v=float(sys.stdin.read()); assert v > 0.95, v" || fail "flat rms"
+
+# stdin/stdout and determinism
+tilecred < match.jsonl > out2.jsonl
+cmp out.jsonl out2.jsonl || fail "stdin output differs"
+
+# overrides: a huge mse threshold trusts the bimodal x
+expect_exit 0 tilecred --x-mse-max 1 match.jsonl -o o3.jsonl
+[ "$(jq_py o3.jsonl 'recs[2]["cred"]["x"]["trusted"]')" = True ] || fail "--x-mse-max"
+expect_exit 0 tilecred --theta-variance 4e-6 match.jsonl -o o4.jsonl
+[ "$(jq_py o4.jsonl 'recs[0]["cred"]["theta"]["variance"]')" = 4e-06 ] || fail "--theta-variance"
+
+# a params file
+cat > p.json <<'J'
+{"version": 1, "x": {"rms_max": 0.0, "mse_max": 0.0, "variance": 1e-4}}
+J
+expect_exit 0 tilecred --params p.json match.jsonl -o o5.jsonl
+[ "$(jq_py o5.jsonl 'sum(r["cred"]["x"]["trusted"] for r in recs)')" = 0 ] || fail "params file"
+echo '{"x": {"rms_max": "a"}}' > bad.json
+expect_exit 3 tilecred --params bad.json match.jsonl
+expect_err 'bad.json.*x.rms_max'
+expect_exit 4 tilecred --params missing.json match.jsonl
+
+# pictures
+expect_exit 0 tilecred match.jsonl -o /dev/null --plot-dir pics
+for f in estimates_x estimates_y estimates_theta; do grep -q '</svg>' "pics/$f.svg" || fail "$f.svg"; done
+
+# bad input: a record without "match" -> 3 naming the line; --skip-invalid drops it
+{ head -2 match.jsonl; echo '{"version":1,"frame":9}'; tail -1 match.jsonl; } > nomatch.jsonl
+expect_exit 3 tilecred nomatch.jsonl -o x.jsonl
+expect_err 'nomatch.jsonl:3: match: missing'
+[ ! -e x.jsonl ] || fail "output left behind after an error"
+expect_exit 0 tilecred --skip-invalid nomatch.jsonl -o x.jsonl
+[ "$(jq_py x.jsonl 'len(recs)')" = 3 ] || fail "skip-invalid count"
+expect_err 'skipped 1 invalid'
+# empty confidence arrays
+python3 -c "
+import json
+r=json.loads(open('match.jsonl').readline()); r['match']['conf']['y']['values']=[]
+print(json.dumps(r))" > empty.jsonl
+expect_exit 3 tilecred empty.jsonl
+expect_err 'match.conf.y.values: empty'
+expect_exit 2 tilecred --x-rms-max -1 match.jsonl
+expect_exit 2 tilecred --bogus

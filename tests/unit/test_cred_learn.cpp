@@ -1,0 +1,186 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "tileloc/cred_learn.hpp"
+#include "tileloc/errors.hpp"
+
+using namespace tileloc;
+
+namespace {
+
+ConfidenceFunction spike(double start, double step, size_t n, double period, size_t at, double floor_v,
+                         std::optional<size_t> second = std::nullopt) {
+  ConfidenceFunction f;
+  f.start = start;
+  f.step = step;
+  f.period = period;
+  f.values.assign(n, floor_v);
+  f.values[at] = 10;
+  if (at > 0) f.values[at - 1] = 4;
+  if (at + 1 < n) f.values[at + 1] = 4;
+  if (second) f.values[*second] = 9;
+  return f;
+}
+
+Json match_record(long long frame, const Pose2& pose, const ConfidenceFunction& th, const ConfidenceFunction& x,
+                  const ConfidenceFunction& y, bool ok = true) {
+  Json r;
+  r["version"] = 1;
+  r["frame"] = frame;
+  Json m;
+  m["ok"] = ok;
+  if (ok) m["pose"] = Json{{"x", pose.x}, {"y", pose.y}, {"theta", pose.theta}};
+  m["conf"] = Json{{"theta", th.to_json()}, {"x", x.to_json()}, {"y", y.to_json()}};
+  r["match"] = m;
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("cred_learn: threshold search on a separable set") {
+  // goods: rms 0.10..0.19, mse 1e-5..1.9e-5; bads: rms 0.30.. or mse 1e-3..
+  std::vector<double> r, m;
+  std::vector<bool> g;
+  for (int i = 0; i < 10; ++i) r.push_back(0.10 + 0.01 * i), m.push_back(1e-5 * (1 + 0.1 * i)), g.push_back(true);
+  for (int i = 0; i < 5; ++i) r.push_back(0.30 + 0.05 * i), m.push_back(1.5e-5), g.push_back(false);  // rms keeps out
+  for (int i = 0; i < 5; ++i) r.push_back(0.12), m.push_back(1e-3 * (1 + i)), g.push_back(false);    // mse keeps out
+  const auto c = choose_thresholds(r, m, g, 0.5);
+  CHECK(c.trusted_good == 10);
+  CHECK(c.lost_good == 0);
+  CHECK(c.rms_max == doctest::Approx(0.19 + 0.5 * (0.30 - 0.19)));
+  CHECK(c.mse_max == doctest::Approx(std::sqrt(1.9e-5 * 1e-3)));
+  // margin 0: tight on the goods
+  const auto t = choose_thresholds(r, m, g, 0.0);
+  CHECK(t.rms_max == doctest::Approx(0.19));
+  CHECK(t.mse_max == doctest::Approx(1.9e-5));
+  // no bad passes, every good passes
+  for (size_t i = 0; i < r.size(); ++i) CHECK((r[i] <= c.rms_max && m[i] <= c.mse_max) == g[i]);
+}
+
+TEST_CASE("cred_learn: overlapping set trusts no bad and as many goods as possible") {
+  std::vector<double> r{0.1, 0.2, 0.3, 0.4, 0.25, 0.5};
+  std::vector<double> m{1, 1, 1, 1, 1, 1};
+  std::vector<bool> g{true, true, true, true, false, false};
+  const auto c = choose_thresholds(r, m, g, 0.5);
+  CHECK(c.trusted_good == 2);
+  CHECK(c.lost_good == 2);
+  CHECK(c.rms_max < 0.25);
+  CHECK(c.rms_max >= 0.2);
+  // no goods: nothing trusted
+  const auto n = choose_thresholds({0.1}, {1.0}, {false}, 0.5);
+  CHECK(n.trusted_good == 0);
+  CHECK(n.rms_max == 0);
+}
+
+TEST_CASE("cred_learn: learn on constructed records with a known failure mode") {
+  const double P = 12 * kInch;
+  LearnOptions opt;
+  std::vector<CredSample> samples;
+  for (int f = 0; f < 40; ++f) {
+    const bool bad = f % 4 == 3;  // a distracter: second strong x peak, and the estimate took it
+    const Pose2 truth{1.0 + 0.01 * f, 0.5, 0.02};
+    const double ex = bad ? 0.05 : 0.002 * ((f % 3) - 1);
+    const Pose2 est{truth.x + ex, truth.y, truth.theta};
+    auto th = spike(-0.015, 0.00175, 21, 0, 11, 0.3);
+    auto x = spike(0, P / 100, 100, P, 20, 0.05, bad ? std::optional<size_t>(70) : std::nullopt);
+    auto y = spike(0, P / 100, 100, P, 60, 0.3);
+    Json rec = match_record(f, est, th, x, y);
+    samples.push_back(make_sample(rec, Where{"t.jsonl", f + 1}, truth, opt.label));
+  }
+  // one frame without a result
+  {
+    auto th = spike(-0.015, 0.00175, 21, 0, 11, 0.3);
+    auto x = spike(0, P / 100, 100, P, 20, 0.3);
+    Json rec = match_record(99, {}, th, x, x, false);
+    samples.push_back(make_sample(rec, Where{"t.jsonl", 99}, {}, opt.label));
+  }
+  CHECK(samples[3].good[kAxisX] == false);
+  CHECK(samples[0].good[kAxisX] == true);
+  CHECK(samples[0].err[kAxisX] == doctest::Approx(-0.002));
+  const LearnResult r = learn_credibility(samples, opt);
+  CHECK(r.samples == 41);
+  CHECK(r.not_ok == 1);
+  const auto& sx = r.axes[kAxisX];
+  CHECK(sx.good == 30);
+  CHECK(sx.bad == 10);
+  CHECK(sx.trusted_bad == 0);
+  CHECK(sx.trusted_good == 30);
+  CHECK(sx.separable);
+  CHECK(sx.mse_separates);
+  CHECK(sx.variance_estimated);
+  // errors are -2, 0, 2 mm: mean square = 8/3 mm^2 (approximately, by the mix of frames)
+  CHECK(r.params.x.variance == doctest::Approx(2.7e-6).epsilon(0.1));
+  CHECK(r.axes[kAxisTheta].bad == 0);
+  CHECK_FALSE(r.axes[kAxisTheta].notes.empty());  // "no bad measurements"
+  // learned params applied to the records give the same flags
+  for (size_t i = 0; i < 40; ++i) CHECK(r.assessed[i].x.trusted == samples[i].good[kAxisX]);
+  CHECK_FALSE(r.assessed[40].theta.trusted);
+  const Json rep = learn_report(r, opt);
+  CHECK(rep["axes"]["x"]["confusion"]["trusted_bad"] == 0);
+  CHECK(rep["axes"]["x"]["confusion"]["untrusted_bad"] == 10);
+  CHECK(rep["no_result"] == 1);
+  const Json pj = learned_params_json(r, opt);
+  const auto back = CredibilityParams::from_json(pj);
+  CHECK(back.x.mse_max == doctest::Approx(r.params.x.mse_max));
+
+  const auto dir = std::filesystem::temp_directory_path() / "tileloc_test_cred_learn";
+  write_learn_plots(dir, samples, r, opt, 20);
+  CHECK(std::filesystem::exists(dir / "hist_x_mse.svg"));
+  CHECK(std::filesystem::exists(dir / "histograms.svg"));
+  CHECK(std::filesystem::exists(dir / "scatter_theta.svg"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cred_learn: mod-space and world labels, alias errors") {
+  const double P = 12 * kInch;
+  LabelOptions lo;
+  auto th = spike(-0.015, 0.00175, 21, 0, 11, 0);
+  auto x = spike(0, P / 100, 100, P, 20, 0);
+  const Pose2 truth{1.0, 0.5, 0.0};
+  Json rec = match_record(1, {1.0 + P + 0.001, 0.5, deg2rad(90.2)}, th, x, x);
+  auto s = make_sample(rec, Where{"a", 1}, truth, lo);
+  CHECK(s.good[kAxisX]);  // right modulo the tile
+  CHECK(s.err[kAxisX] == doctest::Approx(0.001));
+  CHECK(s.world_err[kAxisX] == doctest::Approx(P + 0.001));
+  CHECK(s.good[kAxisTheta]);  // 90 deg symmetry of square tiles
+  lo.world_error = true;
+  s = make_sample(rec, Where{"a", 1}, truth, lo);
+  CHECK_FALSE(s.good[kAxisX]);
+  CHECK_FALSE(s.good[kAxisTheta]);
+}
+
+TEST_CASE("cred_learn: bad input is reported with its position") {
+  const Where w{"m.jsonl", 7};
+  Json no_match = Json{{"version", 1}, {"frame", 1}};
+  CHECK_THROWS_AS(read_match(no_match, w), InputError);
+  try {
+    read_match(no_match, w);
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("m.jsonl:7") != std::string::npos);
+    CHECK(e.field() == "match");
+  }
+  Json empty = Json::parse(R"({"match":{"ok":true,"pose":{"x":0,"y":0,"theta":0},
+     "conf":{"theta":{"start":0,"step":0.1,"period":0,"values":[]},
+             "x":{"start":0,"step":0.1,"period":0,"values":[1]},"y":{"start":0,"step":0.1,"period":0,"values":[1]}}}})");
+  CHECK_THROWS_AS(read_match(empty, w), InputError);
+  Json no_conf = Json::parse(R"({"match":{"ok":true,"pose":{"x":0,"y":0,"theta":0}}})");
+  CHECK_THROWS_AS(read_match(no_conf, w), InputError);
+  // not ok without conf: fine, all untrusted, null values
+  Json not_ok = Json::parse(R"({"match":{"ok":false,"reason":"too few edge points"}})");
+  CredibilityParams p;
+  const auto r = add_cred(not_ok, w, p);
+  CHECK_FALSE(r.theta.trusted);
+  CHECK(not_ok["cred"]["x"]["rms"].is_null());
+  CHECK(not_ok["cred"]["theta"]["variance"].is_null());
+  // not ok with conf: values reported, still untrusted
+  const double P = 0.3048;
+  Json nc = match_record(2, {}, spike(-0.015, 0.00175, 21, 0, 11, 0), spike(0, P / 100, 100, P, 20, 0),
+                         spike(0, P / 100, 100, P, 20, 0), false);
+  const auto r2 = add_cred(nc, w, p);
+  CHECK_FALSE(r2.x.trusted);
+  CHECK(nc["cred"]["x"]["rms"].is_number());
+  // existing fields keep their order, cred appended last
+  CHECK((--nc.end()).key() == "cred");
+}
