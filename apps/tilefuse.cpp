@@ -1,0 +1,154 @@
+// tilefuse: Kalman-filter fusion of odometry and trusted vision measurements, with latency.
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "tileloc/cli.hpp"
+#include "tileloc/errors.hpp"
+#include "tileloc/fusion.hpp"
+#include "tileloc/records.hpp"
+#include "tileloc/trajectory_plot.hpp"
+#include "tileloc/units.hpp"
+
+using namespace tileloc;
+
+namespace {
+std::string mm(double m) {
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(1);
+  o << m * 1000 << " mm";
+  return o.str();
+}
+std::string deg(double r) {
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(3);
+  o << rad2deg(r) << " deg";
+  return o.str();
+}
+std::string stats_line(const std::string& what, const ErrorStats& s) {
+  return what + ": RMS " + mm(s.rms) + ", max " + mm(s.max) + ", final " + mm(s.final) + "; heading RMS " +
+         deg(s.theta_rms) + ", final " + deg(s.final_theta) + " (" + std::to_string(s.n) + " poses)";
+}
+std::vector<TimedPose> timed(const std::vector<FusedState>& v) {
+  std::vector<TimedPose> o;
+  for (const auto& s : v) o.push_back({s.t, s.pose});
+  return o;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Fuse odometry and trusted vision measurements into a smooth, drift-free trajectory (EKF)",
+               "tilefuse"};
+  CommonOptions common;
+  add_common_options(app, common);
+  FuseStreamsOptions opt;
+  std::string odom_path, meas_path = "-", output = "-", rate = "odom", start, start_std, plot, truth, report;
+  app.add_option("--odom", odom_path, "Odometry records (JSON lines; '-' = stdin)")->required()->type_name("FILE");
+  app.add_option("measurements", meas_path, "Measurement records with match and cred (default stdin)")
+      ->type_name("FILE");
+  app.add_option("-o,--output", output, "Write fused pose records to FILE (default stdout)")->type_name("FILE");
+  app.add_option("--output-rate", rate, "Output a fused pose per odometry sample (odom) or per frame (frames)")
+      ->check(CLI::IsMember({"odom", "frames"}))
+      ->type_name("odom|frames");
+  app.add_option("--start", start, "World pose X,Y,THETA at the first odometry sample (e.g. 1m,2m,90deg); "
+                                   "default: the first measurement with x, y and theta trusted")
+      ->type_name("X,Y,THETA");
+  app.add_option("--start-std", start_std, "Standard deviations of the start pose (default 5cm,5cm,2deg)")
+      ->type_name("SX,SY,STHETA");
+  add_duration_option(app, "--latency", opt.latency,
+                      "Camera latency: a measurement's capture time is its t minus this (default 0)");
+  add_duration_option(app, "--history", opt.filter.history,
+                      "How long states are kept for late measurements (default 2s)");
+  app.add_option("--gate", opt.filter.gate,
+                 "Reject a measurement whose Mahalanobis distance exceeds D (default 5; 0 = no gate)")
+      ->type_name("D");
+  app.add_option("--noise-forward", opt.filter.noise.forward,
+                 "Process noise: forward variance per metre travelled, m^2/m (default 1e-4)")
+      ->type_name("VAR");
+  app.add_option("--noise-lateral", opt.filter.noise.lateral,
+                 "Process noise: lateral variance per metre travelled, m^2/m (default 2.5e-5)")
+      ->type_name("VAR");
+  app.add_option("--noise-turn", opt.filter.noise.turn,
+                 "Process noise: heading variance per radian turned, rad^2/rad (default 1e-4)")
+      ->type_name("VAR");
+  app.add_option("--noise-heading-drift", opt.filter.noise.heading_drift,
+                 "Process noise: heading variance per metre travelled, rad^2/m (default 1e-5)")
+      ->type_name("VAR");
+  app.add_option("--plot", plot, "Write a trajectory plot (SVG) of odometry, vision, fused and truth")
+      ->type_name("FILE.svg");
+  app.add_option("--truth", truth, "Truth records (tilesim truth.jsonl): print error statistics")->type_name("FILE");
+  app.add_option("--report", report, "Write the counts and error statistics as JSON to FILE")->type_name("FILE");
+
+  return run_tool(app, argc, argv, common, [&] {
+    opt.rate = rate == "frames" ? Fusion::OutputRate::frames : Fusion::OutputRate::odom;
+    if (!start.empty()) opt.start = parse_pose(start);
+    if (!start_std.empty()) {
+      const Pose2 s = parse_pose(start_std);
+      if (!(s.x > 0 && s.y > 0 && s.theta > 0)) throw UsageError("--start-std: standard deviations must be positive");
+      opt.start_std = Eigen::Vector3d(s.x, s.y, s.theta);
+    }
+    if (opt.filter.gate < 0) throw UsageError("--gate: must be >= 0");
+    if (!(opt.filter.history > 0)) throw UsageError("--history: must be positive");
+    for (double v : {opt.filter.noise.forward, opt.filter.noise.lateral, opt.filter.noise.turn,
+                     opt.filter.noise.heading_drift})
+      if (!(v >= 0) || !std::isfinite(v)) throw UsageError("--noise-*: variances must be finite and >= 0");
+    opt.skip_invalid = common.skip_invalid;
+    opt.root = common.root;
+    opt.keep = !plot.empty() || !truth.empty() || !report.empty();
+    std::optional<OdometryTrack> truth_track;
+    if (!truth.empty()) truth_track = read_truth_file(truth);  // fail early on a bad truth file
+
+    RecordOutput out(output);
+    const FuseRun run = fuse_streams(odom_path, meas_path, out.writer(), opt);
+    out.commit();
+
+    const auto& c = run.counts;
+    log_info(std::to_string(c.odometry) + " odometry samples, " + std::to_string(c.measurements) +
+             " measurements: " + std::to_string(c.applied) + " applied, " + std::to_string(c.gated) + " gated, " +
+             std::to_string(c.untrusted) + " untrusted, " + std::to_string(c.too_old) + " too old, " +
+             std::to_string(c.outside_odometry) + " outside the odometry, " + std::to_string(c.before_init) +
+             " before the start; " + std::to_string(c.rewinds) + " rewinds; " + std::to_string(run.written) +
+             " poses written");
+
+    std::vector<TimedPose> odo_world;
+    if (run.world_from_odom)
+      for (const auto& s : run.odometry) odo_world.push_back({s.t, run.world_from_odom->compose(s.pose)});
+    const auto fused = timed(run.fused);
+    Json rep;
+    rep["version"] = kRecordVersion;
+    rep["counts"] = counts_json(c);
+    rep["skipped"] = run.skipped;
+    rep["written"] = run.written;
+    rep["max_step"] = max_step(fused);
+    if (truth_track) {
+      const auto eo = trajectory_errors(odo_world, *truth_track);
+      const auto ef = trajectory_errors(fused, *truth_track);
+      rep["odometry"] = error_stats_json(eo);
+      rep["fused"] = error_stats_json(ef);
+      log_info(stats_line("odometry alone", eo));
+      log_info(stats_line("fused", ef));
+      log_info("largest step between consecutive fused poses: " + mm(max_step(fused)));
+    }
+    if (!report.empty()) write_json_file(report, rep);
+    if (!plot.empty()) {
+      TrajectoryPlotData d;
+      d.odometry = odo_world;
+      d.fused = fused;
+      for (const auto& m : run.measurements)
+        if (m.ok && m.trusted[0] && m.trusted[1]) d.vision.push_back({m.t, m.pose});
+      if (truth_track)
+        for (std::size_t i = 0; i < truth_track->size(); ++i)
+          d.truth.push_back({(*truth_track)[i].t, (*truth_track)[i].pose});
+      if (truth_track) {
+        const auto eo = trajectory_errors(odo_world, *truth_track);
+        const auto ef = trajectory_errors(fused, *truth_track);
+        d.inset_half_width = std::clamp(4 * std::max(ef.final, ef.rms), 0.02, 0.15);
+        d.subtitle = "final error: odometry alone " + mm(eo.final) + ", fused " + mm(ef.final) + "; fused RMS " +
+                     mm(ef.rms);
+      }
+      write_trajectory_plot(plot, d);
+    }
+  });
+}
