@@ -1,0 +1,272 @@
+#include "tileloc/match.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "tileloc/errors.hpp"
+#include "tileloc/pose.hpp"
+
+namespace tileloc {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Round to nearest (ties to even) without a library call; |v| < 2^51.
+inline double round_fast(double v) {
+  constexpr double magic = 6755399441055744.0;  // 1.5 * 2^52
+  return (v + magic) - magic;
+}
+
+struct Refined {
+  double theta, rx, ry;
+  size_t nx = 0, ny = 0;
+  double rms = 0;
+  bool ok = true;
+};
+
+// Least-squares fit of the rigid grid (heading + offsets) to the points near its lines.
+// Residual of an x-line inlier: d = (x cos t - y sin t) - rx - k Px; d/dt = -(x sin t + y cos t).
+// Residual of a y-line inlier: d = (x sin t + y cos t) - ry - k Py; d/dt = (x cos t - y sin t).
+Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, double ry, const MatchOptions& o) {
+  const double Px = o.grid.period_x, Py = o.grid.period_y;
+  const double band = o.inlier_band;
+  Refined res{theta, rx, ry};
+  for (int it = 0; it < o.refine_iterations; ++it) {
+    const double c = std::cos(res.theta), s = std::sin(res.theta);
+    const double ipx = 1.0 / Px, ipy = 1.0 / Py;
+    // Normal equations for (dtheta, drx, dry).
+    double A00 = 0, A01 = 0, A02 = 0, A11 = 0, A22 = 0, b0 = 0, b1 = 0, b2 = 0, ss = 0, sw = 0;
+    size_t nx = 0, ny = 0;
+    for (const EdgePoint& p : e.points) {
+      const double ux = p.x * c - p.y * s, uy = p.x * s + p.y * c;
+      double dx = ux - res.rx;
+      dx -= Px * round_fast(dx * ipx);
+      double dy = uy - res.ry;
+      dy -= Py * round_fast(dy * ipy);
+      const bool inx = std::abs(dx) < band, iny = std::abs(dy) < band;
+      if (inx == iny) continue;  // neither, or near an intersection (ambiguous)
+      const double w = weighted ? p.w : 1.0;
+      if (inx) {
+        // d + J . delta with J = (-uy, -1, 0); minimize sum w (d + J delta)^2
+        const double j0 = -uy;
+        A00 += w * j0 * j0;
+        A01 += w * j0 * -1.0;
+        A11 += w;
+        b0 -= w * j0 * dx;
+        b1 -= w * -1.0 * dx;
+        ss += w * dx * dx;
+        ++nx;
+      } else {
+        const double j0 = ux;
+        A00 += w * j0 * j0;
+        A02 += w * j0 * -1.0;
+        A22 += w;
+        b0 -= w * j0 * dy;
+        b2 -= w * -1.0 * dy;
+        ss += w * dy * dy;
+        ++ny;
+      }
+      sw += w;
+    }
+    res.nx = nx;
+    res.ny = ny;
+    res.rms = sw > 0 ? std::sqrt(ss / sw) : 0;
+    if (nx < 10 || ny < 10) {
+      // One family missing: refine the offset of the other only (heading kept).
+      if (nx >= 10) res.rx = pos_mod(res.rx + b1 / A11, Px);
+      if (ny >= 10) res.ry = pos_mod(res.ry + b2 / A22, Py);
+      return res;
+    }
+    // Solve [A00 A01 A02; A01 A11 0; A02 0 A22] d = b by eliminating d1, d2.
+    const double a00 = A00 - A01 * A01 / A11 - A02 * A02 / A22;
+    const double bb = b0 - A01 * b1 / A11 - A02 * b2 / A22;
+    if (!(std::abs(a00) > 1e-12)) return res;
+    const double dt = bb / a00;
+    const double d1 = (b1 - A01 * dt) / A11;
+    const double d2 = (b2 - A02 * dt) / A22;
+    res.theta += dt;
+    res.rx = pos_mod(res.rx + d1, Px);
+    res.ry = pos_mod(res.ry + d2, Py);
+    if (std::abs(dt) < 1e-8 && std::abs(d1) < 1e-7 && std::abs(d2) < 1e-7) break;
+  }
+  return res;
+}
+
+ConfidenceFunction offset_function(const ModSpace& ms, int k, double smooth_bins) {
+  ConfidenceFunction f;
+  f.period = ms.period;
+  f.step = ms.r_step();
+  f.start = 0.5 * f.step;
+  const float* row = ms.row(k);
+  f.values.assign(row, row + ms.nr);
+  f.values = smooth_cyclic(f.values, smooth_bins);
+  return f;
+}
+
+}  // namespace
+
+void validate(const MatchOptions& o) {
+  auto bad = [](const std::string& m) { throw UsageError(m); };
+  if (!(o.grid.period_x > 0) || !(o.grid.period_y > 0)) bad("--tile: tile periods must be positive");
+  if (!(o.window > 0) || o.window > deg2rad(45)) bad("--window: must be in (0, 45deg]");
+  if (!(o.theta_step > 0) || o.theta_step > o.window) bad("--theta-step: must be in (0, window]");
+  if (o.rho_step < 0) bad("--rho-step: must not be negative");
+  if (!(o.alpha >= 0 && o.alpha <= 1)) bad("--alpha: must be in [0, 1]");
+  if (o.smooth < 0) bad("--smooth: must not be negative");
+  if (!(o.inlier_band > 0)) bad("--inlier-band: must be positive");
+  if (o.refine_iterations < 1) bad("--refine-iterations: must be at least 1");
+}
+
+MatchResult no_result(const Pose2& prior, const std::string& reason) {
+  MatchResult r;
+  r.ok = false;
+  r.reason = reason;
+  r.prior = prior;
+  r.pose = prior;
+  return r;
+}
+
+PlanEdges wall_cut(const PlanEdges& edges, const Pose2& /*prior*/, const MatchOptions& /*opt*/, size_t* dropped) {
+  if (dropped) *dropped = 0;
+  return edges;
+}
+
+MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const MatchOptions& o, MatchWorkspace* ws_in) {
+  const auto t0 = Clock::now();
+  MatchWorkspace local;
+  MatchWorkspace& ws = ws_in ? *ws_in : local;
+  MatchResult r;
+  r.prior = prior;
+  r.pose = prior;
+
+  const PlanEdges* edges = &edges_in;
+  if (o.wall.enabled) {
+    size_t dropped = 0;
+    ws.cut = wall_cut(edges_in, prior, o, &dropped);
+    r.wall_cut_points = static_cast<double>(dropped);
+    edges = &ws.cut;
+  }
+  const PlanGeometry& plan = edges->plan;
+  ws.pts = quantize_points(*edges, o.weighted);
+  r.points = ws.pts.size();
+  if (r.points < o.min_points) {
+    MatchResult nr = no_result(prior, r.points == 0 ? "no edge points" : "too few edge points (" + std::to_string(r.points) + ")");
+    nr.points = r.points;
+    nr.time.total = ms_since(t0);
+    return nr;
+  }
+
+  // Heading bins theta_k = theta_0 + k * step around the prior.
+  const int half = std::max(1, static_cast<int>(std::lround(o.window / o.theta_step)));
+  const int nk = 2 * half + 1;
+  const double step = o.theta_step;
+  const double theta0 = prior.theta - half * step;
+  const double cell = o.rho_step > 0 ? o.rho_step : plan.cell;
+  const double Px = o.grid.period_x, Py = o.grid.period_y;
+  const int nrx = bins_per_period(Px, cell), nry = bins_per_period(Py, cell);
+
+  const auto th = Clock::now();
+  hough_window(ws.pts, HoughSpec{-theta0, -step, nk, Px / nrx}, ws.hx);
+  hough_window(ws.pts, HoughSpec{0.5 * kPi - theta0, -step, nk, Py / nry}, ws.hy);
+  r.time.hough = ms_since(th);
+
+  const auto tm = Clock::now();
+  fold_modspace(ws.hx, Px, nrx, o.alpha, ws.mx);
+  fold_modspace(ws.hy, Py, nry, o.alpha, ws.my);
+  const std::vector<double> cx = heading_confidence(ws.mx), cy = heading_confidence(ws.my);
+  std::vector<double> cc(nk);
+  for (int k = 0; k < nk; ++k) cc[k] = cx[k] + cy[k];
+  const size_t kbest = argmax(cc);
+  const double kf = parabolic_peak(cc, kbest, false);
+  const double theta_c = theta0 + kf * step;
+  r.theta_coarse = theta_c;
+
+  r.has_conf = true;
+  r.conf_theta.start = theta0;
+  r.conf_theta.step = step;
+  r.conf_theta.period = 0;
+  r.conf_theta.values = cc;
+  const int k = static_cast<int>(kbest);
+  r.conf_x = offset_function(ws.mx, k, o.smooth / (Px / nrx));
+  r.conf_y = offset_function(ws.my, k, o.smooth / (Py / nry));
+  const size_t jx = argmax(r.conf_x.values), jy = argmax(r.conf_y.values);
+  double rx = (parabolic_peak(r.conf_x.values, jx, true) + 0.5) * r.conf_x.step;
+  double ry = (parabolic_peak(r.conf_y.values, jy, true) + 0.5) * r.conf_y.step;
+  rx = pos_mod(rx, Px);
+  ry = pos_mod(ry, Py);
+  r.time.modspace = ms_since(tm);
+
+  double theta = theta_c;
+  if (o.refine) {
+    const auto tr = Clock::now();
+    Refined f = refine_grid(*edges, o.weighted, theta_c, rx, ry, o);
+    r.inliers_x = f.nx;
+    r.inliers_y = f.ny;
+    r.residual_rms = f.rms;
+    // A refinement that leaves the Hough peak is not trusted: keep the coarse answer.
+    if (std::abs(f.theta - theta_c) <= 2 * step && std::abs(cyclic_diff(f.rx, rx, Px)) <= o.inlier_band &&
+        std::abs(cyclic_diff(f.ry, ry, Py)) <= o.inlier_band) {
+      theta = f.theta;
+      rx = f.rx;
+      ry = f.ry;
+    } else {
+      r.flags.push_back("refine_rejected");
+    }
+    r.time.refine = ms_since(tr);
+  }
+
+  r.offset_x = rx;
+  r.offset_y = ry;
+  r.pose.theta = wrap_angle(theta);
+  r.pose.x = resolve_alias(rx, Px, o.grid.origin_x, prior.x);
+  r.pose.y = resolve_alias(ry, Py, o.grid.origin_y, prior.y);
+  const double sym = o.grid.square() ? 0.5 * kPi : kPi;
+  r.heading = pos_mod(r.pose.theta + 0.5 * sym, sym) - 0.5 * sym;
+
+  r.ok = true;
+  if (kbest == 0 || kbest + 1 == static_cast<size_t>(nk)) {
+    r.ok = false;
+    r.reason = "heading at the edge of the window (prior heading off by more than the window?)";
+  }
+  if (std::abs(r.pose.x - prior.x) > 0.45 * Px) r.flags.push_back("x_alias_near_half_tile");
+  if (std::abs(r.pose.y - prior.y) > 0.45 * Py) r.flags.push_back("y_alias_near_half_tile");
+  if (o.keep_modspace) {
+    r.modspace_x = std::make_shared<ModSpace>(ws.mx);
+    r.modspace_y = std::make_shared<ModSpace>(ws.my);
+  }
+  r.time.total = ms_since(t0);
+  return r;
+}
+
+namespace {
+Json pose_json(const Pose2& p) { return Json{{"x", p.x}, {"y", p.y}, {"theta", p.theta}}; }
+}  // namespace
+
+Json to_json(const MatchResult& r, const MatchOptions& o) {
+  Json j = Json::object();
+  j["ok"] = r.ok;
+  if (!r.ok) j["reason"] = r.reason;
+  if (r.ok) j["pose"] = pose_json(r.pose);
+  if (r.has_conf) {
+    j["grid"] = Json{{"heading", r.heading}, {"offset_x", r.offset_x}, {"offset_y", r.offset_y}};
+    j["conf"] = Json{{"theta", r.conf_theta.to_json()}, {"x", r.conf_x.to_json()}, {"y", r.conf_y.to_json()}};
+  }
+  j["prior"] = pose_json(r.prior);
+  j["points"] = r.points;
+  if (r.has_conf && o.refine)
+    j["refine"] = Json{{"inliers_x", r.inliers_x}, {"inliers_y", r.inliers_y}, {"residual_rms", r.residual_rms},
+                       {"theta_coarse", r.theta_coarse}};
+  if (o.wall.enabled) j["wall_cut"] = r.wall_cut_points;
+  j["flags"] = r.flags;
+  if (o.timing)
+    j["time_ms"] = Json{{"hough", r.time.hough}, {"modspace", r.time.modspace}, {"refine", r.time.refine},
+                        {"total", r.time.total}};
+  return j;
+}
+
+}  // namespace tileloc

@@ -1,0 +1,103 @@
+#pragma once
+// The per-frame template matcher (thesis sections 4.5-4.8): plan-view edge points + prior ->
+// grid heading and offsets -> world pose, with the three confidence functions that tilecred
+// scores. Steps:
+//  1. windowed Hough (hough.hpp) for the two line families, centred on the prior heading:
+//     x lines (x_w = const) have normal angle -theta, y lines (y_w = const) 90 deg - theta, so
+//     the windows resolve the 90/180 degree symmetries directly;
+//  2. mod space with the band normalization (modspace.hpp);
+//  3. heading = argmax of C_x(theta) + C_y(theta), parabolic sub-bin; offsets = argmax of the
+//     cyclically smoothed M(r, theta*) of each family, parabolic sub-cell;
+//  4. refinement: weighted least squares of the rigid grid (heading + two offsets) on the edge
+//     points within `inlier_band` of the grid lines, a few iterations;
+//  5. the pose alias nearest the prior (pose.hpp).
+// Optional distracter handling: the wall cut drops plan-view points beyond a hallway wall's foot
+// line (see WallCutOptions).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tileloc/confidence.hpp"
+#include "tileloc/geometry.hpp"
+#include "tileloc/hough.hpp"
+#include "tileloc/modspace.hpp"
+#include "tileloc/plan_edges.hpp"
+#include "tileloc/records.hpp"
+
+namespace tileloc {
+
+// Hallway walls: everything the camera sees on a wall lands in the plan view beyond the wall's
+// foot, as lines parallel to one grid axis. The cut looks, on each side of the robot and along
+// each grid family, for the nearest strong line that is followed (farther out) by a dense band of
+// parallel structure that does not repeat at the tile period, and drops the points beyond it.
+struct WallCutOptions {
+  bool enabled = false;
+  double min_gap = 0.3;        // m: the foot must be at least this far from the robot's axis
+  double density_ratio = 2.5;  // beyond-the-foot edge density / floor edge density that marks a wall
+};
+
+struct MatchOptions {
+  TileGrid grid;
+  double window = deg2rad(2.0);       // half-width of the heading window around the prior (rad)
+  double theta_step = deg2rad(0.1);   // heading bin (rad)
+  double rho_step = 0;                // wanted rho bin (m); 0 = the plan cell. The bin used is
+                                      // P / round(P / rho_step), so that it divides the period.
+  bool weighted = false;              // vote with the edge strength instead of 1
+  double alpha = 0.5;                 // band normalization weight
+  double smooth = 0.006;              // m: triangular cyclic smoothing half-width of the offset
+                                      // functions (about the grout line width; 0 = none)
+  bool refine = true;                 // least-squares refinement on the inlier points
+  double inlier_band = 0.012;         // m: points within this of a grid line are inliers
+  int refine_iterations = 3;
+  size_t min_points = 20;             // fewer edge points: no result
+  WallCutOptions wall;
+  bool keep_modspace = false;         // keep the mod spaces in the result (for pictures)
+  bool timing = true;                 // put "time_ms" in the JSON
+};
+
+struct MatchTimes {
+  double hough = 0, modspace = 0, refine = 0, total = 0;  // ms
+};
+
+struct MatchResult {
+  bool ok = false;
+  std::string reason;                  // why not ok
+  std::vector<std::string> flags;      // warnings that do not make the result unusable
+  Pose2 prior;
+  Pose2 pose;                          // world pose (valid when ok or has_conf)
+  double heading = 0;                  // pose.theta folded to the grid's symmetry
+  double offset_x = 0, offset_y = 0;   // mod-space offsets in [0, P)
+  bool has_conf = false;
+  ConfidenceFunction conf_theta, conf_x, conf_y;
+  size_t points = 0;                   // edge points used
+  size_t inliers_x = 0, inliers_y = 0; // refinement inliers
+  double residual_rms = 0;             // m, of the inliers after refinement
+  double theta_coarse = 0;             // heading before refinement
+  MatchTimes time;
+  std::shared_ptr<ModSpace> modspace_x, modspace_y;  // when keep_modspace
+  double wall_cut_points = 0;          // points dropped by the wall cut
+};
+
+// Reusable buffers (one per thread) so that a frame allocates nothing in steady state.
+struct MatchWorkspace {
+  HoughPoints pts;
+  HoughWindow hx, hy;
+  ModSpace mx, my;
+  PlanEdges cut;
+};
+
+// Checks the options (throws UsageError naming the option).
+void validate(const MatchOptions& o);
+
+MatchResult match_frame(const PlanEdges& edges, const Pose2& prior, const MatchOptions& opt,
+                        MatchWorkspace* ws = nullptr);
+
+// The "match" record object (tileloc-records(5), tilematch(1) RECORD FORMAT).
+Json to_json(const MatchResult& r, const MatchOptions& opt);
+// A "no result" match object for a frame that could not be matched.
+MatchResult no_result(const Pose2& prior, const std::string& reason);
+
+// The wall cut alone (exposed for tests and pictures): returns the kept points.
+PlanEdges wall_cut(const PlanEdges& edges, const Pose2& prior, const MatchOptions& opt, size_t* dropped = nullptr);
+
+}  // namespace tileloc

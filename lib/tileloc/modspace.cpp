@@ -1,0 +1,120 @@
+#include "tileloc/modspace.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace tileloc {
+
+int bins_per_period(double period, double cell) {
+  if (!(period > 0) || !(cell > 0)) throw std::invalid_argument("bins_per_period: period and cell must be positive");
+  return std::max(1, static_cast<int>(std::lround(period / cell)));
+}
+
+namespace {
+inline long floor_div(long a, long b) {
+  long q = a / b;
+  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
+  return q;
+}
+}  // namespace
+
+ModSpace fold_modspace(const HoughWindow& h, double period, int nr, double alpha) {
+  ModSpace ms;
+  fold_modspace(h, period, nr, alpha, ms);
+  return ms;
+}
+
+void fold_modspace(const HoughWindow& h, double period, int nr, double alpha, ModSpace& ms) {
+  if (nr < 1 || std::abs(h.spec.rho_step * nr - period) > 1e-9 * period)
+    throw std::invalid_argument("fold_modspace: Hough rho step does not divide the period");
+  ms.period = period;
+  ms.nr = nr;
+  ms.nphi = h.spec.nphi;
+  ms.m.assign(static_cast<size_t>(ms.nphi) * nr, 0.0f);
+  if (h.nrho <= 0) return;
+  const long n0 = floor_div(h.rho_first, nr);
+  const long n1 = floor_div(h.rho_first + h.nrho - 1, nr);
+  const size_t nbands = static_cast<size_t>(n1 - n0 + 1);
+  // Band maxima over the whole angle window.
+  std::vector<uint32_t> L(nbands, 0u);
+  for (int k = 0; k < h.spec.nphi; ++k) {
+    const uint32_t* row = h.row(k);
+    for (int j = 0; j < h.nrho; ++j) {
+      const size_t band = static_cast<size_t>(floor_div(h.rho_first + j, nr) - n0);
+      L[band] = std::max(L[band], row[j]);
+    }
+  }
+  const uint32_t G = *std::max_element(L.begin(), L.end());
+  if (G == 0) return;
+  std::vector<float> wn(nbands, 0.0f);
+  for (size_t b = 0; b < nbands; ++b)
+    if (L[b] > 0) wn[b] = static_cast<float>(alpha / L[b] + (1.0 - alpha) / G);
+  // Fold: bin j has absolute bin a = rho_first + j, r = a mod nr, band = floor(a / nr).
+  const long r0 = h.rho_first - n0 * nr;  // r of column 0 (in [0, nr))
+  for (int k = 0; k < h.spec.nphi; ++k) {
+    const uint32_t* row = h.row(k);
+    float* dst = ms.m.data() + static_cast<size_t>(k) * nr;
+    long r = r0;
+    size_t band = 0;
+    for (int j = 0; j < h.nrho; ++j) {
+      if (row[j]) dst[r] += wn[band] * static_cast<float>(row[j]);
+      if (++r == nr) r = 0, ++band;
+    }
+  }
+}
+
+std::vector<double> heading_confidence(const ModSpace& ms) {
+  std::vector<double> c(ms.nphi, 0.0);
+  for (int k = 0; k < ms.nphi; ++k) {
+    const float* row = ms.row(k);
+    c[k] = ms.nr ? *std::max_element(row, row + ms.nr) : 0.0;
+  }
+  return c;
+}
+
+std::vector<double> smooth_cyclic(const std::vector<double>& f, double half) {
+  const int n = static_cast<int>(f.size());
+  if (half <= 1.0 || n == 0) return f;
+  const int h = static_cast<int>(std::ceil(half)) - 1;  // taps with positive weight: |d| < half
+  std::vector<double> k(2 * h + 1);
+  double sum = 0;
+  for (int d = -h; d <= h; ++d) sum += (k[d + h] = 1.0 - std::abs(d) / half);
+  for (double& v : k) v /= sum;
+  std::vector<double> out(n, 0.0);
+  for (int i = 0; i < n; ++i) {
+    double acc = 0;
+    for (int d = -h; d <= h; ++d) acc += k[d + h] * f[((i + d) % n + n) % n];
+    out[i] = acc;
+  }
+  return out;
+}
+
+size_t argmax(const std::vector<double>& f) {
+  return static_cast<size_t>(std::max_element(f.begin(), f.end()) - f.begin());
+}
+
+double parabolic_peak(const std::vector<double>& f, size_t i, bool cyclic) {
+  const size_t n = f.size();
+  if (n < 3) return static_cast<double>(i);
+  double a, b = f[i], c;
+  if (cyclic) {
+    a = f[(i + n - 1) % n];
+    c = f[(i + 1) % n];
+  } else {
+    if (i == 0 || i + 1 >= n) return static_cast<double>(i);
+    a = f[i - 1];
+    c = f[i + 1];
+  }
+  const double den = a - 2 * b + c;
+  double d = 0;
+  if (den < 0) d = std::clamp(0.5 * (a - c) / den, -0.5, 0.5);
+  double p = static_cast<double>(i) + d;
+  if (cyclic) {
+    if (p < 0) p += static_cast<double>(n);
+    if (p >= static_cast<double>(n)) p -= static_cast<double>(n);
+  }
+  return p;
+}
+
+}  // namespace tileloc

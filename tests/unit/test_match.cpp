@@ -1,0 +1,157 @@
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "tileloc/errors.hpp"
+#include "tileloc/match.hpp"
+#include "tileloc/pose.hpp"
+
+using namespace tileloc;
+
+namespace {
+
+// The plan view of an exact tile grid seen from `truth`: every cell whose centre lies on one of
+// the two edges of a grout line (of width `grout`) is an edge point, as a Sobel detector gives.
+PlanEdges grid_plan(const Pose2& truth, const TileGrid& g, double grout = 0.004, const PlanGeometry& plan = {}) {
+  PlanEdges e;
+  e.plan = plan;
+  const double half_cell = 0.5 * plan.cell;
+  for (int r = 0; r < plan.rows(); ++r)
+    for (int c = 0; c < plan.cols(); ++c) {
+      const Vec2 w = truth.apply({plan.col_x(c), plan.row_y(r)});
+      const double dx = std::abs(cyclic_diff(w.x, g.origin_x, g.period_x));
+      const double dy = std::abs(cyclic_diff(w.y, g.origin_y, g.period_y));
+      if (std::abs(dx - 0.5 * grout) < half_cell || std::abs(dy - 0.5 * grout) < half_cell)
+        e.points.push_back({static_cast<float>(plan.col_x(c)), static_cast<float>(plan.row_y(r)), 1.0f});
+    }
+  return e;
+}
+
+void check_pose(const MatchResult& m, const Pose2& truth, double pos_tol, double ang_tol) {
+  REQUIRE(m.ok);
+  CHECK(std::abs(m.pose.x - truth.x) < pos_tol);
+  CHECK(std::abs(m.pose.y - truth.y) < pos_tol);
+  CHECK(std::abs(angle_diff(m.pose.theta, truth.theta)) < ang_tol);
+}
+
+}  // namespace
+
+TEST_CASE("match: an exact grid at a known offset and heading gives that pose to sub-millimetre") {
+  MatchOptions o;
+  for (const Pose2 truth : {Pose2{1.2345, -0.5678, deg2rad(0.37)}, Pose2{-3.01, 2.2, deg2rad(31.3)},
+                            Pose2{0.1, 0.2, deg2rad(-92.77)}, Pose2{5.0, 5.0, deg2rad(179.9)}}) {
+    CAPTURE(truth.theta);
+    const PlanEdges e = grid_plan(truth, o.grid);
+    const Pose2 prior{truth.x + 0.05, truth.y - 0.07, truth.theta + deg2rad(1.1)};
+    const MatchResult m = match_frame(e, prior, o);
+    check_pose(m, truth, 0.0005, deg2rad(0.01));
+    CHECK(m.offset_x == doctest::Approx(grid_offset(truth.x, o.grid.period_x, 0)).epsilon(0.002));
+    CHECK(m.conf_x.values.size() == 100);
+    CHECK(m.conf_theta.values.size() == 41);
+    CHECK(m.flags.empty());
+  }
+}
+
+TEST_CASE("match: rectangular tiles and a grid origin") {
+  MatchOptions o;
+  o.grid.period_x = 0.40;
+  o.grid.period_y = 0.25;
+  o.grid.origin_x = 0.07;
+  o.grid.origin_y = -0.03;
+  const Pose2 truth{0.81, 0.33, deg2rad(12.0)};
+  const MatchResult m = match_frame(grid_plan(truth, o.grid), {0.9, 0.3, deg2rad(13.5)}, o);
+  check_pose(m, truth, 0.0005, deg2rad(0.01));
+}
+
+TEST_CASE("match: the wrap-around offset (r near 0 and near P) is found as one peak") {
+  MatchOptions o;
+  // Offsets r = (0 - t) mod P: t = 0.0005 -> r = P - 0.5 mm: the two grout edges straddle r = 0.
+  const Pose2 truth{0.0005, -0.0003, deg2rad(0.3)};
+  const MatchResult m = match_frame(grid_plan(truth, o.grid), {0.02, 0.01, deg2rad(0.5)}, o);
+  check_pose(m, truth, 0.0005, deg2rad(0.01));
+  const size_t j = std::max_element(m.conf_x.values.begin(), m.conf_x.values.end()) - m.conf_x.values.begin();
+  CHECK((j <= 1 || j >= 98));
+}
+
+TEST_CASE("match: a strong distracter line plus two weak true lines still gives the true offset") {
+  MatchOptions o;
+  o.refine = false;  // the property under test is the mod-space normalization itself
+  const double P = o.grid.period_x;
+  PlanEdges e;
+  const Pose2 truth{-0.10, 0.0, 0.0};  // x lines at robot x = 0.10 + i P
+  auto add_line_x = [&](double x, int copies) {
+    for (int k = 0; k < copies; ++k)
+      for (double y = -1.2; y <= 1.2; y += e.plan.cell) e.points.push_back({static_cast<float>(x), static_cast<float>(y), 1.0f});
+  };
+  auto add_line_y = [&](double y) {
+    for (double x = 0.6; x <= 3.3; x += e.plan.cell) e.points.push_back({static_cast<float>(x), static_cast<float>(y), 1.0f});
+  };
+  add_line_x(0.10 + 2 * P, 1);             // weak true line
+  add_line_x(0.10 + 4 * P, 1);             // weak true line
+  add_line_x(0.10 + 6.5 * P, 3);           // strong distracter at half a tile off
+  add_line_y(0.05);
+  add_line_y(0.05 + P);
+  const MatchResult m = match_frame(e, {-0.08, 0.01, 0.0}, o);
+  REQUIRE(m.ok);
+  CHECK(std::abs(m.pose.x - truth.x) < 0.003);
+  o.alpha = 0.0;  // plain sums: the distracter wins
+  const MatchResult plain = match_frame(e, {-0.08, 0.01, 0.0}, o);
+  CHECK(std::abs(std::abs(plain.pose.x - truth.x) - 0.5 * P) < 0.003);
+}
+
+TEST_CASE("match: aliasing picks the copy nearest the prior") {
+  MatchOptions o;
+  const double P = o.grid.period_x;
+  const Pose2 truth{0.5, 0.25, deg2rad(3.0)};
+  const PlanEdges e = grid_plan(truth, o.grid);
+  for (double d : {-0.49, -0.3, 0.3, 0.49}) {
+    CAPTURE(d);
+    const MatchResult m = match_frame(e, {truth.x + d * P, truth.y - d * P, truth.theta}, o);
+    check_pose(m, truth, 0.0005, deg2rad(0.01));
+  }
+  // Just beyond half a tile the nearest copy is the next tile: one period off, and flagged.
+  const MatchResult m = match_frame(e, {truth.x + 0.51 * P, truth.y, truth.theta}, o);
+  REQUIRE(m.ok);
+  CHECK(m.pose.x == doctest::Approx(truth.x + P).epsilon(1e-3));
+  CHECK(std::find(m.flags.begin(), m.flags.end(), "x_alias_near_half_tile") != m.flags.end());
+}
+
+TEST_CASE("match: empty edge maps and headings outside the window give a documented no-result") {
+  MatchOptions o;
+  PlanEdges empty;
+  const MatchResult m = match_frame(empty, {1, 2, 0.1}, o);
+  CHECK_FALSE(m.ok);
+  CHECK(m.reason == "no edge points");
+  const Json j = to_json(m, o);
+  CHECK(j["ok"] == false);
+  CHECK(j["reason"] == "no edge points");
+  CHECK_FALSE(j.contains("pose"));
+  CHECK(j["prior"]["x"] == 1.0);
+
+  const Pose2 truth{0.3, 0.1, deg2rad(10.0)};
+  const MatchResult off = match_frame(grid_plan(truth, o.grid), {0.3, 0.1, deg2rad(15.0)}, o);
+  CHECK_FALSE(off.ok);
+  CHECK(off.reason.find("edge of the window") != std::string::npos);
+  CHECK_THROWS_AS([&] { MatchOptions b; b.alpha = 2; validate(b); }(), UsageError);
+}
+
+TEST_CASE("match: the JSON object follows the record schema") {
+  MatchOptions o;
+  o.timing = false;
+  const Pose2 truth{0.3, 0.1, deg2rad(10.0)};
+  const MatchResult m = match_frame(grid_plan(truth, o.grid), {0.31, 0.1, deg2rad(10.5)}, o);
+  const Json j = to_json(m, o);
+  CHECK(j["ok"] == true);
+  CHECK(j["pose"]["theta"].get<double>() == doctest::Approx(truth.theta).epsilon(1e-4));
+  CHECK(j["grid"]["offset_x"].get<double>() >= 0);
+  CHECK(j["grid"]["offset_x"].get<double>() < o.grid.period_x);
+  const ConfidenceFunction cx = ConfidenceFunction::from_json(j, "conf.x", Where{});
+  CHECK(cx.period == doctest::Approx(o.grid.period_x));
+  const ConfidenceFunction ct = ConfidenceFunction::from_json(j, "conf.theta", Where{});
+  CHECK(ct.start == doctest::Approx(deg2rad(8.5)));
+  CHECK(ct.period == 0);
+  CHECK_FALSE(j.contains("time_ms"));
+  // Deterministic: the same input gives the same JSON.
+  CHECK(to_json(match_frame(grid_plan(truth, o.grid), {0.31, 0.1, deg2rad(10.5)}, o), o).dump() == j.dump());
+}
