@@ -1,0 +1,54 @@
+#pragma once
+// tilesim's run generator: a preset (or a custom scene/trajectory) rendered into a run
+// directory with frames, records, truth and the exact calibration. See tilesim(1).
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tileloc/geometry.hpp"
+#include "tileloc/sim_motion.hpp"
+#include "tileloc/sim_scene.hpp"
+
+namespace tileloc {
+
+struct SimOptions {
+  std::string preset = "loop";   // see sim_presets()
+  int frames = -1;               // -1: the preset's default; fewer frames shrink any preset
+  std::uint64_t seed = 1;
+  double rate = 0;               // frames per second; 0: the preset's default
+  bool bayer = false;            // raw Bayer RGGB8 frames instead of gray8
+  double latency = 0;            // s: frame "t" = true capture time + latency
+  int leds = 0;                  // LEDs of the timing board (0 = none)
+  std::string scene_file;        // custom scene (replaces the preset's scene)
+  std::string trajectory_file;   // custom trajectory (truth-like records t, x, y, theta)
+  int threads = 0;               // 0: all cores
+  bool calib_exact = true;       // write calib-exact.json/.bin
+  bool noise = true;             // sensor noise
+  std::optional<TileGrid> grid;  // overrides the preset's tile grid
+  double speed = 0;              // m/s for moving presets; 0: the preset's default
+  int snapshots = 0;             // calib: snapshots (0: frames or 10)
+  double pick_noise = 0.3;       // calib: pick noise, px (std dev per axis)
+  SimOdometryParams odometry;
+};
+
+struct SimSummary {
+  int frames = 0;
+  long odom_samples = 0;
+  long picks = 0;
+  double render_ms_per_frame = 0;  // wall-clock render time per frame (all threads)
+  double cpu_ms_per_frame = 0;     // CPU time of rendering one frame (one thread)
+  double wall_s = 0;
+};
+
+// The preset names with one-line descriptions.
+std::vector<std::pair<std::string, std::string>> sim_presets();
+// The base scene of a preset (clutter placed with `seed`).
+SimScene sim_preset_scene(const std::string& preset, std::uint64_t seed);
+
+// Writes the run directory (created if missing). Throws UsageError for a bad preset/option,
+// InputError for a bad scene/trajectory file, IoError when writing fails.
+SimSummary simulate_run(const SimOptions& opt, const std::filesystem::path& out_dir);
+
+}  // namespace tileloc
