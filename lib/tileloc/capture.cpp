@@ -354,6 +354,10 @@ CaptureStats run_capture(FrameSource& src, const CaptureOptions& opt) {
   const bool to_stdout = opt.output.empty() || opt.output == "-";
   const fs::path base = to_stdout ? (opt.root.empty() ? fs::current_path() : fs::path(opt.root))
                                   : normal_abs(opt.output).parent_path();
+  if (!to_stdout && base.has_parent_path()) {
+    std::error_code ec;
+    fs::create_directories(base, ec);  // a recorder makes its run directory
+  }
   RecordOutput out(opt.output);
   CaptureStats st;
   try {

@@ -248,6 +248,9 @@ bool VideoFileSource::next(Frame& f) {
 std::string VideoFileSource::describe() const { return "video file " + o_.path; }
 
 std::unique_ptr<FrameSource> make_replay_source(const ReplayOptions& o, SensorKind sensor) {
+  std::error_code ec;
+  if (o.path != "-" && !has_glob_chars(o.path) && !fs::exists(o.path, ec))
+    throw IoError(o.path + ": no such file or directory");
   switch (replay_kind_of(o.path)) {
     case ReplayKind::records: return std::make_unique<RecordReplaySource>(o);
     case ReplayKind::images: return std::make_unique<ImageListSource>(o, sensor);
