@@ -1,0 +1,470 @@
+// bench_accuracy: the accuracy-and-trust half of bench/ (driven by bench/run.sh).
+//
+//   bench_accuracy match --run DIR -o FILE [--params FILE]
+//       in-process plan + match of a tilesim run (records gain "match"), for when the tilematch
+//       tool is not available; frames without a prior are tracked on the run's odometry from
+//       the first true pose, re-anchoring on credible matches (as tilematch's tracking mode).
+//   bench_accuracy merge OUT_RECORDS OUT_TRUTH RECORDS TRUTH [RECORDS TRUTH ...]
+//       concatenates runs for `tilecred learn`, renumbering frames (run i: frame + i * 1000000).
+//   bench_accuracy stats --name NAME --records FILE --truth FILE -o FILE.json
+//       per-run trust and error statistics of records with "match" and "cred".
+//   bench_accuracy table STATS.json...        Markdown table of the accuracy statistics.
+//   bench_accuracy rss -o FILE.json -- CMD ARGS...
+//       runs CMD, writes {"max_rss_kb", "wall_s", "exit"} (getrusage of the child).
+//   bench_accuracy summary --speed S.json --stats-dir DIR --fuse F.json --calib NAME=REPORT...
+//                          --pipe P.json --rss R.json...
+//       the README block: targets against measured values.
+#include <sys/resource.h>
+#include <sys/time.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tileloc/bayer.hpp"
+#include "tileloc/calib_table.hpp"
+#include "tileloc/cli.hpp"
+#include "tileloc/credibility.hpp"
+#include "tileloc/frame_image.hpp"
+#include "tileloc/geometry.hpp"
+#include "tileloc/match.hpp"
+#include "tileloc/odometry.hpp"
+#include "tileloc/plan.hpp"
+#include "tileloc/pose.hpp"
+#include "tileloc/records.hpp"
+
+namespace fs = std::filesystem;
+using namespace tileloc;
+
+namespace {
+
+[[noreturn]] void die(const std::string& m) {
+  std::cerr << "bench_accuracy: " << m << "\n";
+  std::exit(2);
+}
+
+Pose2 pose_of(const Json& j) { return {j.at("x").get<double>(), j.at("y").get<double>(), j.at("theta").get<double>()}; }
+
+std::string fmt(double x, int prec = 2) {
+  if (!std::isfinite(x)) return "–";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", prec, x);
+  return b;
+}
+
+struct Truth {
+  std::map<long long, Pose2> frames;
+  std::optional<Pose2> first;
+};
+Truth read_truth(const std::string& path) {
+  Truth t;
+  auto rr = RecordReader::open(path);
+  Json r;
+  while (rr->next(r)) {
+    if (r.value("kind", "") != "frame") continue;
+    const Pose2 p = pose_of(r);
+    t.frames[r.at("frame").get<long long>()] = p;
+    if (!t.first) t.first = p;
+  }
+  return t;
+}
+
+TileGrid run_grid(const fs::path& dir) {
+  TileGrid g;
+  if (!fs::exists(dir / "run.json")) return g;
+  const Json run = read_json_file(dir / "run.json");
+  if (run.contains("grid") && run["grid"].is_object()) {
+    const Json& j = run["grid"];
+    g.period_x = j.value("period_x", g.period_x);
+    g.period_y = j.value("period_y", g.period_y);
+    g.origin_x = j.value("origin_x", g.origin_x);
+    g.origin_y = j.value("origin_y", g.origin_y);
+  }
+  return g;
+}
+
+// ------------------------------------------------------------------ match (in-process fallback)
+
+int cmd_match(const std::vector<std::string>& args) {
+  std::string run, out, params;
+  for (size_t i = 0; i < args.size(); ++i) {
+    auto val = [&]() {
+      if (i + 1 >= args.size()) die("missing value for " + args[i]);
+      return args[++i];
+    };
+    if (args[i] == "--run") run = val();
+    else if (args[i] == "-o") out = val();
+    else if (args[i] == "--params") params = val();
+    else die("match: unknown argument " + args[i]);
+  }
+  if (run.empty() || out.empty()) die("match: --run and -o are required");
+  const fs::path dir = run;
+  const CalibTable calib = CalibTable::load(dir / "calib-exact.json");
+  CredibilityParams cred;
+  cred = CredibilityParams::load(params.empty() ? share_file("credibility.json") : params);
+  MatchOptions mo;
+  mo.grid = run_grid(dir);
+  mo.timing = false;
+  PlanOptions po;
+  const Truth truth = read_truth((dir / "truth.jsonl").string());
+  std::optional<OdometryTrack> odom;
+  std::optional<PoseTracker> tracker;
+  auto rr = RecordReader::open((dir / "frames.jsonl").string());
+  RecordOutput ro(out);
+  MatchWorkspace ws;
+  Json r;
+  while (rr->next(r)) {
+    const FrameImage fi = load_frame_gray(r, rr->where(), *rr);
+    const PlanEdges pe = plan_edges(fi.gray, calib, po);
+    Pose2 prior;
+    const bool has_prior = r.contains("prior") && r["prior"].is_object();
+    const double t = r.at("t").get<double>();
+    if (has_prior) {
+      prior = pose_of(r["prior"]);
+    } else {
+      if (!tracker) {
+        odom = read_odometry_file((dir / "odom.jsonl").string());
+        if (!truth.first) die("match: no truth to start tracking from");
+        tracker.emplace(*odom, *truth.first, t);
+      }
+      prior = tracker->prior_at(t);
+    }
+    const MatchResult m = match_frame(pe, prior, mo, &ws);
+    if (tracker && !has_prior) {
+      const CredibilityResult c = m.has_conf ? assess_credibility(m.conf_theta, m.conf_x, m.conf_y, cred)
+                                             : untrusted_credibility();
+      tracker->update(t, m.pose, m.ok && match_trusted(c));
+    }
+    r["match"] = to_json(m, mo);
+    ro.writer().write(r);
+  }
+  ro.commit();
+  return 0;
+}
+
+// ------------------------------------------------------------------ merge
+
+int cmd_merge(const std::vector<std::string>& args) {
+  if (args.size() < 4 || args.size() % 2 != 0) die("merge: OUT_RECORDS OUT_TRUTH (RECORDS TRUTH)...");
+  RecordOutput orec(args[0]), otru(args[1]);
+  for (size_t k = 2; k + 1 < args.size(); k += 2) {
+    const long long off = static_cast<long long>((k - 2) / 2) * 1000000LL;
+    {
+      auto rr = RecordReader::open(args[k]);
+      Json r;
+      while (rr->next(r)) {
+        if (r.contains("frame")) r["frame"] = r["frame"].get<long long>() + off;
+        // image paths are relative to the run: make them absolute so the merged file works anywhere
+        if (r.contains("image") && r["image"].is_string()) r["image"] = rr->resolve(r["image"].get<std::string>()).string();
+        orec.writer().write(r);
+      }
+    }
+    auto rt = RecordReader::open(args[k + 1]);
+    Json r;
+    while (rt->next(r)) {
+      if (r.value("kind", "") != "frame") continue;
+      r["frame"] = r["frame"].get<long long>() + off;
+      otru.writer().write(r);
+    }
+  }
+  orec.commit();
+  otru.commit();
+  return 0;
+}
+
+// ------------------------------------------------------------------ stats
+
+struct Acc {
+  std::vector<double> v;
+  void add(double x) { v.push_back(std::abs(x)); }
+  Json to_json(double scale) const {
+    if (v.empty()) return Json{{"n", 0}, {"rms", nullptr}, {"p95", nullptr}, {"max", nullptr}};
+    std::vector<double> s = v;
+    std::sort(s.begin(), s.end());
+    double ss = 0;
+    for (double x : s) ss += x * x;
+    const double rms = std::sqrt(ss / static_cast<double>(s.size()));
+    const size_t i95 = static_cast<size_t>(std::ceil(0.95 * static_cast<double>(s.size()))) - 1;
+    return Json{{"n", s.size()}, {"rms", rms * scale}, {"p95", s[std::min(i95, s.size() - 1)] * scale}, {"max", s.back() * scale}};
+  }
+};
+
+int cmd_stats(const std::vector<std::string>& args) {
+  std::string name, recs, truth_path, out;
+  for (size_t i = 0; i < args.size(); ++i) {
+    auto val = [&]() {
+      if (i + 1 >= args.size()) die("missing value for " + args[i]);
+      return args[++i];
+    };
+    if (args[i] == "--name") name = val();
+    else if (args[i] == "--records") recs = val();
+    else if (args[i] == "--truth") truth_path = val();
+    else if (args[i] == "-o") out = val();
+    else die("stats: unknown argument " + args[i]);
+  }
+  if (recs.empty() || truth_path.empty() || out.empty()) die("stats: --records, --truth and -o are required");
+  const Truth truth = read_truth(truth_path);
+  const double tol_pos = 0.5 * kInch, tol_th = deg2rad(0.5);
+  long frames = 0, ok = 0, tx = 0, ty = 0, tth = 0, tall = 0;
+  long false_x = 0, false_y = 0, false_th = 0, bad_unx = 0, bad_uny = 0, bad_unth = 0;
+  Acc t_x, t_y, t_pos, t_th, u_x, u_y, u_pos, u_th;
+  auto rr = RecordReader::open(recs);
+  Json r;
+  while (rr->next(r)) {
+    ++frames;
+    const auto it = truth.frames.find(r.at("frame").get<long long>());
+    if (it == truth.frames.end()) die("stats: frame " + r.at("frame").dump() + " not in " + truth_path);
+    const Json& m = r.at("match");
+    const Json& c = r.at("cred");
+    const bool trx = c.at("x").at("trusted").get<bool>(), trY = c.at("y").at("trusted").get<bool>(),
+               trth = c.at("theta").at("trusted").get<bool>();
+    tx += trx;
+    ty += trY;
+    tth += trth;
+    tall += trx && trY && trth;
+    if (!m.value("ok", false) || !m.contains("pose")) continue;
+    ++ok;
+    const Pose2 e = pose_of(m.at("pose")), g = it->second;
+    const double dx = e.x - g.x, dy = e.y - g.y, dth = angle_diff(e.theta, g.theta);
+    (trx ? t_x : u_x).add(dx);
+    (trY ? t_y : u_y).add(dy);
+    (trth ? t_th : u_th).add(dth);
+    ((trx && trY) ? t_pos : u_pos).add(std::hypot(dx, dy));
+    if (trx && std::abs(dx) > tol_pos) ++false_x;
+    if (trY && std::abs(dy) > tol_pos) ++false_y;
+    if (trth && std::abs(dth) > tol_th) ++false_th;
+    if (!trx && std::abs(dx) > tol_pos) ++bad_unx;
+    if (!trY && std::abs(dy) > tol_pos) ++bad_uny;
+    if (!trth && std::abs(dth) > tol_th) ++bad_unth;
+  }
+  const double mm = 1000.0, deg = 180.0 / kPi;
+  Json j = {{"version", 1},
+            {"name", name},
+            {"frames", frames},
+            {"ok", ok},
+            {"trusted", {{"x", tx}, {"y", ty}, {"theta", tth}, {"all", tall}}},
+            {"trusted_err",
+             {{"x_mm", t_x.to_json(mm)}, {"y_mm", t_y.to_json(mm)}, {"pos_mm", t_pos.to_json(mm)}, {"theta_deg", t_th.to_json(deg)}}},
+            {"untrusted_err",
+             {{"x_mm", u_x.to_json(mm)}, {"y_mm", u_y.to_json(mm)}, {"pos_mm", u_pos.to_json(mm)}, {"theta_deg", u_th.to_json(deg)}}},
+            {"false_trusts", {{"x", false_x}, {"y", false_y}, {"theta", false_th}, {"total", false_x + false_y + false_th}}},
+            {"rejected_bad", {{"x", bad_unx}, {"y", bad_uny}, {"theta", bad_unth}}}};
+  write_json_file(out, j);
+  return 0;
+}
+
+// ------------------------------------------------------------------ table
+
+std::string num(const Json& j, const char* k, int prec) {
+  if (!j.contains(k) || !j[k].is_number()) return "–";
+  return fmt(j[k].get<double>(), prec);
+}
+
+int cmd_table(const std::vector<std::string>& args) {
+  std::vector<Json> st;
+  for (const auto& a : args) st.push_back(read_json_file(a));
+  std::cout << "| preset | frames | results | trusted x / y / θ | trusted position error mm (RMS / p95 / max) | "
+               "trusted heading error deg (RMS / p95 / max) | false trusts x / y / θ | untrusted position error mm "
+               "(RMS / p95 / max) | untrusted heading error deg (RMS / p95 / max) | bad frames rejected x / y / θ |\n";
+  std::cout << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const Json& s : st) {
+    const double n = std::max<double>(1, s["frames"].get<double>());
+    auto pct = [&](const char* k) { return fmt(100.0 * s["trusted"][k].get<double>() / n, 0) + "%"; };
+    auto e3 = [&](const Json& e, int p) { return num(e, "rms", p) + " / " + num(e, "p95", p) + " / " + num(e, "max", p); };
+    std::cout << "| " << s["name"].get<std::string>() << " | " << s["frames"] << " | " << s["ok"] << " | " << pct("x") << " / "
+              << pct("y") << " / " << pct("theta") << " | " << e3(s["trusted_err"]["pos_mm"], 2) << " | "
+              << e3(s["trusted_err"]["theta_deg"], 3) << " | " << s["false_trusts"]["x"] << " / " << s["false_trusts"]["y"]
+              << " / " << s["false_trusts"]["theta"] << " | " << e3(s["untrusted_err"]["pos_mm"], 1) << " | "
+              << e3(s["untrusted_err"]["theta_deg"], 2) << " | " << s["rejected_bad"]["x"] << " / " << s["rejected_bad"]["y"]
+              << " / " << s["rejected_bad"]["theta"] << " |\n";
+  }
+  return 0;
+}
+
+// ------------------------------------------------------------------ rss
+
+int cmd_rss(const std::vector<std::string>& args) {
+  std::string out;
+  size_t i = 0;
+  for (; i < args.size(); ++i) {
+    if (args[i] == "-o" && i + 1 < args.size()) out = args[++i];
+    else if (args[i] == "--") {
+      ++i;
+      break;
+    } else die("rss: usage: rss -o FILE -- CMD ARGS...");
+  }
+  if (out.empty() || i >= args.size()) die("rss: usage: rss -o FILE -- CMD ARGS...");
+  std::vector<char*> argv;
+  for (size_t k = i; k < args.size(); ++k) argv.push_back(const_cast<char*>(args[k].c_str()));
+  argv.push_back(nullptr);
+  const auto t0 = std::chrono::steady_clock::now();
+  const pid_t pid = fork();
+  if (pid < 0) die("rss: fork failed");
+  if (pid == 0) {
+    execvp(argv[0], argv.data());
+    std::perror("execvp");
+    _exit(127);
+  }
+  int status = 0;
+  rusage ru{};
+  if (wait4(pid, &status, 0, &ru) < 0) die("rss: wait4 failed");
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  const double cpu = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+                     1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  write_json_file(out, Json{{"version", 1}, {"command", args[i]}, {"max_rss_kb", ru.ru_maxrss}, {"wall_s", wall},
+                            {"cpu_s", cpu}, {"exit", code}});
+  return code;
+}
+
+// ------------------------------------------------------------------ summary (README block)
+
+std::optional<Json> try_read(const std::string& p) {
+  if (p.empty() || !fs::exists(p)) return std::nullopt;
+  try {
+    return read_json_file(p);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+double getd(const Json& j, std::initializer_list<const char*> path) {
+  const Json* p = &j;
+  for (const char* k : path) {
+    if (!p->is_object() || !p->contains(k)) return std::nan("");
+    p = &(*p)[k];
+  }
+  return p->is_number() ? p->get<double>() : std::nan("");
+}
+std::string verdict(bool ok) { return ok ? "yes" : "**no**"; }
+
+int cmd_summary(const std::vector<std::string>& args) {
+  std::string speed, stats_dir, fuse, pipe;
+  std::vector<std::pair<std::string, std::string>> calib, rss;
+  for (size_t i = 0; i < args.size(); ++i) {
+    auto val = [&]() {
+      if (i + 1 >= args.size()) die("missing value for " + args[i]);
+      return args[++i];
+    };
+    auto pair = [&](const std::string& v) {
+      const auto p = v.find('=');
+      if (p == std::string::npos) die("expected NAME=FILE: " + v);
+      return std::make_pair(v.substr(0, p), v.substr(p + 1));
+    };
+    if (args[i] == "--speed") speed = val();
+    else if (args[i] == "--stats-dir") stats_dir = val();
+    else if (args[i] == "--fuse") fuse = val();
+    else if (args[i] == "--pipe") pipe = val();
+    else if (args[i] == "--calib") calib.push_back(pair(val()));
+    else if (args[i] == "--rss") rss.push_back(pair(val()));
+    else die("summary: unknown argument " + args[i]);
+  }
+  std::ostringstream o;
+  const auto sp = try_read(speed);
+  if (sp) {
+    o << "Measured by `bench/run.sh` on " << (*sp)["cpu"].get<std::string>() << " (" << (*sp)["cpus"] << " logical CPUs, load "
+      << (*sp)["loadavg"].get<std::string>() << "), " << (*sp)["build"].get<std::string>() << " build, OpenCV "
+      << (*sp)["opencv"].get<std::string>() << ". Full tables: [bench/results/results.md](bench/results/results.md).\n\n";
+  }
+  o << "| target | goal | measured | met |\n|---|---|---|---|\n";
+  if (sp) {
+    const double med = getd(*sp, {"ours_ms_median"}), spd = getd(*sp, {"speedup"});
+    const double f1 = getd(*sp, {"fps_1"}), fn = getd(*sp, {"fps_n"});
+    o << "| whole path per frame, one core (median CPU time) | <= 2 ms | " << fmt(med, 2) << " ms (p10–p90 "
+      << fmt(getd(*sp, {"ours_ms_p10"}), 2) << "–" << fmt(getd(*sp, {"ours_ms_p90"}), 2) << "); thesis 36 ms | "
+      << verdict(med <= 2.0) << " |\n";
+    o << "| speed vs plain OpenCV baseline, same run | >= 10x | " << fmt(spd, 1) << "x (" << fmt(getd(*sp, {"baseline_ms_median"}), 1)
+      << " ms vs " << fmt(med, 2) << " ms) | " << verdict(spd >= 10) << " |\n";
+    const int tn = (*sp).value("threads_n", 1);
+    if (tn > 1)
+      o << "| throughput " << tn << " threads vs 1 | >= 1.8x | " << fmt(fn, 0) << " vs " << fmt(f1, 0) << " frames/s = "
+        << fmt(fn / f1, 2) << "x | " << verdict(fn / f1 >= 1.8) << " |\n";
+  }
+  // accuracy over all presets' trusted frames
+  if (!stats_dir.empty() && fs::exists(stats_dir)) {
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(stats_dir))
+      if (e.path().extension() == ".json") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    double worst_pos = 0, worst_th = 0;
+    std::string wp, wt;
+    long falses = 0, frames = 0, trusted = 0;
+    for (const auto& f : files) {
+      const Json s = read_json_file(f);
+      const double p = getd(s, {"trusted_err", "pos_mm", "rms"}), t = getd(s, {"trusted_err", "theta_deg", "rms"});
+      if (std::isfinite(p) && p > worst_pos) {
+        worst_pos = p;
+        wp = s["name"].get<std::string>();
+      }
+      if (std::isfinite(t) && t > worst_th) {
+        worst_th = t;
+        wt = s["name"].get<std::string>();
+      }
+      falses += s["false_trusts"]["total"].get<long>();
+      frames += s["frames"].get<long>();
+      trusted += s["trusted"]["all"].get<long>();
+    }
+    o << "| trusted position error RMS, worst preset | <= 3 mm | " << fmt(worst_pos, 2) << " mm (" << (wp.empty() ? "–" : wp)
+      << ") | " << verdict(!wp.empty() && worst_pos <= 3.0) << " |\n";
+    o << "| trusted heading error RMS, worst preset | <= 0.1 deg | " << fmt(worst_th, 3) << " deg (" << (wt.empty() ? "–" : wt)
+      << ") | " << verdict(!wt.empty() && worst_th <= 0.1) << " |\n";
+    o << "| false trusts (error > 1/2 in or 0.5 deg), all presets | 0 | " << falses << " (of " << trusted
+      << " fully trusted frames, " << frames << " frames, " << files.size() << " presets; thresholds learned on the other presets) | "
+      << verdict(falses == 0) << " |\n";
+  }
+  if (const auto fu = try_read(fuse)) {
+    o << "| fused `loop` trajectory: RMS / final error | – | " << fmt(1000 * getd(*fu, {"fused", "rms"}), 1) << " / "
+      << fmt(1000 * getd(*fu, {"fused", "final"}), 1) << " mm (odometry alone: final " << fmt(1000 * getd(*fu, {"odometry", "final"}), 0)
+      << " mm) | – |\n";
+  }
+  for (const auto& [name, file] : calib)
+    if (const auto c = try_read(file))
+      o << "| calibration table error vs truth, " << name << " (plan->pixel RMS / max) | – | " << fmt(getd(*c, {"truth", "plan_px", "rms"}), 3)
+        << " / " << fmt(getd(*c, {"truth", "plan_px", "max"}), 2) << " px | – |\n";
+  if (const auto p = try_read(pipe)) {
+    o << "| tools chained by pipes vs in-process (frames/s) | – | " << fmt(getd(*p, {"pipe_fps"}), 0) << " vs "
+      << fmt(getd(*p, {"inprocess_fps"}), 0) << " | – |\n";
+  }
+  for (const auto& [name, file] : rss)
+    if (const auto r = try_read(file)) {
+      const double mb = getd(*r, {"max_rss_kb"}) / 1024.0;
+      o << "| peak RSS of tilematch, " << name << " | <= 100 MB | " << fmt(mb, 1) << " MB | " << verdict(mb <= 100) << " |\n";
+    }
+  std::cout << o.str();
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << "usage: bench_accuracy match|merge|stats|table|rss|summary ...\n";
+    return 2;
+  }
+  const std::string cmd = argv[1];
+  std::vector<std::string> args(argv + 2, argv + argc);
+  try {
+    if (cmd == "match") return cmd_match(args);
+    if (cmd == "merge") return cmd_merge(args);
+    if (cmd == "stats") return cmd_stats(args);
+    if (cmd == "table") return cmd_table(args);
+    if (cmd == "rss") return cmd_rss(args);
+    if (cmd == "summary") return cmd_summary(args);
+  } catch (const std::exception& e) {
+    std::cerr << "bench_accuracy " << cmd << ": " << e.what() << "\n";
+    return 1;
+  }
+  std::cerr << "bench_accuracy: unknown command " << cmd << "\n";
+  return 2;
+}

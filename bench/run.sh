@@ -1,0 +1,276 @@
+#!/usr/bin/env bash
+# bench/run.sh: the ONE command that regenerates every benchmark number of tileloc.
+#
+#   bench/run.sh            build (Release) if needed, render tilesim data into a scratch dir,
+#                           run the speed and accuracy benchmarks, write bench/results/results.md
+#                           (+ SVG plots) and replace the block between <!-- bench:begin --> and
+#                           <!-- bench:end --> in README.md (appended when the markers are missing).
+#
+# Environment:
+#   BENCH_BUILD=DIR     build directory (default <src>/build-bench; configured Release if new)
+#   BENCH_JOBS=N        parallel build jobs (default 2)
+#   BENCH_SCRATCH=DIR   where the data goes (default a fresh mktemp dir; never committed)
+#   BENCH_KEEP=1        keep the scratch dir (default: removed at the end)
+#   BENCH_QUICK=1       small frame counts and one pass (a smoke run, numbers are noisier)
+#   BENCH_LONG=1        also measure tilematch's peak RSS at 20,000 frames
+#   BENCH_NO_README=1   do not touch README.md
+set -euo pipefail
+
+SRC=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD=${BENCH_BUILD:-$SRC/build-bench}
+JOBS=${BENCH_JOBS:-2}
+QUICK=${BENCH_QUICK:-0}
+LONG=${BENCH_LONG:-0}
+RESULTS=$SRC/bench/results
+log() { printf 'bench/run.sh: %s\n' "$*" >&2; }
+
+# ------------------------------------------------------------------ build
+if [[ ! -f $BUILD/CMakeCache.txt ]]; then
+  cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release >&2
+fi
+btype=$(sed -n 's/^CMAKE_BUILD_TYPE:[A-Z]*=//p' "$BUILD/CMakeCache.txt")
+if [[ $btype != Release ]]; then
+  log "warning: $BUILD is a '$btype' build, not Release: speed numbers will not be representative"
+fi
+cmake --build "$BUILD" -j"$JOBS" >&2
+BIN=$BUILD/bin
+BB=$BUILD/bench
+export PATH=$BIN:$PATH
+export TILELOC_SHARE=$SRC/share/tileloc
+for t in tilesim tileplan tilecred tilefuse tilecalib; do
+  [[ -x $BIN/$t ]] || { log "missing tool $BIN/$t"; exit 1; }
+done
+HAVE_TILEMATCH=0
+[[ -x $BIN/tilematch ]] && HAVE_TILEMATCH=1
+HAVE_TILECAP=0
+[[ -x $BIN/tilecap ]] && HAVE_TILECAP=1
+
+if [[ -n ${BENCH_SCRATCH:-} ]]; then
+  S=$BENCH_SCRATCH
+  mkdir -p "$S"
+else
+  S=$(mktemp -d "${TMPDIR:-/tmp}/tileloc-bench.XXXXXX")
+fi
+if [[ ${BENCH_KEEP:-0} != 1 && -z ${BENCH_SCRATCH:-} ]]; then trap 'rm -rf "$S"' EXIT; fi
+log "scratch: $S"
+mkdir -p "$S/runs" "$S/acc" "$S/learn" "$RESULTS"
+
+# ------------------------------------------------------------------ data
+# preset:frames (frames -1 = the preset's default); loop at 1 frame/s covers the whole ~48 m loop.
+if [[ $QUICK == 1 ]]; then
+  PRESETS=(loop:40 straight:15 static:12 noise:12 distracters:12 blur:6 metric:12)
+  PASSES=1
+  LOOP_RATE=2
+else
+  PRESETS=(loop:-1 straight:-1 static:20 noise:20 distracters:24 blur:10 metric:20)
+  PASSES=3
+  LOOP_RATE=1
+fi
+for pf in "${PRESETS[@]}"; do
+  p=${pf%%:*} n=${pf##*:}
+  args=(--preset "$p" --bayer --out "$S/runs/$p")
+  [[ $n != -1 ]] && args+=(--frames "$n")
+  [[ $p == loop ]] && args+=(--rate "$LOOP_RATE")
+  log "tilesim ${args[*]}"
+  tilesim "${args[@]}" 2>>"$S/tilesim.log"
+done
+tilesim --preset calib --out "$S/runs/calib" 2>>"$S/tilesim.log"
+
+# ------------------------------------------------------------------ speed
+log "bench_speed (this takes a while)"
+"$BB/bench_speed" --run "$S/runs/loop" --max-frames 200 --passes "$PASSES" --summary "$S/speed.json" >"$S/speed.md"
+
+# ------------------------------------------------------------------ matching every preset
+# The start pose of tracking presets (no per-frame prior): the first true frame pose.
+start_of() {
+  jq -r 'select(.kind=="frame") | "\(.x)m,\(.y)m,\(.theta)rad"' "$1/truth.jsonl" | head -n 1
+}
+tile_args() {
+  jq -r '.grid | "--tile-x=\(.period_x)m --tile-y=\(.period_y)m"' "$1/run.json"
+}
+has_prior() { head -n 1 "$1/frames.jsonl" | jq -e 'has("prior")' >/dev/null; }
+
+match_run() {  # $1 = run dir -> $1/match.jsonl
+  local r=$1
+  if [[ $HAVE_TILEMATCH == 1 ]]; then
+    local margs=(--calib "$r/calib-exact.json")
+    # shellcheck disable=SC2207
+    margs+=($(tile_args "$r"))
+    if ! has_prior "$r"; then margs+=(--odom "$r/odom.jsonl" --start "$(start_of "$r")"); fi
+    tilematch "${margs[@]}" --no-timing -o "$r/match.jsonl" "$r/frames.jsonl"
+  else
+    "$BB/bench_accuracy" match --run "$r" -o "$r/match.jsonl"
+  fi
+}
+MATCHER="tilematch (frames + --calib, in-process fast path)"
+[[ $HAVE_TILEMATCH == 1 ]] || MATCHER="bench_accuracy match (library fallback: tilematch was not built)"
+names=()
+for pf in "${PRESETS[@]}"; do
+  p=${pf%%:*}
+  names+=("$p")
+  log "matching $p with $MATCHER"
+  match_run "$S/runs/$p"
+done
+
+# ------------------------------------------------------------------ leave-one-out credibility
+for p in "${names[@]}"; do
+  margs=()
+  for q in "${names[@]}"; do
+    [[ $q == "$p" ]] && continue
+    margs+=("$S/runs/$q/match.jsonl" "$S/runs/$q/truth.jsonl")
+  done
+  "$BB/bench_accuracy" merge "$S/learn/train-$p.jsonl" "$S/learn/truth-$p.jsonl" "${margs[@]}"
+  tilecred learn --world-error --truth "$S/learn/truth-$p.jsonl" -o "$S/learn/params-$p.json" \
+    --report "$S/learn/report-$p.json" "$S/learn/train-$p.jsonl" 2>>"$S/learn.log"
+  tilecred --params "$S/learn/params-$p.json" -o "$S/runs/$p/cred.jsonl" "$S/runs/$p/match.jsonl"
+  "$BB/bench_accuracy" stats --name "$p" --records "$S/runs/$p/cred.jsonl" --truth "$S/runs/$p/truth.jsonl" \
+    -o "$S/acc/$p.json"
+done
+
+# ------------------------------------------------------------------ fused loop
+L=$S/runs/loop
+rm -f "$RESULTS"/loop_fused.svg
+tilefuse --odom "$L/odom.jsonl" --start "$(start_of "$L")" --truth "$L/truth.jsonl" --report "$S/fuse.json" \
+  --plot "$RESULTS/loop_fused.svg" -o "$S/fused.jsonl" "$L/cred.jsonl" 2>>"$S/fuse.log"
+
+# ------------------------------------------------------------------ calibration methods
+C=$S/runs/calib
+calib_args=()
+for m in bilinear model; do
+  tilecalib build --picks "$C/picks.jsonl" --method "$m" --out "$S/calib-$m.json" --truth "$C/camera.json" \
+    --report "$S/calib-$m-report.json" 2>>"$S/calib.log"
+  calib_args+=(--calib "$m=$S/calib-$m-report.json")
+done
+
+# ------------------------------------------------------------------ whole pipe vs in-process
+now() { date +%s.%N; }
+nloop=$(wc -l <"$L/frames.jsonl")
+pipe_fps=null
+fast_fps=null
+if [[ $HAVE_TILEMATCH == 1 ]]; then
+  # shellcheck disable=SC2207
+  targs=($(tile_args "$L"))
+  t0=$(now)
+  tileplan --calib "$L/calib-exact.json" --no-timing "$L/frames.jsonl" |
+    tilematch "${targs[@]}" --odom "$L/odom.jsonl" --start "$(start_of "$L")" --no-timing |
+    tilecred >"$S/pipe.jsonl"
+  t1=$(now)
+  pipe_fps=$(awk -v n="$nloop" -v a="$t0" -v b="$t1" 'BEGIN { printf "%.3f", n / (b - a) }')
+  t0=$(now)
+  tilematch --calib "$L/calib-exact.json" "${targs[@]}" --odom "$L/odom.jsonl" --start "$(start_of "$L")" \
+    --no-timing "$L/frames.jsonl" | tilecred >"$S/fast.jsonl"
+  t1=$(now)
+  fast_fps=$(awk -v n="$nloop" -v a="$t0" -v b="$t1" 'BEGIN { printf "%.3f", n / (b - a) }')
+fi
+inproc_fps=$(jq '.fps_1' "$S/speed.json")
+printf '{"version":1,"frames":%s,"pipe_fps":%s,"fast_fps":%s,"inprocess_fps":%s}\n' \
+  "$nloop" "$pipe_fps" "$fast_fps" "$inproc_fps" >"$S/pipe.json"
+
+# ------------------------------------------------------------------ peak memory of tilematch
+rss_args=()
+if [[ $HAVE_TILEMATCH == 1 && $HAVE_TILECAP == 1 ]]; then
+  counts=(1000)
+  [[ $LONG == 1 ]] && counts+=(20000)
+  st=$S/runs/static
+  for n in "${counts[@]}"; do
+    tilecap --replay "$st/frames.jsonl" --loop --frames "$n" -o "$S/frames-$n.jsonl" 2>>"$S/tilecap.log"
+    "$BB/bench_accuracy" rss -o "$S/rss-$n.json" -- tilematch --calib "$st/calib-exact.json" --no-timing \
+      -o /dev/null "$S/frames-$n.jsonl"
+    rss_args+=(--rss "$n frames=$S/rss-$n.json")
+  done
+fi
+
+# ------------------------------------------------------------------ results
+"$BB/bench_accuracy" summary --speed "$S/speed.json" --stats-dir "$S/acc" --fuse "$S/fuse.json" \
+  "${calib_args[@]}" --pipe "$S/pipe.json" "${rss_args[@]}" >"$S/block.md"
+
+acc_files=()
+for p in "${names[@]}"; do acc_files+=("$S/acc/$p.json"); done
+{
+  echo "# tileloc benchmark results"
+  echo
+  echo "Generated by \`bench/run.sh\` on $(date -u '+%Y-%m-%d %H:%M UTC') from commit $(git -C "$SRC" rev-parse --short HEAD 2>/dev/null || echo unknown)."
+  echo "Do not edit: rerun the script. Data: tilesim runs rendered into a scratch directory (not committed)."
+  [[ $QUICK == 1 ]] && echo "**Quick run (BENCH_QUICK=1): small frame counts, one pass.**"
+  echo
+  echo "## Summary"
+  echo
+  cat "$S/block.md"
+  echo
+  cat "$S/speed.md"
+  echo "## Accuracy and trust (per tilesim preset)"
+  echo
+  echo "Matching: $MATCHER, default options; priors from the records, or (loop, straight) tracking on"
+  echo "the odometry from the first true pose. Credibility thresholds for each preset are learned by"
+  echo "\`tilecred learn --world-error\` on the OTHER presets (leave one out), then applied with \`tilecred\`."
+  echo "Errors are world errors against truth.jsonl (alias errors count). A false trust is a trusted axis"
+  echo "with an error above 1/2 in (x, y) or 0.5 deg (θ); \"bad frames rejected\" counts the untrusted axes"
+  echo "with such errors (what the gate caught). Position = frames with x and y both trusted."
+  echo
+  "$BB/bench_accuracy" table "${acc_files[@]}"
+  echo
+  echo "Learned thresholds per fold (trained without the named preset):"
+  echo
+  echo "| left out | x rms_max / mse_max | y rms_max / mse_max | θ rms_max / mse_max |"
+  echo "|---|---:|---:|---:|"
+  for p in "${names[@]}"; do
+    jq -r --arg p "$p" '"| \($p) | \(.x.rms_max|tostring|.[0:6]) / \(.x.mse_max|tostring|.[0:8]) | \(.y.rms_max|tostring|.[0:6]) / \(.y.mse_max|tostring|.[0:8]) | \(.theta.rms_max|tostring|.[0:6]) / \(.theta.mse_max|tostring|.[0:8]) |"' \
+      "$S/learn/params-$p.json"
+  done
+  echo
+  echo "## Fused \`loop\` trajectory"
+  echo
+  jq -r '"| | RMS position (mm) | max (mm) | final (mm) | RMS heading (deg) | final heading (deg) |\n|---|---:|---:|---:|---:|---:|\n" +
+    "| fused (tilefuse) | \(.fused.rms*1000|.*10|round/10) | \(.fused.max*1000|.*10|round/10) | \(.fused.final*1000|.*10|round/10) | \(.fused.theta_rms*180/3.141592653589793|.*1000|round/1000) | \(.fused.final_theta*180/3.141592653589793|.*1000|round/1000) |\n" +
+    "| odometry alone (drift) | \(.odometry.rms*1000|.*10|round/10) | \(.odometry.max*1000|.*10|round/10) | \(.odometry.final*1000|.*10|round/10) | \(.odometry.theta_rms*180/3.141592653589793|.*1000|round/1000) | \(.odometry.final_theta*180/3.141592653589793|.*1000|round/1000) |\n\n" +
+    "Measurements: \(.counts.measurements), applied \(.counts.applied), untrusted \(.counts.untrusted), gated \(.counts.gated)."' "$S/fuse.json"
+  echo
+  echo "![fused loop trajectory](loop_fused.svg)"
+  echo
+  echo "## Calibration table error vs truth (tilesim \`calib\` preset, \`tilecalib build --truth\`)"
+  echo
+  echo "| method | plan->pixel RMS (px) | p95 (px) | max (px) | image->floor RMS (mm) | p95 (mm) | max (mm) | cells compared |"
+  echo "|---|---:|---:|---:|---:|---:|---:|---:|"
+  for m in bilinear model; do
+    jq -r --arg m "$m" '.truth as $t | "| \($m) | \($t.plan_px.rms*1000|round/1000) | \($t.plan_px.p95*1000|round/1000) | \($t.plan_px.max*1000|round/1000) | \($t.image_mm.rms*100|round/100) | \($t.image_mm.p95*100|round/100) | \($t.image_mm.max*100|round/100) | \($t.plan_px.n) |"' \
+      "$S/calib-$m-report.json"
+  done
+  echo
+  echo "## Whole pipe vs in-process (\`loop\` run, $nloop frames)"
+  echo
+  echo "| path | frames/s |"
+  echo "|---|---:|"
+  jq -r '"| tileplan \\| tilematch \\| tilecred (pipes, plan-view images between tools) | \(if .pipe_fps == null then "not measured (no tilematch)" else (.pipe_fps|round) end) |\n| tilematch --calib (frames in, fast path) \\| tilecred | \(if .fast_fps == null then "not measured (no tilematch)" else (.fast_fps|round) end) |\n| in-process library path, one thread (bench_speed) | \(.inprocess_fps|round) |"' "$S/pipe.json"
+  echo
+  echo "Wall clock, including reading the PGM frames and writing JSON; one frame at a time per tool."
+  echo
+  echo "## Peak memory of tilematch"
+  echo
+  if ((${#rss_args[@]})); then
+    echo "| frames | peak RSS (MB) | wall (s) | CPU (s) |"
+    echo "|---:|---:|---:|---:|"
+    for n in 1000 20000; do
+      [[ -f $S/rss-$n.json ]] || continue
+      jq -r --arg n "$n" '"| \($n) | \(.max_rss_kb/1024*10|round/10) | \(.wall_s*10|round/10) | \(.cpu_s*10|round/10) |"' "$S/rss-$n.json"
+    done
+  else
+    echo "Not measured: tilematch or tilecap was not built."
+  fi
+} >"$RESULTS/results.md"
+log "wrote $RESULTS/results.md"
+
+# ------------------------------------------------------------------ README block
+if [[ ${BENCH_NO_README:-0} != 1 ]]; then
+  README=$SRC/README.md
+  if grep -q '<!-- bench:begin -->' "$README" && grep -q '<!-- bench:end -->' "$README"; then
+    awk -v blk="$S/block.md" '
+      /<!-- bench:begin -->/ { print; while ((getline l < blk) > 0) print l; skip = 1; next }
+      /<!-- bench:end -->/   { skip = 0 }
+      !skip { print }' "$README" >"$S/README.new"
+  else
+    { cat "$README"; echo; echo '<!-- bench:begin -->'; cat "$S/block.md"; echo '<!-- bench:end -->'; } >"$S/README.new"
+  fi
+  cat "$S/README.new" >"$README"
+  log "updated the benchmark block of $README"
+fi
+cat "$S/block.md"
