@@ -29,6 +29,63 @@ double median_of(std::vector<double> v) {
   return 0.5 * (lo + hi);
 }
 
+cv::Point2d apply_h(const cv::Matx33d& H, cv::Point2d p) {
+  const cv::Vec3d q = H * cv::Vec3d(p.x, p.y, 1.0);
+  return {q[0] / q[2], q[1] / q[2]};
+}
+
+// Homography a -> b by DLT on Hartley-normalized points.
+bool dlt_image_homography(const std::vector<cv::Point2d>& a, const std::vector<cv::Point2d>& b, cv::Matx33d& H) {
+  const int n = static_cast<int>(a.size());
+  if (n < 4) return false;
+  auto norm = [](const std::vector<cv::Point2d>& p) {
+    cv::Point2d m(0, 0);
+    for (const auto& q : p) m += q;
+    m *= 1.0 / p.size();
+    double d = 0;
+    for (const auto& q : p) d += std::hypot(q.x - m.x, q.y - m.y);
+    d = std::max(d / p.size(), 1e-9);
+    const double s = std::sqrt(2.0) / d;
+    return cv::Matx33d(s, 0, -s * m.x, 0, s, -s * m.y, 0, 0, 1);
+  };
+  const cv::Matx33d Ta = norm(a), Tb = norm(b);
+  Eigen::MatrixXd A(2 * n, 9);
+  for (int i = 0; i < n; ++i) {
+    const cv::Point2d p = apply_h(Ta, a[i]), q = apply_h(Tb, b[i]);
+    const double x = p.x, y = p.y, u = q.x, v = q.y;
+    A.row(2 * i) << -x, -y, -1, 0, 0, 0, u * x, u * y, u;
+    A.row(2 * i + 1) << 0, 0, 0, -x, -y, -1, v * x, v * y, v;
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
+  const Eigen::VectorXd h = svd.matrixV().col(8);
+  const cv::Matx33d Hn(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8]);
+  H = Tb.inv() * Hn * Ta;
+  if (std::abs(H(2, 2)) < 1e-15) return false;
+  H *= 1.0 / H(2, 2);
+  return true;
+}
+
+// Two passes: fit, drop residuals over max(3 x robust s.d., 1 px), refit.
+bool robust_image_homography(const std::vector<cv::Point2d>& a, const std::vector<cv::Point2d>& b, cv::Matx33d& H) {
+  if (!dlt_image_homography(a, b, H)) return false;
+  std::vector<double> r;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const cv::Point2d p = apply_h(H, a[i]);
+    r.push_back(std::hypot(p.x - b[i].x, p.y - b[i].y));
+  }
+  const double thr = std::max(3.0 * median_of(r) / kRayleighMedian, 1.0);
+  std::vector<cv::Point2d> a2, b2;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (r[i] <= thr) {
+      a2.push_back(a[i]);
+      b2.push_back(b[i]);
+    }
+  if (a2.size() < 8) return true;
+  cv::Matx33d H2;
+  if (dlt_image_homography(a2, b2, H2)) H = H2;
+  return true;
+}
+
 std::string fmt(const char* f, double a) {
   char b[64];
   std::snprintf(b, sizeof b, f, a);
@@ -102,27 +159,84 @@ PointSet group_picks(const std::vector<Pick>& picks, const GroupOptions& opt) {
     }
     members[k].push_back(idx);
   }
+  // Snapshots.
+  std::map<std::string, int> snap_index;
+  for (const Pick& p : picks) snap_index.emplace(p.snapshot, 0);
   {
-    std::map<std::string, int> snaps;
-    for (const Pick& p : picks) snaps[p.snapshot] = 1;
-    ps.snapshots = static_cast<int>(snaps.size());
+    int k = 0;
+    for (auto& [name, i] : snap_index) {
+      i = k++;
+      SnapshotStats st;
+      st.snapshot = name;
+      ps.snapshot_stats.push_back(st);
+    }
   }
-  // Medians and distances; pooled robust s.d. from points with at least 3 picks.
+  ps.snapshots = static_cast<int>(snap_index.size());
+  std::vector<int> point_of(picks.size(), -1);
+  for (size_t k = 0; k < members.size(); ++k)
+    for (size_t i : members[k]) point_of[i] = static_cast<int>(k);
+  // Aligned pick positions (start: raw), medians, and per-snapshot homographies, twice.
+  std::vector<cv::Point2d> aligned(picks.size());
+  for (size_t i = 0; i < picks.size(); ++i) aligned[i] = {picks[i].u, picks[i].v};
+  std::vector<cv::Point2d> med(members.size());
+  auto compute_medians = [&] {
+    for (size_t k = 0; k < members.size(); ++k) {
+      std::vector<double> us, vs;
+      for (size_t i : members[k]) {
+        us.push_back(aligned[i].x);
+        vs.push_back(aligned[i].y);
+      }
+      med[k] = {median_of(us), median_of(vs)};
+    }
+  };
+  compute_medians();
+  std::vector<std::vector<size_t>> snap_picks(ps.snapshots);
+  for (size_t i = 0; i < picks.size(); ++i) snap_picks[snap_index[picks[i].snapshot]].push_back(i);
+  for (int s = 0; s < ps.snapshots; ++s) {
+    SnapshotStats& st = ps.snapshot_stats[s];
+    st.picks = static_cast<int>(snap_picks[s].size());
+    double ss = 0;
+    for (size_t i : snap_picks[s]) {
+      const cv::Point2d m = med[point_of[i]];
+      ss += (picks[i].u - m.x) * (picks[i].u - m.x) + (picks[i].v - m.y) * (picks[i].v - m.y);
+    }
+    st.shift_rms = st.picks ? std::sqrt(ss / st.picks) : 0.0;
+  }
+  if (opt.outliers.sigma > 0 && ps.snapshots >= 3) {
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int s = 0; s < ps.snapshots; ++s) {
+        std::vector<cv::Point2d> a, b;
+        std::vector<size_t> ids;
+        for (size_t i : snap_picks[s])
+          if (members[point_of[i]].size() >= 3) {
+            a.push_back({picks[i].u, picks[i].v});
+            b.push_back(med[point_of[i]]);
+            ids.push_back(i);
+          }
+        if (a.size() < 8) continue;
+        cv::Matx33d H;
+        if (!robust_image_homography(a, b, H)) continue;
+        ps.snapshot_stats[s].aligned = true;
+        for (size_t i : snap_picks[s]) aligned[i] = apply_h(H, {picks[i].u, picks[i].v});
+      }
+      compute_medians();
+    }
+  }
   std::vector<std::vector<double>> dist(members.size());
   std::vector<double> pooled;
-  std::vector<cv::Point2d> med(members.size());
   for (size_t k = 0; k < members.size(); ++k) {
-    std::vector<double> us, vs;
-    for (size_t i : members[k]) {
-      us.push_back(picks[i].u);
-      vs.push_back(picks[i].v);
-    }
-    med[k] = {median_of(us), median_of(vs)};
-    for (size_t i : members[k]) dist[k].push_back(std::hypot(picks[i].u - med[k].x, picks[i].v - med[k].y));
+    for (size_t i : members[k]) dist[k].push_back(std::hypot(aligned[i].x - med[k].x, aligned[i].y - med[k].y));
     if (members[k].size() >= 3) {
       const double corr = std::sqrt(double(members[k].size()) / double(members[k].size() - 1));
       for (double d : dist[k]) pooled.push_back(d * corr);
     }
+  }
+  {
+    std::vector<double> ss(ps.snapshots, 0.0);
+    for (size_t k = 0; k < members.size(); ++k)
+      for (size_t m = 0; m < members[k].size(); ++m) ss[snap_index[picks[members[k][m]].snapshot]] += dist[k][m] * dist[k][m];
+    for (int s = 0; s < ps.snapshots; ++s)
+      ps.snapshot_stats[s].residual_rms = ps.snapshot_stats[s].picks ? std::sqrt(ss[s] / ps.snapshot_stats[s].picks) : 0.0;
   }
   ps.pooled_sd = pooled.empty() ? 0.0 : median_of(pooled) / kRayleighMedian;
   for (size_t k = 0; k < members.size(); ++k) {
@@ -142,6 +256,7 @@ PointSet group_picks(const std::vector<Pick>& picks, const GroupOptions& opt) {
       sy += p.y;
       if (dist[k][m] > thr) {
         ps.rejected.push_back({p, dist[k][m], thr});
+        ++ps.snapshot_stats[snap_index[p.snapshot]].rejected;
         ++cp.n_rejected;
         continue;
       }
@@ -187,8 +302,13 @@ Json points_report(const PointSet& ps) {
     rej.push_back(Json{{"file", r.pick.where.file}, {"line", r.pick.where.line}, {"snapshot", r.pick.snapshot},
                        {"x", r.pick.x}, {"y", r.pick.y}, {"u", r.pick.u}, {"v", r.pick.v},
                        {"distance_px", r.distance}, {"threshold_px", r.threshold}});
+  Json snaps = Json::array();
+  for (const SnapshotStats& s : ps.snapshot_stats)
+    snaps.push_back(Json{{"snapshot", s.snapshot}, {"picks", s.picks}, {"rejected", s.rejected}, {"aligned", s.aligned},
+                         {"shift_rms_px", s.shift_rms}, {"residual_rms_px", s.residual_rms}});
   return Json{{"snapshots", ps.snapshots}, {"count", ps.points.size()}, {"pooled_sd_px", ps.pooled_sd},
-              {"max_sd_u_px", max_u}, {"max_sd_v_px", max_v}, {"rejected", rej}, {"points", pts}};
+              {"max_sd_u_px", max_u}, {"max_sd_v_px", max_v}, {"rejected", rej}, {"per_snapshot", snaps},
+              {"points", pts}};
 }
 
 // ---------------------------------------------------------------- planar model
@@ -815,8 +935,16 @@ cv::Vec3b jet(double t) {
 }  // namespace
 
 cv::Mat render_sd_heatmap(const PointSet& ps, const PlanGeometry& plan) {
-  const double scale = 360.0 / std::max(1, plan.rows());  // picture px per plan cell
-  const int pw = static_cast<int>(std::lround(plan.cols() * scale)), ph = static_cast<int>(std::lround(plan.rows() * scale));
+  // Extent: the plan area and all points, padded; forward (x) to the right, left (y) up.
+  double x0 = plan.x_min, x1 = plan.x_max, y0 = plan.y_min, y1 = plan.y_max;
+  for (const CalibPoint& p : ps.points) {
+    x0 = std::min(x0, p.x - 0.1);
+    x1 = std::max(x1, p.x + 0.1);
+    y0 = std::min(y0, p.y - 0.1);
+    y1 = std::max(y1, p.y + 0.1);
+  }
+  const double scale = 360.0 / (y1 - y0);  // picture px per metre
+  const int pw = static_cast<int>(std::lround((x1 - x0) * scale)), ph = 360;
   const int margin = 30, bar = 90;
   cv::Mat img(ph + 2 * margin, 2 * (pw + bar) + margin, CV_8UC3, cv::Scalar(255, 255, 255));
   double vmax = 0;
@@ -827,17 +955,20 @@ cv::Mat render_sd_heatmap(const PointSet& ps, const PlanGeometry& plan) {
   if (vmax <= 0) vmax = 1;
   for (int panel = 0; panel < 2; ++panel) {
     const int ox = margin + panel * (pw + bar), oy = margin;
-    cv::rectangle(img, {ox, oy, pw, ph}, cv::Scalar(230, 230, 230), cv::FILLED);
+    auto at = [&](double x, double y) {
+      return cv::Point(ox + static_cast<int>(std::lround((x - x0) * scale)), oy + static_cast<int>(std::lround((y1 - y) * scale)));
+    };
+    cv::rectangle(img, {ox, oy, pw, ph}, cv::Scalar(235, 235, 235), cv::FILLED);
+    cv::rectangle(img, at(plan.x_min, plan.y_max), at(plan.x_max, plan.y_min), cv::Scalar(160, 160, 160), 1);
     cv::rectangle(img, {ox, oy, pw, ph}, cv::Scalar(0, 0, 0));
     cv::putText(img, panel == 0 ? "s.d. of u (columns) [px]" : "s.d. of v (rows) [px]", {ox, oy - 10},
                 cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     cv::putText(img, "robot x (forward) ->", {ox + pw - 150, oy + ph + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
                 cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    const int rad = std::max(3, static_cast<int>(std::lround(0.06 / plan.cell * scale)));
+    const int rad = std::max(3, static_cast<int>(std::lround(0.05 * scale)));
     for (const CalibPoint& p : ps.points) {
       const double sd = panel == 0 ? p.sd_u : p.sd_v;
-      const cv::Point c(ox + static_cast<int>(std::lround((plan.x_col(p.x) + 0.5) * scale)),
-                        oy + static_cast<int>(std::lround((plan.y_row(p.y) + 0.5) * scale)));
+      const cv::Point c = at(p.x, p.y);
       if (!std::isfinite(sd)) {
         cv::circle(img, c, rad, cv::Scalar(120, 120, 120), 1, cv::LINE_AA);
         continue;

@@ -39,7 +39,10 @@ std::vector<Pick> read_picks(const std::string& path, const ReadPicksOptions& op
 Json pick_to_json(const Pick& p);
 
 struct OutlierOptions {
-  // A pick is rejected when its distance to its point's median pixel exceeds
+  // Each snapshot's picks are first aligned to the points' medians by a homography of the image
+  // (a robot re-aligned a little differently moves all its picks coherently: that is alignment
+  // error, reported per snapshot, not a bad pick). A pick is then rejected when its aligned
+  // distance to its point's median pixel exceeds
   // max(sigma * robust_sd, min_px); robust_sd = max(the point's, the pooled one) from the
   // median distance (Rayleigh: median = 1.1774 sd),
   // corrected for the n-1 degrees of freedom left after taking the point's median. sigma <= 0 disables rejection.
@@ -70,11 +73,20 @@ struct CalibPoint {
   std::vector<std::string> snapshots;
 };
 
+struct SnapshotStats {
+  std::string snapshot;
+  int picks = 0, rejected = 0;
+  bool aligned = false;      // enough picks (8) for the alignment homography
+  double shift_rms = 0;      // RMS displacement of its picks from the medians, raw [px]
+  double residual_rms = 0;   // RMS after the alignment homography [px]
+};
+
 struct PointSet {
   std::vector<CalibPoint> points;
   std::vector<RejectedPick> rejected;
+  std::vector<SnapshotStats> snapshot_stats;  // sorted by name
   int snapshots = 0;
-  double pooled_sd = 0;  // robust per-axis pick s.d. over all points [px]
+  double pooled_sd = 0;  // robust per-axis pick s.d. after alignment, over all points [px]
 };
 
 // Groups, rejects outliers, averages. Deterministic (points sorted by x, then y).

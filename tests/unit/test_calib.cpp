@@ -33,19 +33,23 @@ CameraModel mounted_camera() {
 }
 
 // Picks of every visible tile corner in the default plan area, n snapshots, Gaussian pick noise.
+// jitter: s.d. of the robot's re-alignment per snapshot (position m, heading rad).
 std::vector<Pick> synth_picks(const CameraModel& cam, int snapshots, double noise_px, unsigned seed,
-                              double margin_px = 3.0) {
+                              double margin_px = 3.0, double jitter_m = 0.0, double jitter_rad = 0.0) {
   std::mt19937 rng(seed);
-  std::normal_distribution<double> nd(0.0, noise_px);
+  std::normal_distribution<double> nd(0.0, noise_px), n01(0.0, 1.0);
   std::vector<Pick> out;
   const PlanGeometry plan;
-  for (int s = 0; s < snapshots; ++s)
+  for (int s = 0; s < snapshots; ++s) {
+    const Pose2 robot{jitter_m * n01(rng), jitter_m * n01(rng), jitter_rad * n01(rng)};
+    const Pose2 inv = robot.inverse();
     for (int i = 0; i <= 12; ++i)
       for (int j = -5; j <= 5; ++j) {
         const double x = i * 12 * kInch, y = j * 12 * kInch;
         if (x < plan.x_min - 1e-9 || x > plan.x_max + 1e-9 || y < plan.y_min - 1e-9 || y > plan.y_max + 1e-9) continue;
         cv::Point2d uv;
-        if (!cam.floor_to_pixel({x, y}, uv, -margin_px)) continue;
+        if (!cam.floor_to_pixel({x, y}, uv, -margin_px - 8)) continue;  // same set in every snapshot
+        if (!cam.floor_to_pixel(inv.apply({x, y}), uv)) continue;
         Pick p;
         p.snapshot = "snap" + std::to_string(s) + ".pgm";
         p.u = uv.x + nd(rng);
@@ -54,6 +58,7 @@ std::vector<Pick> synth_picks(const CameraModel& cam, int snapshots, double nois
         p.y = y;
         out.push_back(p);
       }
+  }
   return out;
 }
 }  // namespace
@@ -107,6 +112,27 @@ TEST_CASE("calib: outlier picks are caught and reported") {
   CHECK(rep["rejected"].size() == 3);
 }
 
+TEST_CASE("calib: a misaligned snapshot is alignment error, not outlier picks") {
+  CameraModel cam = mounted_camera();
+  // A robot re-aligned to 8 mm and 0.25 deg each time: picks of one snapshot move together by
+  // several pixels; only the real blunder is rejected.
+  auto picks = synth_picks(cam, 10, 0.5, 11, 3.0, 0.008, deg2rad(0.25));
+  picks[77].u -= 7;
+  PointSet ps = group_picks(picks);
+  REQUIRE(ps.rejected.size() == 1);
+  CHECK(ps.rejected[0].pick.where.line == picks[77].where.line);
+  CHECK(ps.rejected[0].pick.u == picks[77].u);
+  REQUIRE(ps.snapshot_stats.size() == 10);
+  double worst_shift = 0;
+  for (const SnapshotStats& s : ps.snapshot_stats) {
+    CHECK(s.aligned);
+    CHECK(s.residual_rms < 1.2);  // pick noise left after the alignment
+    worst_shift = std::max(worst_shift, s.shift_rms);
+  }
+  CHECK(worst_shift > 1.5);  // the misalignment itself is several times the pick noise
+  CHECK(ps.pooled_sd == doctest::Approx(0.5).epsilon(0.3));
+}
+
 TEST_CASE("calib: both methods map floor points to pixels close to the true camera") {
   CameraModel cam = mounted_camera();
   auto picks = synth_picks(cam, 10, 0.8, 42);
@@ -130,7 +156,7 @@ TEST_CASE("calib: both methods map floor points to pixels close to the true came
                                 << "; floor mm rms " << em.image_mm.rms << " max " << em.image_mm.max
                                 << "; cells " << em.plan_valid_both << "/" << em.plan_valid_truth);
   CHECK(em.plan_px.rms < 0.3);
-  CHECK(em.plan_px.max < 1.0);
+  CHECK(em.plan_px.max < 1.6);  // at the image border, extrapolated
   CHECK(em.image_mm.rms < 3.0);
   // Cells the fit claims but the truth does not: only along the image border.
   CHECK(em.plan_only_table < 0.002 * em.plan_valid_truth);
