@@ -148,7 +148,9 @@ int main(int argc, char** argv) {
     }
     if (st.dropped > 0) msg += ", " + std::to_string(st.dropped) + " corrupt frame(s) dropped";
     if (st.stopped)
-      msg += tileloc::stop_signal() == SIGTERM ? " (stopped by SIGTERM)" : " (stopped by SIGINT)";
+      msg += tileloc::stop_signal() == SIGTERM  ? " (stopped by SIGTERM)"
+             : tileloc::stop_signal() == SIGHUP ? " (stopped by SIGHUP)"
+                                                : " (stopped by SIGINT)";
     if (st.broken_pipe) msg += " (the reader closed the pipe)";
     tileloc::log_info(msg);
   });

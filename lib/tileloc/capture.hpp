@@ -5,8 +5,8 @@
 //
 // Clocks. Every time in a Frame is in seconds on the host's CLOCK_REALTIME (Unix time) unless the
 // source says otherwise:
-//   t       capture time: libdc1394's frame->timestamp (microseconds of Unix time taken by the
-//           kernel/library when the frame landed in the DMA ring); the V4L2 driver's buffer
+//   t       capture time: libdc1394's frame->timestamp (Unix time, from the bus cycle timer, at
+//           which the camera started sending the frame); the V4L2 driver's buffer
 //           timestamp (moved from CLOCK_MONOTONIC onto CLOCK_REALTIME); for replays the recorded
 //           time (frame records: their "t"; video files: the stream position; image lists:
 //           frame / fps). When a live source has no timestamp, t = t_host.

@@ -22,6 +22,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
+std::string fmt_num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
 struct NamedMode {
   const char* name;
   dc1394video_mode_t mode;
@@ -165,7 +171,7 @@ int dc1394_framerate_for(double fps) {
   for (int i = 1; i < 8; ++i)
     if (std::abs(std::log(fps / kRates[i])) < std::abs(std::log(fps / kRates[best]))) best = i;
   if (std::abs(std::log(fps / kRates[best])) > std::log(1.1))
-    throw UsageError("--fps " + std::to_string(fps) +
+    throw UsageError("--fps " + fmt_num(fps) +
                      ": IIDC cameras run at 1.875, 3.75, 7.5, 15, 30, 60, 120 or 240 fps (other rates need a "
                      "format7 mode)");
   return int(DC1394_FRAMERATE_1_875) + best;
@@ -397,7 +403,7 @@ void Dc1394Source::open() {
       dc1394_feature_set_mode(cam_, DC1394_FEATURE_FRAME_RATE, DC1394_FEATURE_MODE_MANUAL);
       dc1394_feature_set_absolute_control(cam_, DC1394_FEATURE_FRAME_RATE, DC1394_ON);
       if (dc1394_feature_set_absolute_value(cam_, DC1394_FEATURE_FRAME_RATE, float(o_.fps)) != DC1394_SUCCESS)
-        log_warn(desc_ + ": cannot set the format7 frame rate to " + std::to_string(o_.fps) + " fps");
+        log_warn(desc_ + ": cannot set the format7 frame rate to " + fmt_num(o_.fps) + " fps");
     }
   } else {
     const int rate = dc1394_framerate_for(o_.fps);
@@ -411,7 +417,7 @@ void Dc1394Source::open() {
       }
       if (!ok)
         throw UnavailableError(desc_ + " cannot run --mode " + o_.mode + " at " +
-                               std::to_string(dc1394_framerate_value(rate)) + " fps (it offers " + have.str() + ")");
+                               fmt_num(dc1394_framerate_value(rate)) + " fps (it offers " + have.str() + ")");
     }
     e = dc1394_video_set_framerate(cam_, dc1394framerate_t(rate));
     if (e != DC1394_SUCCESS) throw UnavailableError(desc_ + ": cannot set the frame rate: " + err_str(e));
@@ -440,7 +446,7 @@ void Dc1394Source::open() {
   e = dc1394_capture_setup(cam_, uint32_t(o_.dma_buffers), DC1394_CAPTURE_FLAGS_DEFAULT);
   if (e == DC1394_NO_BANDWIDTH || e == DC1394_NO_ISO_CHANNEL)
     throw UnavailableError(desc_ + ": ISO " + std::string(e == DC1394_NO_BANDWIDTH ? "bandwidth" : "channel") +
-                           " not available for --mode " + o_.mode + " at " + std::to_string(o_.fps) +
+                           " not available for --mode " + o_.mode + " at " + fmt_num(o_.fps) +
                            " fps: another program or camera holds the bus, or a killed run left it allocated "
                            "(retry with --reset-camera), or lower --fps");
   if (e != DC1394_SUCCESS)
@@ -456,13 +462,14 @@ void Dc1394Source::open() {
 bool Dc1394Source::next(Frame& f) {
   if (!cam_ || !capturing_) throw Error(ExitCode::internal, "dc1394: next() before open()");
   const int fd = dc1394_capture_get_fileno(cam_);
+  if (fd < 0) throw UnavailableError(desc_ + ": no capture file descriptor (capture not running)");
   while (true) {
     const double deadline = monotonic_now() + o_.timeout;
     while (true) {
       if (stop_requested()) return false;
       const double left = deadline - monotonic_now();
       if (left <= 0)
-        throw UnavailableError(desc_ + ": no frame for " + std::to_string(o_.timeout) +
+        throw UnavailableError(desc_ + ": no frame for " + fmt_num(o_.timeout) +
                                " s (camera unplugged, bus reset, or an external trigger that never came)");
       pollfd p{fd, POLLIN, 0};
       const int r = ::poll(&p, 1, int(std::ceil(std::min(left, 0.1) * 1000)));

@@ -7,9 +7,12 @@
 // unwinds, and the destructor runs) - switches transmission off, stops capture, and calls
 // dc1394_iso_release_all, so the next run does not find the bus "busy".
 //
-// Timestamps: t = frame->timestamp * 1e-6 (libdc1394: Unix time in microseconds at which the
-// frame was filled into the DMA ring, i.e. host CLOCK_REALTIME at the end of the frame's
-// transfer); t_host = CLOCK_REALTIME right after dequeue.
+// Timestamps: t = frame->timestamp * 1e-6. libdc1394 (Linux juju backend) computes it at dequeue
+// from the IEEE-1394 cycle timer: the host's CLOCK_REALTIME (microseconds of Unix time) read
+// together with the bus time, minus the bus time elapsed since the frame's first packet, i.e.
+// the Unix time at which the camera started sending the frame (just after the exposure ended).
+// t_host = CLOCK_REALTIME right after dequeue. A backend that leaves the timestamp at 0 gives
+// t = t_host.
 #include <cstdint>
 #include <string>
 #include <vector>

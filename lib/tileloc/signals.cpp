@@ -44,11 +44,13 @@ StopSignals::StopSignals() {
   sa.sa_flags = 0;  // no SA_RESTART: blocking poll()/read() return EINTR so the loop sees the flag
   sigaction(SIGINT, &sa, &old_int_);
   sigaction(SIGTERM, &sa, &old_term_);
+  sigaction(SIGHUP, &sa, &old_hup_);
 }
 
 StopSignals::~StopSignals() {
   sigaction(SIGINT, &old_int_, nullptr);
   sigaction(SIGTERM, &old_term_, nullptr);
+  sigaction(SIGHUP, &old_hup_, nullptr);
 }
 
 }  // namespace tileloc

@@ -1,5 +1,5 @@
 #pragma once
-// A process-wide "stop requested" flag set by SIGINT/SIGTERM, for tools that run until told to
+// A process-wide "stop requested" flag set by SIGINT/SIGTERM (and SIGHUP: a closed terminal), for tools that run until told to
 // stop (tilecap) or that want to finish the current record and exit with the stream complete.
 //
 //   tileloc::StopSignals guard;            // installs the handlers, restores them on destruction
@@ -12,7 +12,7 @@
 
 namespace tileloc {
 
-// True once SIGINT or SIGTERM arrived (or request_stop() was called).
+// True once SIGINT, SIGTERM or SIGHUP arrived (or request_stop() was called).
 bool stop_requested();
 // The signal number that requested the stop (0 when none, or when request_stop() was used).
 int stop_signal();
@@ -27,7 +27,7 @@ void ignore_sigpipe();
 // True when errno says the last write failed because the reader went away (EPIPE).
 bool last_error_was_broken_pipe();
 
-// RAII: installs the SIGINT/SIGTERM handlers and restores the previous ones when destroyed.
+// RAII: installs the SIGINT/SIGTERM/SIGHUP handlers and restores the previous ones when destroyed.
 class StopSignals {
  public:
   StopSignals();
@@ -36,7 +36,7 @@ class StopSignals {
   StopSignals& operator=(const StopSignals&) = delete;
 
  private:
-  struct sigaction old_int_{}, old_term_{};
+  struct sigaction old_int_{}, old_term_{}, old_hup_{};
 };
 
 }  // namespace tileloc

@@ -484,6 +484,12 @@ TEST_CASE("signals: SIGINT and SIGTERM set the stop flag, the handlers are resto
     CHECK(stop_signal() == SIGINT);
   }
   reset_stop();
+  {
+    StopSignals guard;
+    std::raise(SIGHUP);
+    CHECK(stop_signal() == SIGHUP);
+  }
+  reset_stop();
   request_stop();
   CHECK(stop_requested());
   CHECK(stop_signal() == 0);
