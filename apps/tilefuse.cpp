@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", output, "Write fused pose records to FILE (default stdout)")->type_name("FILE");
   app.add_option("--output-rate", rate, "Output a fused pose per odometry sample (odom) or per frame (frames)")
       ->check(CLI::IsMember({"odom", "frames"}))
-      ->type_name("odom|frames");
+      ->type_name("RATE");
   app.add_option("--start", start, "World pose X,Y,THETA at the first odometry sample (e.g. 1m,2m,90deg); "
                                    "default: the first measurement with x, y and theta trusted")
       ->type_name("X,Y,THETA");
@@ -121,7 +121,11 @@ int main(int argc, char** argv) {
     rep["counts"] = counts_json(c);
     rep["skipped"] = run.skipped;
     rep["written"] = run.written;
+    OdometryTrack odo_track;
+    for (const auto& s : run.odometry) odo_track.push(s);
+    const double jump = max_jump(fused, odo_track);
     rep["max_step"] = max_step(fused);
+    rep["max_jump"] = jump;
     if (truth_track) {
       const auto eo = trajectory_errors(odo_world, *truth_track);
       const auto ef = trajectory_errors(fused, *truth_track);
@@ -129,7 +133,7 @@ int main(int argc, char** argv) {
       rep["fused"] = error_stats_json(ef);
       log_info(stats_line("odometry alone", eo));
       log_info(stats_line("fused", ef));
-      log_info("largest step between consecutive fused poses: " + mm(max_step(fused)));
+      log_info("largest correction between consecutive fused poses: " + mm(jump));
     }
     if (!report.empty()) write_json_file(report, rep);
     if (!plot.empty()) {

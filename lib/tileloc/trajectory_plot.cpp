@@ -71,6 +71,17 @@ double max_step(const std::vector<TimedPose>& traj) {
   return m;
 }
 
+double max_jump(const std::vector<TimedPose>& traj, const OdometryTrack& odom) {
+  double m = 0;
+  for (std::size_t i = 1; i < traj.size(); ++i) {
+    const auto a = odom.interpolate(traj[i - 1].t), b = odom.interpolate(traj[i].t);
+    if (!a || !b) continue;
+    const Pose2 pred = traj[i - 1].pose.compose(a->between(*b));
+    m = std::max(m, std::hypot(traj[i].pose.x - pred.x, traj[i].pose.y - pred.y));
+  }
+  return m;
+}
+
 namespace {
 void xy(const std::vector<TimedPose>& v, std::vector<double>& x, std::vector<double>& y) {
   x.clear();

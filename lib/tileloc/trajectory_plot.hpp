@@ -36,6 +36,10 @@ ErrorStats trajectory_errors(const std::vector<TimedPose>& traj, const OdometryT
 Json error_stats_json(const ErrorStats& s);
 // The largest position step between consecutive poses (m).
 double max_step(const std::vector<TimedPose>& traj);
+// The largest jump of a trajectory against its odometry: for consecutive poses p_i, p_i+1 the
+// distance between p_i+1 and p_i moved by the odometry increment between their times (m), i.e.
+// the correction the filter applied in one step. Pairs outside the odometry's span are skipped.
+double max_jump(const std::vector<TimedPose>& traj, const OdometryTrack& odom);
 
 struct TrajectoryPlotData {
   std::vector<TimedPose> odometry;  // odometry alone, in the world frame
