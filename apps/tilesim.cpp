@@ -13,12 +13,14 @@ int main(int argc, char** argv) {
   tileloc::add_logging_options(app, common);
   tileloc::SimOptions opt;
   std::string out;
+  bool print_scene = false;
   bool list = false, gray = false, no_calib = false, no_noise = false, exact_odom = false;
   tileloc::TileGrid grid;
   app.add_option("--preset", opt.preset, "Preset: loop, straight, static, noise, distracters, blur, calib, metric")
       ->type_name("NAME");
   app.add_option("-o,--out", out, "Run directory to write (created if missing)")->type_name("DIR");
   app.add_flag("--list-presets", list, "List the presets and exit");
+  app.add_flag("--print-scene", print_scene, "Print the preset's scene description (JSON) on stdout and exit");
   app.add_option("--frames", opt.frames, "Number of frames (default: the preset's)")->type_name("N");
   app.add_option("--seed", opt.seed, "Seed of the scene clutter, poses and noise (default 1)")->type_name("N");
   app.add_option("--rate", opt.rate, "Frames per second (default: the preset's)")->type_name("HZ");
@@ -46,6 +48,14 @@ int main(int argc, char** argv) {
     if (list) {
       for (const auto& [name, desc] : tileloc::sim_presets()) std::cout << name << "\t" << desc << "\n";
       std::cout.flush();
+      return;
+    }
+    if (print_scene) {
+      tileloc::SimScene sc = tileloc::sim_preset_scene(opt.preset, opt.seed);
+      if (app.count("--tile") || app.count("--tile-x") || app.count("--tile-y") || app.count("--grid-origin"))
+        sc.grid = grid;
+      if (opt.leds > 0) sc.leds.count = opt.leds;
+      std::cout << sc.to_json().dump(2) << std::endl;
       return;
     }
     if (out.empty()) throw tileloc::UsageError("--out DIR is required");

@@ -71,6 +71,7 @@ struct TarpP {
 struct WallR {  // a wall in the robot frame of one exposure pose
   const SimWall* w;
   double ax, ay, ex, ey, len;
+  float axf, ayf, exf, eyf, hf;  // foot start relative to the camera, direction, height
 };
 
 // Everything of a scene that a frame needs, culled to the frame's view and binned on a coarse
@@ -308,7 +309,7 @@ cv::Vec3d SimRenderer::ray(cv::Point2d uv, cv::Point2d& warm) const {
 }
 
 SimRenderer::SimRenderer(const CameraModel& cam, int supersample)
-    : cam_(cam), R_(camera_rotation(cam.mount())), ss_(std::max(1, supersample)),
+    : cam_(cam), R_(camera_rotation(cam.mount())), ss_(std::clamp(supersample, 1, 8)),
       w_(cam.intrinsics().width), h_(cam.intrinsics().height) {
   const int S = ss_ * ss_;
   const size_t n = static_cast<size_t>(w_) * h_ * S;
@@ -360,6 +361,15 @@ SimRenderer::SimRenderer(const CameraModel& cam, int supersample)
     }
   }
   for (int k = 0; k < 4; ++k) range_bbox_[k] = bb[k];
+  az_min_ = 1e9;
+  az_max_ = -1e9;
+  for (size_t i = 0; i < n; ++i) {
+    const double az = std::atan2(dir_[3 * i + 1], dir_[3 * i]);
+    az_min_ = std::min(az_min_, az);
+    az_max_ = std::max(az_max_, az);
+  }
+  az_min_ -= 0.01;
+  az_max_ += 0.01;
   // Pixel-corner lattice for the footprints.
   const int W1 = w_ + 1, H1 = h_ + 1;
   std::vector<double> cf(2 * static_cast<size_t>(W1) * H1);
@@ -405,21 +415,34 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
   std::vector<Pose2> poses = poses_in;
   if (poses.empty()) poses.push_back(Pose2{});
   const int S = ss_ * ss_;
-  const float inv_s = 1.0f / (S * static_cast<float>(poses.size()));
+  const int M = static_cast<int>(poses.size());
+  // Motion blur: the exposure poses are spread over the subsamples of K passes, so that each
+  // pass renders S different instants (one per subsample) at the cost of one.
+  const int K = (M + S - 1) / S;
+  const float inv_s = 1.0f / (S * static_cast<float>(K));
   cv::Mat out(h_, w_, CV_32F, cv::Scalar(0));
   const cv::Vec3d o = cam_.origin();
   const double exposure = sc.sensor.exposure_time;
 
-  for (size_t k = 0; k < poses.size(); ++k) {
-    const Pose2& P = poses[k];
+  for (int k = 0; k < K; ++k) {
+    std::vector<int> qpose(S);
+    for (int q = 0; q < S; ++q) qpose[q] = M == 1 ? 0 : std::min(M - 1, static_cast<int>((static_cast<long>(k) * S + q) * M / (static_cast<long>(K) * S)));
+    const bool moving = qpose.front() != qpose.back();
+    const Pose2& P = poses[qpose[S / 2]];
     const double c = std::cos(P.theta), s = std::sin(P.theta);
-    // The world bbox of the view (within the clutter range).
-    Box view{1e18, 1e18, -1e18, -1e18};
-    for (int q = 0; q < 4; ++q) {
-      const Vec2 p = P.apply({range_bbox_[(q & 1) ? 2 : 0], range_bbox_[(q & 2) ? 3 : 1]});
-      view.x0 = std::min(view.x0, p.x); view.y0 = std::min(view.y0, p.y);
-      view.x1 = std::max(view.x1, p.x); view.y1 = std::max(view.y1, p.y);
+    std::vector<double> qc(S), qs(S);
+    for (int q = 0; q < S; ++q) {
+      qc[q] = std::cos(poses[qpose[q]].theta);
+      qs[q] = std::sin(poses[qpose[q]].theta);
     }
+    // The world bbox of the view (within the clutter range), over the poses of this pass.
+    Box view{1e18, 1e18, -1e18, -1e18};
+    for (int q = 0; q < S; ++q)
+      for (int corner = 0; corner < 4; ++corner) {
+        const Vec2 p = poses[qpose[q]].apply({range_bbox_[(corner & 1) ? 2 : 0], range_bbox_[(corner & 2) ? 3 : 1]});
+        view.x0 = std::min(view.x0, p.x); view.y0 = std::min(view.y0, p.y);
+        view.x1 = std::max(view.x1, p.x); view.y1 = std::max(view.y1, p.y);
+      }
     FrameScene fs;
     fs.sc = &sc;
     fs.bx0 = view.x0;
@@ -525,16 +548,29 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
       const double f = static_cast<double>(on) / N;
       fs.led_level.push_back(static_cast<float>(sc.leds.off_brightness + f * (sc.leds.on_brightness - sc.leds.off_brightness)));
     }
-    // Walls in this pose's robot frame, culled by distance.
-    std::vector<WallR> walls;
-    const Pose2 inv = P.inverse();
-    for (const auto& w : sc.walls) {
-      const Vec2 a = inv.apply({w.x0, w.y0}), b = inv.apply({w.x1, w.y1});
-      WallR r{&w, a.x, a.y, b.x - a.x, b.y - a.y, std::sqrt((b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y))};
-      // Distance from the camera to the segment.
-      const double t = std::clamp(((o[0] - a.x) * r.ex + (o[1] - a.y) * r.ey) / (r.len * r.len), 0.0, 1.0);
-      const double dist = std::hypot(a.x + t * r.ex - o[0], a.y + t * r.ey - o[1]);
-      if (dist < 40.0) walls.push_back(r);
+    // Walls in the robot frame of each subsample's pose, culled to those ahead within the
+    // camera's horizontal field of view.
+    std::vector<std::vector<WallR>> qwalls(S);
+    for (int q = 0; q < S; ++q) {
+      if (q > 0 && qpose[q] == qpose[q - 1]) {
+        qwalls[q] = qwalls[q - 1];
+        continue;
+      }
+      const Pose2 inv = poses[qpose[q]].inverse();
+      for (const auto& w : sc.walls) {
+        Vec2 a = inv.apply({w.x0, w.y0}), b = inv.apply({w.x1, w.y1});
+        const WallR r{&w, a.x, a.y, b.x - a.x, b.y - a.y, std::sqrt((b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y)),
+                      static_cast<float>(a.x - o[0]), static_cast<float>(a.y - o[1]), static_cast<float>(b.x - a.x),
+                      static_cast<float>(b.y - a.y), static_cast<float>(w.height)};
+        // Clip to the half plane ahead of the camera, then compare azimuths with the view's.
+        const double xmin = o[0] + 0.01;
+        if (a.x < xmin && b.x < xmin) continue;
+        if (a.x < xmin) a = {xmin, a.y + (b.y - a.y) * (xmin - a.x) / (b.x - a.x)};
+        if (b.x < xmin) b = {xmin, b.y + (a.y - b.y) * (xmin - b.x) / (a.x - b.x)};
+        const double za = std::atan2(a.y - o[1], a.x - o[0]), zb = std::atan2(b.y - o[1], b.x - o[0]);
+        if (std::max(za, zb) < az_min_ || std::min(za, zb) > az_max_) continue;
+        qwalls[q].push_back(r);
+      }
     }
     const float fov_foot = static_cast<float>(1.0 / (cam_.intrinsics().fx * ss_));
 
@@ -548,23 +584,35 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
         const float j10 = static_cast<float>(s * J[0] + c * J[2]), j11 = static_cast<float>(s * J[1] + c * J[3]);
         const float hx = std::max(0.5f * (std::abs(j00) + std::abs(j01)) / ss_, 1e-5f);
         const float hy = std::max(0.5f * (std::abs(j10) + std::abs(j11)) / ss_, 1e-5f);
-        // The fine floor texture once per pixel, at the mean of its floor samples.
+        // World points of the floor samples (each at its own instant's pose).
+        double wxs[64], wys[64];
+        double mx = 0, my = 0;
+        int cnt = 0;
+        for (int q = 0; q < S; ++q) {
+          const size_t i = pix * S + q;
+          if (!std::isfinite(sfloor_[i])) continue;
+          const Pose2& Pq = poses[qpose[q]];
+          const double fx = floor_[2 * i], fy = floor_[2 * i + 1];
+          wxs[q] = Pq.x + qc[q] * fx - qs[q] * fy;
+          wys[q] = Pq.y + qs[q] * fx + qc[q] * fy;
+          mx += wxs[q];
+          my += wys[q];
+          ++cnt;
+        }
+        // The fine floor texture once per pixel, at the mean of its floor samples, low-passed over
+        // the pixel's footprint and the motion during the exposure.
         float texture = 0;
-        {
-          double mx = 0, my = 0;
-          int cnt = 0;
-          for (int q = 0; q < S; ++q) {
-            const size_t i = pix * S + q;
-            if (!std::isfinite(sfloor_[i])) continue;
-            mx += floor_[2 * i];
-            my += floor_[2 * i + 1];
-            ++cnt;
+        if (cnt > 0) {
+          float tex_fp = 2 * ss_ * std::max(hx, hy);
+          if (moving) {
+            const size_t i = pix * S;
+            const double fx = floor_[2 * i], fy = floor_[2 * i + 1];
+            if (std::isfinite(fx)) {
+              const Vec2 a = poses.front().apply({fx, fy}), b = poses.back().apply({fx, fy});
+              tex_fp = std::max(tex_fp, static_cast<float>(std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y)) / K));
+            }
           }
-          if (cnt > 0) {
-            mx /= cnt;
-            my /= cnt;
-            texture = floor_texture(sc.floor, P.x + c * mx - s * my, P.y + s * mx + c * my, 2 * ss_ * std::max(hx, hy));
-          }
+          texture = floor_texture(sc.floor, mx / cnt, my / cnt, tex_fp);
         }
         float acc = 0;
         for (int q = 0; q < S; ++q) {
@@ -574,30 +622,34 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
           float sbest = sf;
           const WallR* hit = nullptr;
           double along = 0, zhit = 0;
+          const std::vector<WallR>& walls = qwalls[q];
           if (!walls.empty()) {
-            const double dx = dir_[3 * i], dy = dir_[3 * i + 1], dz = dir_[3 * i + 2];
+            const float dx = dir_[3 * i], dy = dir_[3 * i + 1], dz = dir_[3 * i + 2];
             for (const WallR& w : walls) {
-              const double den = dx * w.ey - dy * w.ex;
-              if (std::abs(den) < 1e-12) continue;
-              const double ax = w.ax - o[0], ay = w.ay - o[1];
-              const double t = (ax * w.ey - ay * w.ex) / den;
-              if (!(t > 0) || t >= sbest) continue;
-              const double qq = (ax * dy - ay * dx) / den;
-              if (qq < 0 || qq > 1) continue;
-              const double z = o[2] + t * dz;
-              if (z < 0 || z > w.w->height) continue;
-              sbest = static_cast<float>(t);
+              // Ray o + t d against the foot segment a + q e: t = nt / den, q = nq / den, tested
+              // without dividing until the hit is known to be nearer.
+              float den = dx * w.eyf - dy * w.exf;
+              float nt = w.axf * w.eyf - w.ayf * w.exf;
+              float nq = w.axf * dy - w.ayf * dx;
+              if (den < 0) {
+                den = -den;
+                nt = -nt;
+                nq = -nq;
+              }
+              if (!(den > 1e-12f) || nt <= 0 || nt >= sbest * den || nq < 0 || nq > den) continue;
+              const float t = nt / den;
+              const float z = static_cast<float>(o[2]) + t * dz;
+              if (z < 0 || z > w.hf) continue;
+              sbest = t;
               hit = &w;
-              along = qq * w.len;
+              along = (nq / den) * w.len;
               zhit = z;
             }
           }
           if (hit) {
             acc += shade_wall(*hit->w, along, zhit, sbest * fov_foot);
           } else if (std::isfinite(sf)) {
-            const double fx = floor_[2 * i], fy = floor_[2 * i + 1];
-            const double wx = P.x + c * fx - s * fy, wy = P.y + s * fx + c * fy;
-            acc += shade_floor(fs, wx, wy, hx, hy, sf < kClutterRange, texture);
+            acc += shade_floor(fs, wxs[q], wys[q], hx, hy, sf < kClutterRange, texture);
           } else {
             acc += static_cast<float>(sc.background);
           }

@@ -53,7 +53,8 @@ class SimRenderer {
   std::vector<float> sfloor_;   // ray parameter of the floor hit (inf when missing)
   std::vector<float> jac_;      // 4 per pixel: d(floor)/d(u, v) (robot frame, per pixel)
   std::vector<float> vignette_; // per pixel radial factor r^2/r_max^2
-  double range_bbox_[4];        // robot-frame bbox of the floor hits within kClutterRange
+  double range_bbox_[4];
+  double az_min_ = -kPi, az_max_ = kPi;  // azimuth range of the rays (robot frame)        // robot-frame bbox of the floor hits within kClutterRange
 };
 
 // Convenience (builds a renderer: ~0.1 s): one frame at one pose (no motion blur).

@@ -367,9 +367,10 @@ Plan make_plan(const SimOptions& opt, const SimScene& base) {
     SimScene s = base;
     const TileGrid& g = s.grid;
     // Tape squares on every corner in the camera's reach.
-    for (double x = line_near(-0.5, g.origin_x, g.period_x); x < 7.0; x += g.period_x)
-      for (double y = line_near(-4.5, g.origin_y, g.period_y); y < 4.5; y += g.period_y)
-        s.marks.push_back({x, y, 0.01, 0.06});
+    const long i0 = std::lround((-0.5 - g.origin_x) / g.period_x), j0 = std::lround((-4.5 - g.origin_y) / g.period_y);
+    for (long i = i0; g.origin_x + i * g.period_x < 7.0; ++i)
+      for (long j = j0; g.origin_y + j * g.period_y < 4.5; ++j)
+        s.marks.push_back({g.origin_x + i * g.period_x, g.origin_y + j * g.period_y, 0.01, 0.06});
     pl.scenes[0] = s;
     for (int i = 0; i < n; ++i) {
       FramePlan f;
@@ -461,7 +462,7 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
         if (K <= 0) {
           const Pose2 a = pose_at(f.t - 0.5 * e), b = pose_at(f.t + 0.5 * e);
           const double motion = std::hypot(b.x - a.x, b.y - a.y) + 2.5 * std::abs(angle_diff(b.theta, a.theta));
-          K = std::clamp(static_cast<int>(std::ceil(motion / 0.0015)), 1, 24);
+          K = std::clamp(static_cast<int>(std::ceil(motion / 0.0015)), 1, 64);
         }
         std::vector<Pose2> poses;
         if (K == 1) poses.push_back(f.truth);

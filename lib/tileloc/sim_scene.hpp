@@ -18,7 +18,7 @@ struct SimFloor {
   double tile_brightness = 0.55;  // mean tile reflectance
   double tile_variation = 0.03;   // per-tile relative brightness spread (uniform +-)
   double grout_width = 0.002;     // m, width of the joint lines (1-3 mm on real floors)
-  double grout_brightness = 0.47; // reflectance of the joints (low contrast: close to the tile)
+  double grout_brightness = 0.44; // reflectance of the joints (low contrast: close to the tile)
   double speckle_amplitude = 0.06;  // +- reflectance of the fine value noise
   double speckle_scale = 0.004;     // m, lattice spacing of the value noise
   double fleck_density = 0.35;      // probability of a chip per fleck cell
