@@ -288,7 +288,9 @@ void capture_loop(FrameSource& src, const CaptureOptions& opt, RecordWriter& out
       if (!f.file.empty()) {
         fs::path img = f.file;
         if (!opt.out_dir.empty()) {
-          fs::path dst = fs::path(opt.out_dir) / f.file.filename();
+          // Named by frame number (unique also across --loop passes), keeping the extension.
+          fs::path dst = fs::path(opt.out_dir) / frame_file_name(n);
+          dst.replace_extension(f.file.extension());
           copy_file_atomic(f.file, dst);
           img = dst;
         }

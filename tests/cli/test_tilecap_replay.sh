@@ -51,7 +51,7 @@ for x, y in zip(a, b):
     for k in x:
         if k != "image":
             assert x[k] == y[k], k
-    assert y["image"] == "img/" + os.path.basename(x["image"]), y["image"]
+    assert y["image"] == "img/%06d.pgm" % x["frame"], y["image"]
     assert filecmp.cmp(os.path.join(run, x["image"]), os.path.join("copy_" + run, y["image"]), shallow=False)
 PY
 done

@@ -439,6 +439,15 @@ TEST_CASE("capture: dc1394 without a camera is UnavailableError with a diagnosis
   src.close();  // idempotent after a failed open
 }
 
+TEST_CASE("capture: a missing V4L2 device is UnavailableError") {
+  V4l2Options o;
+  o.device = "/dev/video_tileloc_none";
+  V4l2Source src(o, SensorKind::automatic);
+  CHECK_THROWS_AS(src.open(), UnavailableError);
+  o.width = 0;
+  CHECK_THROWS_AS(V4l2Source(o, SensorKind::automatic), UsageError);
+}
+
 TEST_CASE("capture: V4L2 driver timestamps move onto the realtime clock") {
   const double rt = 1.7e9, mono = 5000;
   CHECK(v4l2_timestamp_to_realtime(4999.98, rt, mono) == doctest::Approx(rt - 0.02));
