@@ -209,32 +209,16 @@ struct OurResult {
 // The whole in-process path for one frame.
 OurResult our_frame(const Frame& f, const CalibTable& calib, const OurConfig& cfg, cv::Mat& gray, MatchWorkspace& ws) {
   OurResult r;
-  if (f.bayer) bayer_rggb_to_gray(f.raw, gray, BayerMethod::direct);
-  else gray = f.raw;
-  const PlanEdges pe = plan_edges(gray, calib, cfg.plan);
+  const cv::Mat* g = &f.raw;  // never alias `gray` to a frame's buffer (it is written next frame)
+  if (f.bayer) {
+    bayer_rggb_to_gray(f.raw, gray, BayerMethod::direct);
+    g = &gray;
+  }
+  const PlanEdges pe = plan_edges(*g, calib, cfg.plan);
   r.points = pe.points.size();
   r.m = match_frame(pe, f.prior, cfg.match, &ws);
   r.c = r.m.has_conf ? assess_credibility(r.m.conf_theta, r.m.conf_x, r.m.conf_y, cfg.cred) : untrusted_credibility();
   return r;
-}
-
-// The Hough windows exactly as match_frame lays them out.
-struct Windows {
-  HoughSpec x, y;
-  int nrx = 1, nry = 1, nk = 1;
-  double theta0 = 0;
-};
-Windows windows_for(const Pose2& prior, const MatchOptions& o, const PlanGeometry& plan) {
-  Windows w;
-  const int half = std::max(1, static_cast<int>(std::lround(o.window / o.theta_step)));
-  w.nk = 2 * half + 1;
-  w.theta0 = prior.theta - half * o.theta_step;
-  const double cell = o.rho_step > 0 ? o.rho_step : plan.cell;
-  w.nrx = bins_per_period(o.grid.period_x, cell);
-  w.nry = bins_per_period(o.grid.period_y, cell);
-  w.x = HoughSpec{-w.theta0, -o.theta_step, w.nk, o.grid.period_x / w.nrx};
-  w.y = HoughSpec{0.5 * kPi - w.theta0, -o.theta_step, w.nk, o.grid.period_y / w.nry};
-  return w;
 }
 
 // ------------------------------------------------------------------ OpenCV baseline
@@ -291,11 +275,14 @@ BaselineResult baseline_frame(const Frame& f, const Baseline& b, const MatchOpti
   BaselineResult res;
   auto clk = [&]() { return time_stages ? thread_cpu_ms() : 0.0; };
   const double t0 = clk();
-  if (f.bayer) cv::cvtColor(f.raw, w.gray, cv::COLOR_BayerBG2GRAY);
-  else w.gray = f.raw;
+  const cv::Mat* g = &f.raw;
+  if (f.bayer) {
+    cv::cvtColor(f.raw, w.gray, cv::COLOR_BayerBG2GRAY);
+    g = &w.gray;
+  }
   const double t1 = clk();
-  cv::Sobel(w.gray, w.gx, CV_32F, 1, 0, 3);
-  cv::Sobel(w.gray, w.gy, CV_32F, 0, 1, 3);
+  cv::Sobel(*g, w.gx, CV_32F, 1, 0, 3);
+  cv::Sobel(*g, w.gy, CV_32F, 0, 1, 3);
   cv::magnitude(w.gx, w.gy, w.mag);
   const double t2 = clk();
   cv::remap(w.mag, w.plan_mag, b.map1, b.map2, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
@@ -523,8 +510,13 @@ int main(int argc, char** argv) {
               << " mm; Hough window +-" << fmt(rad2deg(cfg.match.window), 1) << " deg at "
               << fmt(rad2deg(cfg.match.theta_step), 2) << " deg; edges sobel [" << fmt(thr.low, 0) << ", "
               << fmt(thr.high, 0) << "]\n";
+    std::cout << "- Baseline order: Sobel x+y and magnitude on the camera image, cv::remap of the magnitude over the "
+                 "full plan view (fixed-point maps prepared once), cv::inRange with the same thresholds, cv::HoughLines "
+                 "on the two heading windows (same angle step, rho = 1 cell, threshold "
+              << base.hough_threshold << " votes), peak search folding the lines modulo the tile period.\n";
     std::cout << "- Times: CPU time of the measuring thread per frame (ms), median and p10–p90 over all "
-                 "frames and passes; throughput in frames/s of wall-clock time.\n\n";
+                 "frames and passes; the split inside the matcher (Hough, mod space, pose) is match_frame's own "
+                 "wall-clock timing; throughput in frames/s of wall-clock time.\n\n";
 
     // ---------------------------------------------------------------- per-stage
     Stats s_bayer, s_edges, s_map, s_fused, s_quant, s_hough, s_mod, s_refine, s_cred, s_match, s_total;
@@ -533,13 +525,14 @@ int main(int argc, char** argv) {
     ErrStats e_ours, e_base;
     MatchWorkspace ws;
     BaselineWork bw;
-    cv::Mat gray;
+    cv::Mat gray, gray_b, alt_plan, alt_gx, alt_gy, alt_mag, alt_edges;
+    Stats b_alt;
     for (int pass = 0; pass < a.passes; ++pass) {
       for (size_t i = 0; i < nf; ++i) {
         const Frame& f = d.frames[i];
         // stage by stage (ours)
         double t0 = thread_cpu_ms();
-        bayer_rggb_to_gray(f.raw, gray, BayerMethod::direct);  // gray8 frames: timed as if raw
+        bayer_rggb_to_gray(f.raw, gray_b, BayerMethod::direct);  // gray8 frames: timed as if raw
         double t1 = thread_cpu_ms();
         s_bayer.add(t1 - t0);
         t0 = thread_cpu_ms();
@@ -556,24 +549,6 @@ int main(int argc, char** argv) {
         s_fused.add(t1 - t0);
         n_points.add(static_cast<double>(pe.points.size()));
         (void)pe_sep;
-        const Windows wn = windows_for(f.prior, cfg.match, pe.plan);
-        t0 = thread_cpu_ms();
-        ws.pts = quantize_points(pe, cfg.match.weighted);
-        t1 = thread_cpu_ms();
-        s_quant.add(t1 - t0);
-        t0 = thread_cpu_ms();
-        hough_window(ws.pts, wn.x, ws.hx);
-        hough_window(ws.pts, wn.y, ws.hy);
-        t1 = thread_cpu_ms();
-        s_hough.add(t1 - t0);
-        t0 = thread_cpu_ms();
-        fold_modspace(ws.hx, cfg.match.grid.period_x, wn.nrx, cfg.match.alpha, ws.mx);
-        fold_modspace(ws.hy, cfg.match.grid.period_y, wn.nry, cfg.match.alpha, ws.my);
-        const std::vector<double> cx = heading_confidence(ws.mx), cy = heading_confidence(ws.my);
-        t1 = thread_cpu_ms();
-        s_mod.add(t1 - t0);
-        (void)cx;
-        (void)cy;
         // the matcher as a whole (its own split gives the refinement = pose stage)
         MatchOptions mo = cfg.match;
         mo.timing = true;
@@ -581,6 +556,9 @@ int main(int argc, char** argv) {
         const MatchResult m = match_frame(pe, f.prior, mo, &ws);
         t1 = thread_cpu_ms();
         s_match.add(t1 - t0);
+        s_quant.add(std::max(0.0, m.time.total - m.time.hough - m.time.modspace - m.time.refine));
+        s_hough.add(m.time.hough);
+        s_mod.add(m.time.modspace);
         s_refine.add(m.time.refine);
         t0 = thread_cpu_ms();
         const CredibilityResult c = m.has_conf ? assess_credibility(m.conf_theta, m.conf_x, m.conf_y, cfg.cred)
@@ -608,6 +586,15 @@ int main(int argc, char** argv) {
         b_peak.add(br.t.peak);
         b_total.add(br.t.total);
         n_cells.add(static_cast<double>(cv::countNonZero(bw.plan_edges)));
+        {  // the other order: remap the gray image first, then Sobel + magnitude + inRange on the plan view
+          t0 = thread_cpu_ms();
+          cv::remap(f.gray, alt_plan, base.map1, base.map2, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+          cv::Sobel(alt_plan, alt_gx, CV_32F, 1, 0, 3);
+          cv::Sobel(alt_plan, alt_gy, CV_32F, 0, 1, 3);
+          cv::magnitude(alt_gx, alt_gy, alt_mag);
+          cv::inRange(alt_mag, cv::Scalar(base.low), cv::Scalar(base.high), alt_edges);
+          b_alt.add(thread_cpu_ms() - t0);
+        }
         n_lines.add(static_cast<double>(br.lines));
         if (pass == 0) add_err(e_base, br.ok, br.pose, f);
       }
@@ -635,21 +622,22 @@ int main(int argc, char** argv) {
       for (size_t i = 0; i < b_sobel.v.size(); ++i) bsum.add(b_sobel.v[i] + b_remap.v[i]);
       row("edges + plan view, fused (plan_edges)", sum_e, &bsum, "Sobel + magnitude + remap + inRange");
     }
-    {
-      Stats qh;
-      for (size_t i = 0; i < s_hough.v.size(); ++i) qh.add(s_quant.v[i] + s_hough.v[i]);
-      row("Hough windows x+y (incl. quantize)", qh, &b_hough, "HoughLines x2, min/max_theta");
-    }
+    row("Hough windows x+y", s_hough, &b_hough, "HoughLines x2, min/max_theta");
     {
       Stats mp;
-      for (size_t i = 0; i < s_mod.v.size(); ++i) mp.add(s_mod.v[i] + s_refine.v[i]);
-      row("mod space + pose (fold, peaks, refine)", mp, &b_peak, "peak search over the lines");
+      for (size_t i = 0; i < s_mod.v.size(); ++i) mp.add(s_mod.v[i] + s_refine.v[i] + s_quant.v[i]);
+      row("mod space + pose + point setup", mp, &b_peak, "peak search over the lines");
     }
-    row("  mod space (fold + heading conf.)", s_mod, nullptr, "");
+    row("  mod space (fold, confidence functions, peaks)", s_mod, nullptr, "");
     row("  pose (LS refinement + alias)", s_refine, nullptr, "");
+    row("  point quantization, wall cut, setup", s_quant, nullptr, "");
     row("matcher as a whole (match_frame)", s_match, nullptr, "");
     row("credibility (assess_credibility)", s_cred, nullptr, "");
     row("**whole path per frame**", s_total, &b_total, "**whole baseline per frame**");
+    std::cout << "\nThe other baseline order (cv::remap of the gray image, then Sobel + magnitude + inRange on the "
+                 "plan view) costs "
+              << ms(b_alt.median()) << " ms (p10–p90 " << spread(b_alt)
+              << ") instead of the baseline's edges-then-remap stages above; the faster order is the one counted.\n";
     std::cout << "\nEdge points per frame (ours): median " << fmt(n_points.median(), 0) << "; baseline plan-view edge cells: median "
               << fmt(n_cells.median(), 0) << ", HoughLines lines returned (threshold " << base.hough_threshold
               << " votes): median " << fmt(n_lines.median(), 0) << ".\n";
