@@ -22,7 +22,7 @@ echo "== 3. localize: edges -> plan view -> mod-space match -> credibility -> fu
 # The robot's start pose is known (it is where the run began); odometry carries the prior.
 start=$(head -n 1 "$out/run/frames.jsonl" >/dev/null; grep -m1 '"kind":"frame"' "$out/run/truth.jsonl" |
         sed -E 's/.*"x":([^,]+),"y":([^,]+),"theta":([^,}]+).*/\1,\2,\3/')
-tileplan --calib "$out/calib.json" "$out/run/frames.jsonl" \
+tileplan --calib "$out/calib.json" --save-plan "$out/plan" "$out/run/frames.jsonl" \
   | tilematch --odom "$out/run/odom.jsonl" --start "$start" --overlay "$out/overlay" \
   | tilecred \
   | tee "$out/measurements.jsonl" \

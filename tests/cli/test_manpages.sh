@@ -15,7 +15,7 @@ help_options() {  # long options listed in CLI11 help text on stdin
   grep -E '^ +-' | grep -oE '(^|[ ,])--[a-z0-9][a-z0-9-]*' | sed 's/^[ ,]*//' | sort -u
 }
 subcommands() {  # names under "SUBCOMMANDS:" in CLI11 help text on stdin
-  awk '/^SUBCOMMANDS:/{s=1;next} /^[A-Z]/{s=0} s && /^  [a-z]/{print $1}'
+  awk 'toupper($0) ~ /^SUBCOMMANDS:/{s=1;next} /^[A-Za-z]/{s=0} s && /^  [a-z]/{print $1}'
 }
 ntools=0
 for exe in "$TILELOC_BIN"/tile*; do
