@@ -254,6 +254,7 @@ Dc1394Source::Dc1394Source(Dc1394Options o, SensorKind sensor) : o_(std::move(o)
   parse_feature_setting("gain", o_.gain);
   parse_feature_setting("exposure", o_.exposure);
   if (o_.dma_buffers < 2 || o_.dma_buffers > 64) throw UsageError("--dma-buffers: expected 2..64");
+  if (o_.camera_index < 0) throw UsageError("--camera-index must be 0 or more");
   if (!(o_.timeout > 0)) throw UsageError("--timeout must be positive");
 }
 

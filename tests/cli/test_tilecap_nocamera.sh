@@ -49,6 +49,7 @@ expect_exit 2 tilecap --iso-speed 300 --out-dir frames
 expect_exit 2 tilecap --shutter fast --out-dir frames
 expect_exit 2 tilecap --dma-buffers 1 --out-dir frames
 expect_exit 2 tilecap --guid xyz --out-dir frames
+expect_exit 2 tilecap --camera-index -1 --out-dir frames
 expect_exit 2 tilecap --source firewire
 expect_exit 2 tilecap --sensor rgb --out-dir frames
 expect_exit 2 tilecap
