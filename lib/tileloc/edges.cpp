@@ -29,8 +29,8 @@ EdgeDetector parse_edge_detector(const std::string& s) {
 
 EdgeThresholds default_thresholds(EdgeDetector d) {
   switch (d) {
-    case EdgeDetector::sobel: return {40, 250};
-    case EdgeDetector::canny: return {40, 100};
+    case EdgeDetector::sobel: return {10, 60};
+    case EdgeDetector::canny: return {10, 30};
     case EdgeDetector::laplace: return {24, 255};
     case EdgeDetector::wlv: return {6, 40};
   }
@@ -66,16 +66,19 @@ void sobel3(const cv::Mat& gray, cv::Mat& gx, cv::Mat& gy) {
   }
 }
 
-std::vector<long> magnitude_histogram(const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& mask) {
+// Sobel magnitude histogram over every second pixel of every second row (outside the mask).
+std::vector<long> sampled_histogram(const cv::Mat& g, const cv::Mat& mask) {
   std::vector<long> hist(1450, 0);  // max magnitude sqrt(2) * 1020 < 1443
-  for (int v = 1; v < gx.rows - 1; ++v) {
-    const short* a = gx.ptr<short>(v);
-    const short* b = gy.ptr<short>(v);
+  for (int v = 1; v < g.rows - 1; v += 2) {
+    const uchar* r0 = g.ptr<uchar>(v - 1);
+    const uchar* r1 = g.ptr<uchar>(v);
+    const uchar* r2 = g.ptr<uchar>(v + 1);
     const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(v);
-    for (int u = 1; u < gx.cols - 1; ++u) {
+    for (int u = 1; u < g.cols - 1; u += 2) {
       if (m && m[u]) continue;
-      const int m2 = a[u] * a[u] + b[u] * b[u];
-      ++hist[static_cast<size_t>(std::sqrt(static_cast<double>(m2)))];
+      const int gx = (r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]);
+      const int gy = (r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]);
+      ++hist[static_cast<size_t>(std::sqrt(static_cast<float>(gx * gx + gy * gy)))];
     }
   }
   return hist;
@@ -105,29 +108,33 @@ EdgeThresholds auto_thresholds(const std::vector<long>& hist, const EdgeOptions&
   return t;
 }
 
-EdgeThresholds resolve_thresholds(const cv::Mat& gray, const EdgeOptions& o) {
+cv::Mat smooth_for_edges(const cv::Mat& gray, const EdgeOptions& o) {
+  check_inputs(gray, o);
+  if (!(o.smooth > 0)) return gray;
+  cv::Mat out;
+  cv::GaussianBlur(gray, out, cv::Size(0, 0), o.smooth, o.smooth, cv::BORDER_REFLECT_101);
+  return out;
+}
+
+EdgeThresholds resolve_thresholds_smoothed(const cv::Mat& g, const EdgeOptions& o) {
   EdgeThresholds t = default_thresholds(o.detector);
-  if (o.auto_threshold && (o.detector == EdgeDetector::sobel || o.detector == EdgeDetector::canny)) {
-    check_inputs(gray, o);
-    cv::Mat gx, gy;
-    sobel3(gray, gx, gy);
-    t = auto_thresholds(magnitude_histogram(gx, gy, o.mask), o);
-  }
+  if (o.auto_threshold && (o.detector == EdgeDetector::sobel || o.detector == EdgeDetector::canny))
+    t = auto_thresholds(sampled_histogram(g, o.mask), o);
   if (!std::isnan(o.low)) t.low = o.low;
   if (!std::isnan(o.high)) t.high = o.high;
   return t;
 }
 
-EdgeMap detect_edges(const cv::Mat& gray, const EdgeOptions& o) {
-  check_inputs(gray, o);
+EdgeThresholds resolve_thresholds(const cv::Mat& gray, const EdgeOptions& o) {
+  return resolve_thresholds_smoothed(smooth_for_edges(gray, o), o);
+}
+
+EdgeMap detect_edges(const cv::Mat& gray_in, const EdgeOptions& o) {
+  const cv::Mat gray = smooth_for_edges(gray_in, o);
   EdgeMap e;
   const int w = gray.cols, h = gray.rows;
   sobel3(gray, e.gx, e.gy);
-  EdgeThresholds t = default_thresholds(o.detector);
-  if (o.auto_threshold && (o.detector == EdgeDetector::sobel || o.detector == EdgeDetector::canny))
-    t = auto_thresholds(magnitude_histogram(e.gx, e.gy, o.mask), o);
-  if (!std::isnan(o.low)) t.low = o.low;
-  if (!std::isnan(o.high)) t.high = o.high;
+  const EdgeThresholds t = resolve_thresholds_smoothed(gray, o);
   e.thresholds = t;
   e.strength = cv::Mat::zeros(h, w, CV_32FC1);
   const double lo2 = t.low * t.low, hi2 = t.high * t.high;

@@ -37,16 +37,21 @@ EdgeThresholds default_thresholds(EdgeDetector d);
 
 struct EdgeOptions {
   EdgeDetector detector = EdgeDetector::sobel;
+  // Gaussian pre-smoothing (sigma, pixels) before any detector; 0 = none. The tilesim floors'
+  // speckle is at the pixel scale while the grid lines are long: smoothing at about 2 pixels
+  // raised the share of edge points on the true lines markedly (see tileplan(1)).
+  double smooth = 2.0;
   // Thresholds in the detector's strength units; NaN = the detector's default (or automatic).
   double low = std::numeric_limits<double>::quiet_NaN();
   double high = std::numeric_limits<double>::quiet_NaN();
-  // Automatic thresholds from the strength histogram of the frame (sobel and canny: from the
-  // median gradient magnitude, a robust estimate of the speckle level; see auto_thresholds()).
+  // Automatic thresholds (sobel and canny) from the frame's histogram of the Sobel magnitude:
+  // low = auto_low_factor * median, high = auto_high_factor * median. The median is a robust
+  // estimate of the speckle/noise level, so the thresholds follow exposure and sensor noise.
   // An explicit low/high overrides the automatic value of that bound.
-  bool auto_threshold = false;
-  double auto_low_factor = 2.5;   // low = factor * median magnitude
-  double auto_high_factor = 8.0;  // high = factor * median magnitude
-  double wlv_sigma = 1.0;         // Gaussian sigma of the weighted local variance, pixels
+  bool auto_threshold = true;
+  double auto_low_factor = 2.0;
+  double auto_high_factor = 5.0;
+  double wlv_sigma = 1.0;  // Gaussian sigma of the weighted local variance, pixels
   // Gradient-direction filter (applied where the image->floor mapping is known, i.e. by
   // plan_edges): keep an edge pixel only when its gradient, mapped to the floor, is within
   // direction_tolerance of a grid-line normal, given the robot's heading relative to the grid.
@@ -64,10 +69,15 @@ struct EdgeMap {
   long count = 0;             // nonzero pixels of strength
 };
 
+// The pre-smoothed image the detectors work on (gray itself when o.smooth <= 0).
+cv::Mat smooth_for_edges(const cv::Mat& gray, const EdgeOptions& o);
 // The thresholds detect_edges() would use for this frame (defaults, explicit or automatic).
 EdgeThresholds resolve_thresholds(const cv::Mat& gray, const EdgeOptions& o);
+// The same on an image already passed through smooth_for_edges().
+EdgeThresholds resolve_thresholds_smoothed(const cv::Mat& smoothed, const EdgeOptions& o);
 // Automatic thresholds for sobel/canny from a histogram of the Sobel magnitude (integer bins).
-// hist[m] = number of pixels with floor(magnitude) == m.
+// hist[m] = number of pixels with floor(magnitude) == m. (The frame histogram samples every
+// second pixel of every second row, outside the mask.)
 EdgeThresholds auto_thresholds(const std::vector<long>& hist, const EdgeOptions& o);
 
 // Runs the selected detector on an 8-bit gray image. Throws InputError when the image is not

@@ -4,10 +4,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 
 #include <opencv2/imgproc.hpp>
 
 #include "tileloc/errors.hpp"
+#include "tileloc/frame_image.hpp"
+#include "tileloc/image_io.hpp"
 
 namespace tileloc {
 namespace {
@@ -139,7 +142,8 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   }
   const auto t0 = std::chrono::steady_clock::now();
   st = PlanStats{};
-  const EdgeThresholds thr = resolve_thresholds(gray, opt.edges);
+  const cv::Mat g = smooth_for_edges(gray, opt.edges);
+  const EdgeThresholds thr = resolve_thresholds_smoothed(g, opt.edges);
   st.thresholds = thr;
   // Integer bounds equivalent to low^2 <= m2 <= high^2 for integer m2.
   const double lo2d = std::max(0.0, thr.low) * std::max(0.0, thr.low);
@@ -150,14 +154,14 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   out.plan = calib.plan;
   out.points.reserve(16384);
   PointSink sink(calib, opt, thr, out, st);
-  const int w = gray.cols, h = gray.rows;
+  const int w = g.cols, h = g.rows;
   std::vector<int32_t> m2buf(static_cast<size_t>(w), 0);
   int32_t* m2 = m2buf.data();
   const bool masked = !opt.edges.mask.empty();
   for (int v = 1; v < h - 1; ++v) {
-    const uchar* r0 = gray.ptr<uchar>(v - 1);
-    const uchar* r1 = gray.ptr<uchar>(v);
-    const uchar* r2 = gray.ptr<uchar>(v + 1);
+    const uchar* r0 = g.ptr<uchar>(v - 1);
+    const uchar* r1 = g.ptr<uchar>(v);
+    const uchar* r2 = g.ptr<uchar>(v + 1);
     // Pass 1 (vectorizable): squared gradient magnitude, 0 when outside [lo2, hi2].
     for (int u = 1; u < w - 1; ++u) {
       const int32_t gx = (r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]);
@@ -197,6 +201,102 @@ cv::Mat plan_view_gray(const cv::Mat& gray, const CalibTable& calib) {
   cv::Mat out;
   cv::remap(gray, out, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
   return out;
+}
+
+}  // namespace tileloc
+
+// ---- the record stage ------------------------------------------------------------------------
+namespace tileloc {
+namespace fs = std::filesystem;
+
+std::string weight_name(const PlanOptions& o) {
+  if (o.weight_strength && o.weight_area) return "strength+area";
+  if (o.weight_strength) return "strength";
+  if (o.weight_area) return "area";
+  return "none";
+}
+
+std::string path_relative_to(const fs::path& p, const fs::path& base) {
+  const fs::path ap = fs::absolute(p).lexically_normal();
+  const fs::path ab = fs::absolute(base).lexically_normal();
+  const fs::path rel = ap.lexically_relative(ab);
+  return (rel.empty() ? ap : rel).generic_string();
+}
+
+PlanRunner::PlanRunner(const CalibTable& calib, PlanRunOptions opt) : calib_(calib), opt_(std::move(opt)) {
+  for (const fs::path& d : {opt_.save_plan_dir, opt_.preview_dir}) {
+    if (d.empty()) continue;
+    std::error_code ec;
+    fs::create_directories(d, ec);
+    if (ec || !fs::is_directory(d)) throw IoError(d.string() + ": cannot create directory: " + ec.message());
+  }
+  if (!opt_.plan.edges.mask.empty())
+    calib_.check_image_size(opt_.plan.edges.mask.cols, opt_.plan.edges.mask.rows, "mask");
+}
+
+PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_dir, long index) {
+  const auto t0 = std::chrono::steady_clock::now();
+  PlanOptions po = opt_.plan;
+  if (po.edges.direction_tolerance > 0) po.edges.heading = require_number(rec, "prior.theta", w);
+  long long frame = index;
+  if (rec.contains("frame")) frame = require_int(rec, "frame", w);
+  const FrameImage fi = load_frame_gray(rec, w, base_dir, opt_.bayer);
+  if (fi.gray.cols != calib_.image_width || fi.gray.rows != calib_.image_height)
+    throw InputError(w.file, w.line, "image",
+                     fi.path.string() + " is " + std::to_string(fi.gray.cols) + "x" + std::to_string(fi.gray.rows) +
+                         " but " + opt_.calib_name + " is for " + std::to_string(calib_.image_width) + "x" +
+                         std::to_string(calib_.image_height) + " images");
+  const double load_ms = ms_since(t0);
+
+  PlanStats st;
+  PlanEdges edges = plan_edges(fi.gray, calib_, po, &st);
+
+  const auto t1 = std::chrono::steady_clock::now();
+  char name[64];
+  std::string image_rel, preview_rel;
+  if (!opt_.save_plan_dir.empty()) {
+    std::snprintf(name, sizeof name, "plan-%06lld.pgm", frame);
+    const fs::path p = opt_.save_plan_dir / name;
+    write_image(p, plan_edges_to_image(edges));
+    image_rel = path_relative_to(p, base_dir);
+  }
+  if (!opt_.preview_dir.empty()) {
+    std::snprintf(name, sizeof name, "preview-%06lld.png", frame);
+    const fs::path p = opt_.preview_dir / name;
+    write_image(p, plan_view_gray(fi.gray, calib_));
+    preview_rel = path_relative_to(p, base_dir);
+  }
+  const double save_ms = ms_since(t1);
+
+  const PlanGeometry& g = calib_.plan;
+  Json plan = Json::object();
+  plan["edges"] = st.plan_edges;
+  plan["detector"] = to_string(po.edges.detector);
+  plan["low"] = st.thresholds.low;
+  plan["high"] = st.thresholds.high;
+  const bool autothr = po.edges.auto_threshold &&
+                       (po.edges.detector == EdgeDetector::sobel || po.edges.detector == EdgeDetector::canny) &&
+                       (std::isnan(po.edges.low) || std::isnan(po.edges.high));
+  plan["threshold"] = autothr ? "auto" : "fixed";
+  plan["smooth"] = po.edges.smooth > 0 ? po.edges.smooth : 0.0;
+  plan["image_edges"] = st.image_edges;
+  plan["off_floor"] = st.off_floor;
+  if (po.edges.direction_tolerance > 0)
+    plan["direction_filter"] = Json{{"tolerance", po.edges.direction_tolerance},
+                                    {"heading", *po.edges.heading},
+                                    {"rejected", st.direction_rejected}};
+  plan["masked"] = !po.edges.mask.empty();
+  plan["weight"] = weight_name(po);
+  plan["pixel"] = to_string(fi.pixel);
+  if (fi.pixel == PixelFormat::bayer_rggb8) plan["bayer"] = to_string(opt_.bayer);
+  plan["geometry"] = Json{{"x_min", g.x_min}, {"x_max", g.x_max}, {"y_min", g.y_min}, {"y_max", g.y_max}, {"cell", g.cell}};
+  if (!image_rel.empty()) plan["image"] = image_rel;
+  if (!preview_rel.empty()) plan["preview"] = preview_rel;
+  if (opt_.timing)
+    plan["time_ms"] = Json{{"load", load_ms}, {"edges", st.edges_ms + st.plan_ms}, {"save", save_ms},
+                           {"total", ms_since(t0)}};
+  rec["plan"] = std::move(plan);
+  return edges;
 }
 
 }  // namespace tileloc

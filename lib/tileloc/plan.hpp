@@ -7,11 +7,16 @@
 // point, NaN, are skipped). With PlanOptions::weight_area each point carries the number of plan
 // cells its pixel covers (|det J| / cell^2, J = local Jacobian of image -> floor), so the votes
 // add up as those of a full remap; by default every edge pixel is one vote.
+#include <filesystem>
+#include <string>
+
 #include <opencv2/core.hpp>
 
+#include "tileloc/bayer.hpp"
 #include "tileloc/calib_table.hpp"
 #include "tileloc/edges.hpp"
 #include "tileloc/plan_edges.hpp"
+#include "tileloc/records.hpp"
 
 namespace tileloc {
 
@@ -43,5 +48,39 @@ PlanEdges plan_edges_from_map(const EdgeMap& edges, const CalibTable& calib, con
 // The gray plan view (bilinear cv::remap through plan_to_image), CV_8UC1 plan rows x cols,
 // 0 where a cell sees no floor. For previews.
 cv::Mat plan_view_gray(const cv::Mat& gray, const CalibTable& calib);
+
+// "none", "strength", "area" or "strength+area" for the options' weighting.
+std::string weight_name(const PlanOptions& o);
+
+// The tileplan stage on frame records: load the frame's image as gray, plan_edges, optional
+// plan-view edge image and gray preview, and the "plan" object (see tileplan(1), RECORD FORMAT).
+struct PlanRunOptions {
+  PlanOptions plan;
+  BayerMethod bayer = BayerMethod::direct;
+  // With plan.edges.direction_tolerance > 0 the heading comes from each record's prior.theta.
+  std::filesystem::path save_plan_dir;  // empty: do not write plan-view edge images
+  std::filesystem::path preview_dir;    // empty: no gray plan-view previews
+  bool timing = true;                   // put "time_ms" in the plan object
+  std::string calib_name = "calibration";  // for messages
+};
+
+class PlanRunner {
+ public:
+  // Creates the output directories (IoError when that fails).
+  PlanRunner(const CalibTable& calib, PlanRunOptions opt);
+  // Adds (or replaces) rec["plan"], keeping every other field; returns the edge points.
+  // index: the record's position in its input (names the images when the record has no
+  // "frame"). Paths in rec resolve against base_dir, and the written image paths are stored
+  // relative to it. Throws InputError "file:line: field: ..." for bad records/images.
+  PlanEdges process(Json& rec, const Where& w, const std::filesystem::path& base_dir, long index);
+
+ private:
+  const CalibTable& calib_;
+  PlanRunOptions opt_;
+};
+
+// p relative to base when both are on the same root (lexically, after making them absolute),
+// else p absolute. Generic (forward-slash) form.
+std::string path_relative_to(const std::filesystem::path& p, const std::filesystem::path& base);
 
 }  // namespace tileloc

@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <limits>
 
 #include <opencv2/core.hpp>
 
@@ -30,14 +31,23 @@ std::vector<int> edge_cols(const EdgeMap& e, int v) {
     if (e.strength.at<float>(v, u) > 0) cols.push_back(u);
   return cols;
 }
+// The detectors on their own: no pre-smoothing, fixed thresholds (for the unsmoothed test
+// images: sobel/canny 40..250/100, the others their defaults).
+EdgeOptions raw(EdgeDetector d = EdgeDetector::sobel) {
+  EdgeOptions o;
+  o.detector = d;
+  o.smooth = 0;
+  o.auto_threshold = false;
+  if (d == EdgeDetector::sobel) o.low = 40, o.high = 250;
+  if (d == EdgeDetector::canny) o.low = 40, o.high = 100;
+  return o;
+}
 }  // namespace
 
 TEST_CASE("edges: sobel dual threshold keeps medium steps, drops faint and strong ones") {
-  EdgeOptions o;  // sobel, defaults
-  const EdgeThresholds d = default_thresholds(EdgeDetector::sobel);
-  REQUIRE(d.low < 80);
-  REQUIRE(d.high > 80);
-  REQUIRE(d.high < 400);
+  EdgeOptions o = raw();
+  CHECK(resolve_thresholds(step_image(100, 120), o).low == 40);
+  CHECK(resolve_thresholds(step_image(100, 120), o).high == 250);
   // a step of 20 gray levels: magnitude 4 * 20 = 80 at the two columns around the step
   EdgeMap e = detect_edges(step_image(100, 120), o);
   CHECK(edge_cols(e, 20) == std::vector<int>{49, 50});
@@ -52,15 +62,14 @@ TEST_CASE("edges: sobel dual threshold keeps medium steps, drops faint and stron
 }
 
 TEST_CASE("edges: sobel on a thin grout line gives one edge on each side, none on the line") {
-  EdgeMap e = detect_edges(line_image(20), EdgeOptions{});
+  EdgeMap e = detect_edges(line_image(20), raw());
   CHECK(edge_cols(e, 10) == std::vector<int>{49, 51});
   CHECK(e.gx.at<short>(10, 49) == -80);  // darker to the right
   CHECK(e.gx.at<short>(10, 51) == 80);
 }
 
 TEST_CASE("edges: canny thins a step to one pixel per row") {
-  EdgeOptions o;
-  o.detector = EdgeDetector::canny;
+  EdgeOptions o = raw(EdgeDetector::canny);
   EdgeMap e = detect_edges(step_image(100, 130), o);
   for (int v = 2; v < 38; ++v) {
     const auto cols = edge_cols(e, v);
@@ -71,8 +80,7 @@ TEST_CASE("edges: canny thins a step to one pixel per row") {
 }
 
 TEST_CASE("edges: laplace marks the zero crossing of a step and both sides of a line") {
-  EdgeOptions o;
-  o.detector = EdgeDetector::laplace;
+  EdgeOptions o = raw(EdgeDetector::laplace);
   // Laplacian +20 at column 49, -20 at column 50: one crossing (jump 40), marked at 49 (tie)
   EdgeMap e = detect_edges(step_image(100, 120), o);
   CHECK(edge_cols(e, 20) == std::vector<int>{49});
@@ -88,8 +96,7 @@ TEST_CASE("edges: laplace marks the zero crossing of a step and both sides of a 
 }
 
 TEST_CASE("edges: weighted local variance responds in a band around the step only") {
-  EdgeOptions o;
-  o.detector = EdgeDetector::wlv;
+  EdgeOptions o = raw(EdgeDetector::wlv);
   EdgeMap e = detect_edges(step_image(100, 130), o);
   const auto cols = edge_cols(e, 20);
   REQUIRE(!cols.empty());
@@ -100,7 +107,7 @@ TEST_CASE("edges: weighted local variance responds in a band around the step onl
 }
 
 TEST_CASE("edges: the static mask removes edges") {
-  EdgeOptions o;
+  EdgeOptions o = raw();
   o.mask = cv::Mat::zeros(40, 100, CV_8UC1);
   o.mask.rowRange(0, 20).setTo(255);
   EdgeMap e = detect_edges(step_image(100, 120), o);
@@ -115,8 +122,9 @@ TEST_CASE("edges: automatic thresholds follow the speckle level") {
   cv::Mat quiet(120, 160, CV_8UC1), loud(120, 160, CV_8UC1);
   rng.fill(quiet, cv::RNG::NORMAL, 128, 2);
   rng.fill(loud, cv::RNG::NORMAL, 128, 8);
-  EdgeOptions o;
+  EdgeOptions o = raw();
   o.auto_threshold = true;
+  o.low = o.high = std::numeric_limits<double>::quiet_NaN();
   const EdgeThresholds tq = resolve_thresholds(quiet, o), tl = resolve_thresholds(loud, o);
   // Sobel of white noise: each derivative has sd sqrt(12) sigma; magnitude median ~ 1.18 * that
   CHECK(tl.low == doctest::Approx(o.auto_low_factor * 1.1774 * std::sqrt(12.0) * 8).epsilon(0.1));
@@ -147,6 +155,32 @@ TEST_CASE("edges: direction filter keeps gradients near the grid normals") {
   // (x = -v, y = -u): image gradient (1, 0) is floor gradient along -y
   CHECK(f0.keep_image_gradient(1, 0, 0, -1, -1, 0));
   CHECK_FALSE(f30.keep_image_gradient(1, 0, 0, -1, -1, 0));
+}
+
+TEST_CASE("edges: pre-smoothing and the fixed defaults") {
+  EdgeOptions o;  // the tool's defaults: smooth 2, automatic thresholds
+  CHECK(o.smooth == 2.0);
+  CHECK(o.auto_threshold);
+  o.auto_threshold = false;
+  const EdgeThresholds d = default_thresholds(EdgeDetector::sobel);
+  // smoothed (sigma 2) step of 20: peak magnitude ~ 4 * 20 * 0.4 = 32 lies inside the defaults
+  EdgeMap e = detect_edges(step_image(100, 120), o);
+  const auto cols = edge_cols(e, 20);
+  REQUIRE(!cols.empty());
+  CHECK(cols.front() >= 45);
+  CHECK(cols.back() <= 54);
+  double peak = 0;
+  for (int u = 40; u < 60; ++u) peak = std::max<double>(peak, std::hypot(e.gx.at<short>(20, u), e.gy.at<short>(20, u)));
+  CHECK(peak > d.low);
+  CHECK(peak < d.high);
+  CHECK(peak == doctest::Approx(32).epsilon(0.15));
+  // smoothing removes pixel-scale noise: fewer edges than unsmoothed at the same thresholds
+  cv::RNG rng(3);
+  cv::Mat noisy(120, 160, CV_8UC1);
+  rng.fill(noisy, cv::RNG::NORMAL, 128, 6);
+  EdgeOptions r = o;
+  r.smooth = 0;
+  CHECK(detect_edges(noisy, o).count * 5 < detect_edges(noisy, r).count);
 }
 
 TEST_CASE("edges: detector names") {

@@ -119,7 +119,7 @@ TEST_CASE("plan: edge points of a rendered frame lie on the true grid lines (wit
   CHECK(ls.n > 2000);
   CHECK(st.plan_edges == ls.n);
   CHECK(st.image_edges >= ls.n);
-  CHECK(double(ls.near) / double(ls.n) > 0.9);
+  CHECK(double(ls.near) / double(ls.n) > 0.7);  // smoothed edges: a band of ~+-1.5 px
   CHECK(ls.near_x > 300);
   CHECK(ls.near_y > 300);
   const double cell = e.plan.cell;
