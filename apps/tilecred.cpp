@@ -73,8 +73,14 @@ long for_each_record(const std::vector<std::string>& inputs, const CommonOptions
   return skipped;
 }
 
+void set_baseline(CredibilityParams& p, const std::string& b) {
+  if (b.empty()) return;
+  const CredibilityBaseline v = parse_baseline(b);
+  p.x.baseline = p.y.baseline = p.theta.baseline = v;
+}
+
 struct ApplyOptions {
-  std::string input = "-", output = "-", params, plot_dir;
+  std::string input = "-", output = "-", params, plot_dir, baseline;
   AxisOverride x, y, theta;
 };
 
@@ -83,6 +89,7 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
   apply_override(p.x, o.x);
   apply_override(p.y, o.y);
   apply_override(p.theta, o.theta);
+  set_baseline(p, o.baseline);
   RecordOutput out(o.output);
   std::vector<EstimatePoint> pts;
   long n = 0, trusted[3] = {0, 0, 0}, no_result = 0;
@@ -108,8 +115,8 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
 
 struct LearnCli {
   std::vector<std::string> inputs{"-"};
-  std::string truth, static_pose, output, report, plot_dir, params;
-  std::optional<double> good_position;
+  std::string truth, static_pose, output, report, plot_dir, params, baseline;
+  std::optional<double> good_position, bad_position;
   int bins = 40;
   LearnOptions opt;
 };
@@ -158,11 +165,13 @@ void print_summary(const LearnResult& r) {
 void run_learn(LearnCli& c, const CommonOptions& common) {
   if (c.truth.empty() == c.static_pose.empty()) throw UsageError("learn: give exactly one of --truth and --static-pose");
   if (c.good_position) c.opt.label.good_x = c.opt.label.good_y = *c.good_position;
+  if (c.bad_position) c.opt.label.bad_x = c.opt.label.bad_y = *c.bad_position;
   if (!(c.opt.label.good_x > 0 && c.opt.label.good_y > 0 && c.opt.label.good_theta > 0))
     throw UsageError("learn: the good-measurement tolerances must be positive");
   if (!(c.opt.margin >= 0 && c.opt.margin < 1)) throw UsageError("--margin: must be in [0, 1)");
   if (c.bins < 1) throw UsageError("--bins: must be positive");
   c.opt.base = load_params(c.params);
+  set_baseline(c.opt.base, c.baseline);
   std::map<long long, Pose2> truth;
   std::optional<Pose2> fixed;
   if (!c.truth.empty())
@@ -181,7 +190,7 @@ void run_learn(LearnCli& c, const CommonOptions& common) {
         throw_field_error(w, "frame", "frame " + std::to_string(f) + " is not in the truth file " + c.truth);
       t = it->second;
     }
-    samples.push_back(make_sample(rec, w, t, c.opt.label));
+    samples.push_back(make_sample(rec, w, t, c.opt.label, c.opt.base));
   });
   if (samples.empty()) throw InputError("learn: no measurements to learn from");
   const LearnResult r = learn_credibility(samples, c.opt);
@@ -211,6 +220,9 @@ int main(int argc, char** argv) {
   add_axis_overrides(app, "x", ap.x, "m^2");
   add_axis_overrides(app, "y", ap.y, "m^2");
   add_axis_overrides(app, "theta", ap.theta, "rad^2");
+  app.add_option("--baseline", ap.baseline, "Subtract this from every confidence function before scoring")
+      ->type_name("MODE")
+      ->check(CLI::IsMember({"none", "min", "median"}));
   app.add_option("--plot-dir", ap.plot_dir, "Write scatter pictures of the estimates coloured by trust into DIR")
       ->type_name("DIR");
 
@@ -227,6 +239,10 @@ int main(int argc, char** argv) {
   learn->add_option("--plot-dir", lc.plot_dir, "Write histogram and scatter pictures into DIR")->type_name("DIR");
   learn->add_option("--params", lc.params, "Variances to keep when too few samples (default the shipped file)")
       ->type_name("FILE");
+  learn->add_option("--baseline", lc.baseline,
+                    "Subtract this from every confidence function before scoring (default: the base file's)")
+      ->type_name("MODE")
+      ->check(CLI::IsMember({"none", "min", "median"}));
   learn->add_option_function<std::string>(
            "--good-position",
            [&lc](const std::string& s) {
@@ -241,6 +257,21 @@ int main(int argc, char** argv) {
   add_length_option(*learn, "--good-x", lc.opt.label.good_x, "An x error up to this is good (default 0.5in)");
   add_length_option(*learn, "--good-y", lc.opt.label.good_y, "A y error up to this is good (default 0.5in)");
   add_angle_option(*learn, "--good-heading", lc.opt.label.good_theta, "A heading error up to this is good (default 0.5deg)");
+  learn->add_option_function<std::string>(
+           "--bad-position",
+           [&lc](const std::string& s) {
+             try {
+               lc.bad_position = parse_length(s, "m");
+             } catch (const UsageError& e) {
+               throw CLI::ValidationError("--bad-position", e.what());
+             }
+           },
+           "A position error beyond this is bad, on x and y (default: the good tolerance)")
+      ->type_name("LEN");
+  add_length_option(*learn, "--bad-x", lc.opt.label.bad_x, "An x error beyond this is bad (default: --good-x)");
+  add_length_option(*learn, "--bad-y", lc.opt.label.bad_y, "A y error beyond this is bad (default: --good-y)");
+  add_angle_option(*learn, "--bad-heading", lc.opt.label.bad_theta,
+                   "A heading error beyond this is bad (default: --good-heading)");
   learn->add_flag("--world-error", lc.opt.label.world_error,
                   "Label by the plain world error (default: modulo the tile period and grid symmetry)");
   learn->add_option("--margin", lc.opt.margin, "Fraction of the good-bad gap the thresholds move into (default 0.5)")

@@ -62,7 +62,8 @@ CredibilityResult add_cred(Json& rec, const Where& w, const CredibilityParams& p
 
 // ---- samples -----------------------------------------------------------------------------
 
-CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, const LabelOptions& opt) {
+CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, const LabelOptions& opt,
+                       const CredibilityParams& scoring) {
   const MatchView m = read_match(rec, w);
   CredSample s;
   s.where = w;
@@ -75,12 +76,14 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.err.fill(kNaN);
   s.world_err.fill(kNaN);
   s.good.fill(false);
+  s.bad.fill(false);
   if (m.has_conf) {
     const ConfidenceFunction* fs[3] = {&m.x, &m.y, &m.theta};
+    const AxisCredibilityParams* ps[3] = {&scoring.x, &scoring.y, &scoring.theta};
     for (int a = 0; a < 3; ++a) {
-      const size_t pk = find_peak(*fs[a]);
-      s.rms[a] = credibility_rms(*fs[a], pk);
-      s.mse[a] = credibility_mse(*fs[a], pk);
+      const AxisCredibility ac = assess_axis(*fs[a], *ps[a]);
+      s.rms[a] = ac.rms;
+      s.mse[a] = ac.mse;
     }
   }
   if (!s.ok) return s;
@@ -94,7 +97,11 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
              cyclic_diff(m.pose.theta, truth.theta, sym)};
   }
   const double tol[3] = {opt.good_x, opt.good_y, opt.good_theta};
-  for (int a = 0; a < 3; ++a) s.good[a] = std::abs(s.err[a]) <= tol[a];
+  const double bad[3] = {opt.bad_x, opt.bad_y, opt.bad_theta};
+  for (int a = 0; a < 3; ++a) {
+    s.good[a] = std::abs(s.err[a]) <= tol[a];
+    s.bad[a] = std::abs(s.err[a]) > (std::isfinite(bad[a]) ? std::max(bad[a], tol[a]) : tol[a]);
+  }
   return s;
 }
 
@@ -146,7 +153,8 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
     if (b.r > Rg) Rb = std::min(Rb, b.r);
     if (b.m > Mg) Mb = std::min(Mb, b.m);
   }
-  double R = std::isfinite(Rb) ? Rg + margin * (Rb - Rg) : std::min(1.0, Rg * (1.0 + margin));
+  // no bad above: the RMS gap ends halfway to a flat function (1), the MSE gap at 4 x Mg
+  double R = std::isfinite(Rb) ? Rg + margin * (Rb - Rg) : Rg + margin * 0.5 * std::max(0.0, 1.0 - Rg);
   if (std::isfinite(Rb) && !(R < Rb)) R = Rg;
   double M;
   if (std::isfinite(Mb))
@@ -204,6 +212,7 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       const auto& s = samples[i];
       if (!s.ok) continue;
       if (a != kAxisTheta && !theta_trusted[i]) continue;
+      if (!s.good[a] && !s.bad[a]) continue;  // marginal
       r.push_back(s.rms[a]);
       m.push_back(s.mse[a]);
       g.push_back(s.good[a]);
@@ -260,12 +269,15 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       const bool t = axis_result(cr, a).trusted;
       ++st.samples;
       if (!s.ok) continue;
-      (s.good[a] ? st.good : st.bad)++;
+      const bool marginal = !s.good[a] && !s.bad[a];
+      (s.good[a] ? st.good : s.bad[a] ? st.bad : st.marginal)++;
       if (t && s.good[a]) ++st.trusted_good, errs[a].push_back(s.err[a]);
-      if (t && !s.good[a]) ++st.trusted_bad;
+      if (t && s.bad[a]) ++st.trusted_bad;
+      if (t && marginal) ++st.trusted_marginal, errs[a].push_back(s.err[a]);
       if (!t && s.good[a]) ++st.untrusted_good;
-      if (!t && !s.good[a]) ++st.untrusted_bad;
-      if (t && !opt.label.world_error && std::abs(s.world_err[a]) > tol[a]) ++st.alias_errors;
+      if (!t && s.bad[a]) ++st.untrusted_bad;
+      if (!t && marginal) ++st.untrusted_marginal;
+      if (t && s.good[a] && !opt.label.world_error && std::abs(s.world_err[a]) > tol[a]) ++st.alias_errors;
     }
   }
   for (int a = 0; a < 3; ++a) {
@@ -327,6 +339,9 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
   j["labels"] = Json{{"good_x", opt.label.good_x},
                      {"good_y", opt.label.good_y},
                      {"good_theta", opt.label.good_theta},
+                     {"bad_x", num_or_null(opt.label.bad_x)},
+                     {"bad_y", num_or_null(opt.label.bad_y)},
+                     {"bad_theta", num_or_null(opt.label.bad_theta)},
                      {"errors", opt.label.world_error ? "world" : "mod"}};
   j["margin"] = opt.margin;
   j["params"] = r.params.to_json();
@@ -341,7 +356,9 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
                           {"trusted_bad", s.trusted_bad},
                           {"untrusted_good", s.untrusted_good},
                           {"untrusted_bad", s.untrusted_bad}};
-    x["trusted_fraction"] = r.samples ? double(s.trusted_good + s.trusted_bad) / double(r.samples) : 0.0;
+    x["marginal"] = Json{{"n", s.marginal}, {"trusted", s.trusted_marginal}, {"untrusted", s.untrusted_marginal}};
+    x["trusted_fraction"] =
+        r.samples ? double(s.trusted_good + s.trusted_bad + s.trusted_marginal) / double(r.samples) : 0.0;
     x["good_trusted_fraction"] = s.good ? double(s.trusted_good) / double(s.good) : 0.0;
     x["alias_errors"] = s.alias_errors;
     x["separable"] = s.separable;
@@ -374,6 +391,9 @@ Json learned_params_json(const LearnResult& r, const LearnOptions& opt) {
   l["labels"] = Json{{"good_x", opt.label.good_x},
                      {"good_y", opt.label.good_y},
                      {"good_theta", opt.label.good_theta},
+                     {"bad_x", num_or_null(opt.label.bad_x)},
+                     {"bad_y", num_or_null(opt.label.bad_y)},
+                     {"bad_theta", num_or_null(opt.label.bad_theta)},
                      {"errors", opt.label.world_error ? "world" : "mod"}};
   l["margin"] = opt.margin;
   Json conf = Json::object();
@@ -383,6 +403,8 @@ Json learned_params_json(const LearnResult& r, const LearnOptions& opt) {
                                    {"trusted_bad", s.trusted_bad},
                                    {"untrusted_good", s.untrusted_good},
                                    {"untrusted_bad", s.untrusted_bad},
+                                   {"trusted_marginal", s.trusted_marginal},
+                                   {"untrusted_marginal", s.untrusted_marginal},
                                    {"separable", s.separable}};
   }
   l["confusion"] = conf;
@@ -452,6 +474,7 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
     for (size_t i = 0; i < samples.size(); ++i) {
       const auto& s = samples[i];
       if (!s.ok || (a != kAxisTheta && !theta_trusted[i])) continue;
+      if (!s.good[a] && !s.bad[a]) continue;  // marginal: not part of the search
       rv.push_back(s.rms[a]);
       mv.push_back(std::log10(std::max(s.mse[a], 1e-15)));
       gv.push_back(s.good[a]);

@@ -47,6 +47,11 @@ struct LabelOptions {
   double good_x = 0.5 * kInch;        // m: |x error| <= this is good
   double good_y = 0.5 * kInch;        // m
   double good_theta = deg2rad(0.5);   // rad
+  // Bad when the error exceeds these (NaN = the good tolerance). Errors between the two are
+  // "marginal": left out of the threshold search (neither good nor bad), counted apart.
+  double bad_x = std::numeric_limits<double>::quiet_NaN();
+  double bad_y = std::numeric_limits<double>::quiet_NaN();
+  double bad_theta = std::numeric_limits<double>::quiet_NaN();
   bool world_error = false;           // false: errors modulo the tile period (and the grid's
                                       // heading symmetry), which is what the confidence functions
                                       // see; true: plain world errors (alias errors count as bad)
@@ -63,17 +68,21 @@ struct CredSample {
   std::array<double, 3> err{};           // labelling error (mod-space unless world_error)
   std::array<double, 3> world_err{};     // plain world error (theta wrapped to [-pi, pi))
   std::array<bool, 3> good{};
+  std::array<bool, 3> bad{};             // error beyond the bad tolerance (neither = marginal)
 };
 
-// Builds a sample from a record with "match" and its true pose.
-CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, const LabelOptions& opt);
+// Builds a sample from a record with "match" and its true pose; the credibility values are
+// computed with the baselines of `scoring` (thresholds unused).
+CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, const LabelOptions& opt,
+                       const CredibilityParams& scoring = CredibilityParams{});
 
 struct LearnOptions {
   LabelOptions label;
   double margin = 0.5;     // fraction of the gap between the last trusted good value and the
                            // nearest bad value that the threshold moves into (0 = tight)
   size_t min_variance_samples = 5;  // fewer good trusted: keep base.variance
-  CredibilityParams base;  // variances used when they cannot be estimated
+  CredibilityParams base;  // variances used when they cannot be estimated; baselines (must be the
+                           // ones the samples were scored with)
 };
 
 struct AxisLearnStats {
@@ -81,7 +90,9 @@ struct AxisLearnStats {
   size_t learn_samples = 0;    // used for this axis (ok; for x/y also theta trusted)
   size_t learn_good = 0;       // goods among them
   size_t good = 0, bad = 0;    // labels over the samples with a result (ok matches)
+  size_t marginal = 0;         // between the good and the bad tolerance
   size_t trusted_good = 0, trusted_bad = 0, untrusted_good = 0, untrusted_bad = 0;
+  size_t trusted_marginal = 0, untrusted_marginal = 0;
   size_t alias_errors = 0;     // trusted with a world error beyond the tolerance (mod-space labels)
   size_t lost_good = 0;        // learn-set goods that no threshold pair could trust
   bool rms_separates = false;  // a threshold on rms alone separates good from bad

@@ -82,6 +82,44 @@ size_t nearest_index(const ConfidenceFunction& f, double r) {
   return best;
 }
 
+// ---- baseline ----------------------------------------------------------------------------
+
+std::string to_string(CredibilityBaseline b) {
+  switch (b) {
+    case CredibilityBaseline::min: return "min";
+    case CredibilityBaseline::median: return "median";
+    default: return "none";
+  }
+}
+
+CredibilityBaseline parse_baseline(const std::string& s) {
+  if (s == "none") return CredibilityBaseline::none;
+  if (s == "min") return CredibilityBaseline::min;
+  if (s == "median") return CredibilityBaseline::median;
+  throw std::invalid_argument("baseline must be none, min or median, got '" + s + "'");
+}
+
+ConfidenceFunction subtract_baseline(const ConfidenceFunction& f, CredibilityBaseline b) {
+  if (b == CredibilityBaseline::none || f.values.empty()) return f;
+  ConfidenceFunction g = f;
+  std::vector<double> v;
+  v.reserve(f.values.size());
+  for (double x : f.values)
+    if (std::isfinite(x)) v.push_back(x);
+  if (v.empty()) return g;
+  double base;
+  if (b == CredibilityBaseline::min) {
+    base = *std::min_element(v.begin(), v.end());
+  } else {
+    const size_t mid = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(mid), v.end());
+    base = v[mid];
+    if (v.size() % 2 == 0) base = 0.5 * (base + *std::max_element(v.begin(), v.begin() + static_cast<long>(mid)));
+  }
+  for (double& x : g.values) x = std::isfinite(x) ? std::max(0.0, x - base) : x;
+  return g;
+}
+
 // ---- params -------------------------------------------------------------------------------
 
 namespace {
@@ -104,11 +142,21 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
   num("rms_max", def.rms_max, false);
   num("mse_max", def.mse_max, false);
   num("variance", def.variance, true);
+  if (auto k = it->find("baseline"); k != it->end() && !k->is_null()) {
+    const std::string field = std::string(axis) + ".baseline";
+    if (!k->is_string()) throw InputError(name, 0, field, "expected \"none\", \"min\" or \"median\"");
+    try {
+      def.baseline = parse_baseline(k->get<std::string>());
+    } catch (const std::invalid_argument& e) {
+      throw InputError(name, 0, field, e.what());
+    }
+  }
   return def;
 }
 
 Json axis_to_json(const AxisCredibilityParams& p) {
-  return Json{{"rms_max", p.rms_max}, {"mse_max", p.mse_max}, {"variance", p.variance}};
+  return Json{{"rms_max", p.rms_max}, {"mse_max", p.mse_max}, {"variance", p.variance},
+              {"baseline", to_string(p.baseline)}};
 }
 
 }  // namespace
@@ -143,8 +191,14 @@ void CredibilityParams::save(const std::string& path) const { write_json_file(pa
 
 AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, const AxisCredibilityParams& p) {
   AxisCredibility a;
-  a.rms = credibility_rms(f, peak_index);
-  a.mse = credibility_mse(f, peak_index);
+  if (p.baseline == CredibilityBaseline::none) {
+    a.rms = credibility_rms(f, peak_index);
+    a.mse = credibility_mse(f, peak_index);
+  } else {
+    const ConfidenceFunction g = subtract_baseline(f, p.baseline);
+    a.rms = credibility_rms(g, peak_index);
+    a.mse = credibility_mse(g, peak_index);
+  }
   a.trusted = a.rms <= p.rms_max && a.mse <= p.mse_max;
   if (a.trusted) a.variance = p.variance;
   return a;

@@ -36,22 +36,36 @@ size_t find_peak(const ConfidenceFunction& f);
 // The sample nearest to abscissa r (cyclically when f.period > 0).
 size_t nearest_index(const ConfidenceFunction& f, double r);
 
-// Per-axis thresholds and trusted variance. Trusted when rms <= rms_max and mse <= mse_max.
+// What is subtracted from a confidence function before it is scored. The thesis scores f as is
+// (none); tilematch's functions sit on a floor of background votes that makes even a clean match
+// look flat, so the floor can be removed first: min (f - min f) or median (max(0, f - median f)).
+enum class CredibilityBaseline { none, min, median };
+std::string to_string(CredibilityBaseline b);
+// "none", "min", "median"; throws std::invalid_argument otherwise.
+CredibilityBaseline parse_baseline(const std::string& s);
+ConfidenceFunction subtract_baseline(const ConfidenceFunction& f, CredibilityBaseline b);
+
+// Per-axis thresholds and trusted variance. Trusted when rms <= rms_max and mse <= mse_max
+// (both computed after subtracting the baseline).
 struct AxisCredibilityParams {
   double rms_max = 0.5;
   double mse_max = 1e-3;
   double variance = 1e-5;  // m^2 (x, y) or rad^2 (theta)
+  CredibilityBaseline baseline = CredibilityBaseline::none;
 };
 
 struct CredibilityParams {
-  // Defaults: thesis variances (x 1e-5 m^2, y 2.25e-6 m^2, theta 0.0009 deg^2 in rad^2);
-  // thresholds are overwritten by share/tileloc/credibility.json (learned on tilesim floors).
-  AxisCredibilityParams x{0.5, 2.0e-4, 1.0e-5};
-  AxisCredibilityParams y{0.5, 2.0e-4, 2.25e-6};
-  AxisCredibilityParams theta{0.5, 3.0e-5, 0.0009 * (kPi / 180.0) * (kPi / 180.0)};
+  // Built-in defaults: the thesis variances (x 1e-5 m^2, y 2.25e-6 m^2, theta 0.0009 deg^2 in
+  // rad^2) with thresholds and baseline rounded from the shipped share/tileloc/credibility.json
+  // (learned by `tilecred learn` on tilesim static/noise/distracter runs). Tools load that file;
+  // its learned variances are larger than the thesis's.
+  AxisCredibilityParams x{0.375, 0.0165, 1.0e-5, CredibilityBaseline::min};
+  AxisCredibilityParams y{0.475, 0.016, 2.25e-6, CredibilityBaseline::min};
+  AxisCredibilityParams theta{0.76, 7.5e-4, 0.0009 * (kPi / 180.0) * (kPi / 180.0), CredibilityBaseline::min};
 
   // File format (JSON document, SI units):
-  //   {"version":1, "x":{"rms_max":..,"mse_max":..,"variance":..}, "y":{...}, "theta":{...},
+  //   {"version":1, "x":{"rms_max":..,"mse_max":..,"variance":..,"baseline":"none"|"min"|"median"},
+  //    "y":{...}, "theta":{...},
   //    optional "learned":{...} (provenance written by tilecred learn, ignored on load)}
   // Missing axis fields keep their defaults. Throws InputError / IoError naming the file.
   static CredibilityParams from_json(const Json& doc, const std::string& name = "<params>");
@@ -71,7 +85,7 @@ struct CredibilityResult {
   AxisCredibility x, y, theta;
 };
 
-// Scores one axis with its own thresholds (no dependency on theta); peak = argmax.
+// Scores one axis with its own thresholds and baseline (no dependency on theta); peak = argmax.
 AxisCredibility assess_axis(const ConfidenceFunction& f, const AxisCredibilityParams& p);
 AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, const AxisCredibilityParams& p);
 

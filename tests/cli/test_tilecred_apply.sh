@@ -30,14 +30,21 @@ with open("match.jsonl", "w") as out:
         out.write(json.dumps({"version": 1, "frame": f, "t": 0.1 * f, "image": "f.pgm", "match": m}) + "\n")
 PY
 
-expect_exit 0 tilecred match.jsonl -o out.jsonl
+# fixed thresholds (the shipped file is tuned on tilesim and may change)
+cat > fixed.json <<'J'
+{"version": 1,
+ "x": {"rms_max": 0.5, "mse_max": 0.002, "variance": 1e-05, "baseline": "none"},
+ "y": {"rms_max": 0.5, "mse_max": 0.002, "variance": 2.25e-06, "baseline": "none"},
+ "theta": {"rms_max": 0.5, "mse_max": 3e-05, "variance": 2.741556778080377e-07, "baseline": "none"}}
+J
+expect_exit 0 tilecred --params fixed.json match.jsonl -o out.jsonl
 [ "$(jq_py out.jsonl 'len(recs)')" = 6 ] || fail "record count"
 # field order: existing fields unchanged, cred appended
 [ "$(jq_py out.jsonl 'list(recs[0].keys())')" = "['version', 'frame', 't', 'image', 'match', 'cred']" ] || fail "field order"
 [ "$(jq_py out.jsonl '[r["cred"]["x"]["trusted"] for r in recs]')" = "[True, True, False, False, False, True]" ] || fail "x flags"
 [ "$(jq_py out.jsonl '[r["cred"]["y"]["trusted"] for r in recs]')" = "[True, True, True, False, False, True]" ] || fail "y flags"
 [ "$(jq_py out.jsonl '[r["cred"]["theta"]["trusted"] for r in recs]')" = "[True, True, True, False, False, True]" ] || fail "theta flags"
-# thesis variances from the shipped file on trusted axes, null on untrusted
+# thesis variances on trusted axes, null on untrusted
 jq_py out.jsonl 'recs[0]["cred"]["theta"]["variance"]' | python3 -c "import sys; v=float(sys.stdin.read()); assert 1e-8 < v < 1e-5, v" || fail "theta variance"
 [ "$(jq_py out.jsonl 'recs[2]["cred"]["x"]["variance"]')" = None ] || fail "untrusted variance not null"
 [ "$(jq_py out.jsonl 'recs[4]["cred"]["x"]["rms"]')" = None ] || fail "not-ok rms not null"
@@ -46,14 +53,23 @@ jq_py out.jsonl 'recs[2]["cred"]["x"]["mse"]' | python3 -c "import sys; v=float(
 jq_py out.jsonl 'recs[3]["cred"]["theta"]["rms"]' | python3 -c "import sys; v=float(sys.stdin.read()); assert v > 0.95, v" || fail "flat rms"
 
 # stdin/stdout and determinism
-tilecred < match.jsonl > out2.jsonl
+tilecred --params fixed.json < match.jsonl > out2.jsonl
 cmp out.jsonl out2.jsonl || fail "stdin output differs"
 
 # overrides: a huge mse threshold trusts the bimodal x
-expect_exit 0 tilecred --x-mse-max 1 match.jsonl -o o3.jsonl
+expect_exit 0 tilecred --params fixed.json --x-mse-max 1 match.jsonl -o o3.jsonl
 [ "$(jq_py o3.jsonl 'recs[2]["cred"]["x"]["trusted"]')" = True ] || fail "--x-mse-max"
-expect_exit 0 tilecred --theta-variance 4e-6 match.jsonl -o o4.jsonl
+expect_exit 0 tilecred --params fixed.json --theta-variance 4e-6 match.jsonl -o o4.jsonl
 [ "$(jq_py o4.jsonl 'recs[0]["cred"]["theta"]["variance"]')" = 4e-06 ] || fail "--theta-variance"
+
+# the shipped file: the clean frames are trusted, the flat heading and the not-ok frame are not
+expect_exit 0 tilecred match.jsonl -o shipped.jsonl
+[ "$(jq_py shipped.jsonl '[r["cred"]["theta"]["trusted"] for r in recs]')" = "[True, True, True, False, False, True]" ] || fail "shipped theta flags"
+[ "$(jq_py shipped.jsonl 'recs[0]["cred"]["x"]["trusted"] and recs[0]["cred"]["y"]["trusted"]')" = True ] || fail "shipped x/y"
+# baseline override: min removes the floor (the mse of a clean peak drops from 6e-4 to 1e-5)
+expect_exit 0 tilecred --params fixed.json --baseline min match.jsonl -o o6.jsonl
+[ "$(jq_py o6.jsonl 'recs[0]["cred"]["x"]["mse"] < 1e-4')" = True ] || fail "--baseline min"
+expect_exit 2 tilecred --baseline max match.jsonl
 
 # a params file
 cat > p.json <<'J'

@@ -184,3 +184,35 @@ TEST_CASE("cred_learn: bad input is reported with its position") {
   // existing fields keep their order, cred appended last
   CHECK((--nc.end()).key() == "cred");
 }
+
+TEST_CASE("cred_learn: marginal errors are left out of the threshold search") {
+  const double P = 12 * kInch;
+  LearnOptions opt;
+  opt.label.bad_x = 1.0 * kInch;  // good <= 0.5 in, bad > 1 in
+  std::vector<CredSample> samples;
+  for (int f = 0; f < 20; ++f) {
+    const Pose2 truth{1.0, 0.5, 0.0};
+    // frames 0-9 clean and right; 10-14 a marginal 0.7 in error with a second peak (would force
+    // the thresholds down if it counted as bad); 15-19 gross errors with a flat function
+    const double ex = f < 10 ? 0.001 : f < 15 ? 0.7 * kInch : 3 * kInch;
+    auto th = spike(-0.015, 0.00175, 21, 0, 11, 0.0);
+    auto x = f < 15 ? spike(0, P / 100, 100, P, 20, 0.0, f >= 10 ? std::optional<size_t>(26) : std::nullopt)
+                    : spike(0, P / 100, 100, P, 20, 8.0);
+    auto y = spike(0, P / 100, 100, P, 60, 0.0);
+    samples.push_back(make_sample(match_record(f, {truth.x + ex, truth.y, 0}, th, x, y), Where{"m", f + 1}, truth,
+                                  opt.label));
+  }
+  CHECK(samples[12].good[kAxisX] == false);
+  CHECK(samples[12].bad[kAxisX] == false);
+  CHECK(samples[17].bad[kAxisX] == true);
+  const LearnResult r = learn_credibility(samples, opt);
+  const auto& sx = r.axes[kAxisX];
+  CHECK(sx.marginal == 5);
+  CHECK(sx.good == 10);
+  CHECK(sx.bad == 5);
+  CHECK(sx.trusted_bad == 0);
+  CHECK(sx.trusted_good == 10);
+  CHECK(sx.trusted_marginal + sx.untrusted_marginal == 5);
+  const Json rep = learn_report(r, opt);
+  CHECK(rep["axes"]["x"]["marginal"]["n"] == 5);
+}

@@ -75,7 +75,12 @@ TEST_CASE("credibility: wrap-around peak with a period") {
 }
 
 TEST_CASE("credibility: assess gates x and y on theta") {
-  CredibilityParams p;
+  CredibilityParams p;  // thesis-like thresholds on the raw functions
+  p.x = {0.5, 2e-3, 1e-5, CredibilityBaseline::none};
+  p.y = {0.5, 2e-3, 2.25e-6, CredibilityBaseline::none};
+  p.theta.rms_max = 0.5;
+  p.theta.mse_max = 3e-5;
+  p.theta.baseline = CredibilityBaseline::none;
   auto th = make(41, -0.035, 0.00175, 0);
   th.values[20] = 10;
   th.values[19] = th.values[21] = 3;
@@ -157,4 +162,38 @@ TEST_CASE("credibility: params round-trip through JSON and reject bad files") {
   CHECK(r.x.rms_max == 0.31);
   std::filesystem::remove(path);
   CHECK_THROWS_AS(CredibilityParams::load("/nonexistent/dir/x.json"), IoError);
+}
+
+TEST_CASE("credibility: baseline removal restores the contrast of a function on a floor") {
+  // a spike on a high floor looks nearly flat to the raw RMS
+  auto f = make(100, 0.0, 0.003, 0.3, 8.0);
+  f.values[30] = 10.0;
+  const size_t pk = find_peak(f);
+  CHECK(credibility_rms(f, pk) > 0.75);
+  const auto g = subtract_baseline(f, CredibilityBaseline::min);
+  CHECK(g.values[0] == doctest::Approx(0.0));
+  CHECK(g.values[30] == doctest::Approx(2.0));
+  CHECK(credibility_rms(g, pk) == doctest::Approx(0.0));
+  CHECK(credibility_mse(g, pk) == doctest::Approx(0.0));
+  // median: values below the median clamp to 0
+  ConfidenceFunction h = make(5, 0, 1, 0);
+  h.values = {1, 2, 3, 4, 10};
+  const auto hm = subtract_baseline(h, CredibilityBaseline::median);
+  CHECK(hm.values == std::vector<double>{0, 0, 0, 1, 7});
+  CHECK(subtract_baseline(h, CredibilityBaseline::none).values == h.values);
+  // assess_axis applies the axis's baseline
+  AxisCredibilityParams p;
+  p.rms_max = 0.1;
+  p.mse_max = 1e-6;
+  CHECK_FALSE(assess_axis(f, p).trusted);
+  p.baseline = CredibilityBaseline::min;
+  CHECK(assess_axis(f, p).trusted);
+  CHECK(to_string(CredibilityBaseline::median) == "median");
+  CHECK(parse_baseline("min") == CredibilityBaseline::min);
+  CHECK_THROWS_AS(parse_baseline("max"), std::invalid_argument);
+  // in the params file
+  auto q = CredibilityParams::from_json(Json::parse(R"({"theta":{"baseline":"median"}})"));
+  CHECK(q.theta.baseline == CredibilityBaseline::median);
+  CHECK(CredibilityParams::from_json(q.to_json()).theta.baseline == CredibilityBaseline::median);
+  CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"x":{"baseline":"mode"}})")), InputError);
 }
