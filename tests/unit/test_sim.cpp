@@ -244,3 +244,62 @@ TEST_CASE("sim: a run directory has consistent records") {
   CHECK(fs::exists(d / "calib-exact.bin"));
   fs::remove_all(d);
 }
+
+TEST_CASE("sim: the LED board shows the millisecond counter of the capture time") {
+  SimScene sc;
+  sc.leds.count = 12;
+  sc.sensor.exposure_time = 0.0002;
+  SimRenderOptions ro;
+  ro.noise = false;
+  ro.capture_time = 0.6875;  // counter 687 = 0b001010101111
+  const cv::Mat img = default_renderer().render(sc, {Pose2{1.0, 2.0, 0.5}}, ro);
+  for (int i = 0; i < sc.leds.count; ++i) {
+    cv::Point2d uv;
+    REQUIRE(sc.camera.floor_to_pixel({sc.leds.x, sc.leds.y - i * sc.leds.spacing}, uv));
+    const int level = img.at<unsigned char>(static_cast<int>(std::lround(uv.y)), static_cast<int>(std::lround(uv.x)));
+    INFO("bit " << i << " level " << level);
+    if ((687 >> i) & 1)
+      CHECK(level > 200);
+    else
+      CHECK(level < 60);
+  }
+  // A long exposure over a counter change lights the low bits partly.
+  sc.sensor.exposure_time = 0.002;
+  ro.capture_time = 0.6880;  // 687.0 .. 689.0 ms: bit 0 on half the time
+  const cv::Mat img2 = default_renderer().render(sc, {Pose2{1.0, 2.0, 0.5}}, ro);
+  cv::Point2d uv;
+  REQUIRE(sc.camera.floor_to_pixel({sc.leds.x, sc.leds.y}, uv));
+  const int level = img2.at<unsigned char>(static_cast<int>(std::lround(uv.y)), static_cast<int>(std::lround(uv.x)));
+  CHECK(level > 70);
+  CHECK(level < 230);
+}
+
+TEST_CASE("sim: motion blur smears edges across the motion") {
+  SimScene sc;
+  sc.floor.speckle_amplitude = 0;
+  sc.floor.fleck_density = 0;
+  sc.sensor.psf_sigma = 0;
+  sc.floor.grout_brightness = sc.floor.tile_brightness;
+  // A dark tape strip across the robot's path, 1.35 m ahead.
+  sc.strips.push_back({"tape", 1.35, -1.0, 1.35, 1.0, 0.05, 0.1});
+  cv::Point2d c;
+  REQUIRE(sc.camera.floor_to_pixel({1.35, 0.0}, c));
+  const int vc = static_cast<int>(std::lround(c.y));
+  SimRenderOptions ro;
+  ro.noise = false;
+  auto edge_width = [&](const std::vector<Pose2>& poses) {
+    const cv::Mat img = default_renderer().render(sc, poses, ro);
+    // Count the intermediate levels on the image's centre column.
+    int n = 0;
+    for (int v = vc - 30; v <= vc + 30; ++v) {
+      const int g = img.at<unsigned char>(v, 320);
+      if (g > 40 && g < 120) ++n;
+    }
+    return n;
+  };
+  std::vector<Pose2> moving;
+  for (int k = 0; k < 16; ++k) moving.push_back({-0.01 + 0.02 * k / 15.0, 0.0, 0.0});  // 2 cm during the exposure
+  const int still = edge_width({Pose2{}}), blurred = edge_width(moving);
+  MESSAGE("edge pixels: still " << still << ", blurred " << blurred);
+  CHECK(blurred >= still + 3);
+}
