@@ -29,6 +29,8 @@ tileplan --calib "$out/calib.json" --save-plan "$out/plan" "$out/run/frames.json
   | tilefuse --odom "$out/run/odom.jsonl" --start "$start" --truth "$out/run/truth.jsonl" \
       --plot "$out/trajectory.svg" --report "$out/fuse-report.json" > "$out/fused.jsonl"
 
+echo "== summary"
+python3 "$(dirname "$0")/summarize.py" "$out/measurements.jsonl" "$out/run/truth.jsonl" "$out/fuse-report.json"
 echo "== results" >&2
 echo "fused poses:      $out/fused.jsonl" >&2
 echo "trajectory plot:  $out/trajectory.svg" >&2
