@@ -66,7 +66,7 @@ void sobel3(const cv::Mat& gray, cv::Mat& gx, cv::Mat& gy) {
   }
 }
 
-// Sobel magnitude histogram over every second pixel of every second row (outside the mask).
+// Sobel magnitude histogram over every fourth pixel of every second row (outside the mask).
 std::vector<long> sampled_histogram(const cv::Mat& g, const cv::Mat& mask) {
   std::vector<long> hist(1450, 0);  // max magnitude sqrt(2) * 1020 < 1443
   for (int v = 1; v < g.rows - 1; v += 2) {
@@ -74,7 +74,7 @@ std::vector<long> sampled_histogram(const cv::Mat& g, const cv::Mat& mask) {
     const uchar* r1 = g.ptr<uchar>(v);
     const uchar* r2 = g.ptr<uchar>(v + 1);
     const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(v);
-    for (int u = 1; u < g.cols - 1; u += 2) {
+    for (int u = 1; u < g.cols - 1; u += 4) {
       if (m && m[u]) continue;
       const int gx = (r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]);
       const int gy = (r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]);

@@ -77,7 +77,7 @@ EdgeThresholds resolve_thresholds(const cv::Mat& gray, const EdgeOptions& o);
 EdgeThresholds resolve_thresholds_smoothed(const cv::Mat& smoothed, const EdgeOptions& o);
 // Automatic thresholds for sobel/canny from a histogram of the Sobel magnitude (integer bins).
 // hist[m] = number of pixels with floor(magnitude) == m. (The frame histogram samples every
-// second pixel of every second row, outside the mask.)
+// fourth pixel of every second row, outside the mask.)
 EdgeThresholds auto_thresholds(const std::vector<long>& hist, const EdgeOptions& o);
 
 // Runs the selected detector on an 8-bit gray image. Throws InputError when the image is not

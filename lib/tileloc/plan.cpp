@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 
 #include <opencv2/imgproc.hpp>
 
@@ -32,9 +33,10 @@ class PointSink {
         inv_high_(thr.high > 0 ? 1.0 / thr.high : 0.0) {}
 
   // (u, v): pixel; gu, gv: image gradient; strength: detector strength.
-  void add(int u, int v, int gu, int gv, double strength) {
+  void add(int u, int v, int gu, int gv, double strength) { add(u, v, F_.ptr<cv::Vec2f>(v)[u], gu, gv, strength); }
+  // f: image_to_floor at (u, v).
+  void add(int u, int v, const cv::Vec2f f, int gu, int gv, double strength) {
     ++st_.image_edges;
-    const cv::Vec2f f = F_.at<cv::Vec2f>(v, u);
     if (std::isnan(f[0])) {
       ++st_.off_floor;
       return;
@@ -88,6 +90,28 @@ class PointSink {
   bool need_jacobian_;
   double inv_cell2_, inv_high_;
 };
+
+// GCC's -O2 does not vectorize this loop; -O3 does (about 3x faster).
+#if defined(__GNUC__) && !defined(__clang__)
+#define TILELOC_VECTORIZE __attribute__((optimize("O3")))
+#else
+#define TILELOC_VECTORIZE
+#endif
+
+// One row of the fused pass: flags[u] = 1 when lo2 <= gx^2 + gy^2 <= hi2 and the mask is clear.
+// flags[0] and flags[w-1] stay 0 (image border).
+TILELOC_VECTORIZE void sobel_flags_row(const uchar* __restrict r0, const uchar* __restrict r1,
+                                       const uchar* __restrict r2, const uchar* __restrict mk,
+                                       uint8_t* __restrict flags, int w, int32_t lo2, int32_t hi2) {
+  for (int u = 1; u < w - 1; ++u) {
+    const int16_t gx = static_cast<int16_t>((r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]));
+    const int16_t gy = static_cast<int16_t>((r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]));
+    const int32_t q = int32_t(gx) * gx + int32_t(gy) * gy;
+    flags[u] = static_cast<uint8_t>((q >= lo2) & (q <= hi2) & (q > 0));
+  }
+  if (mk)
+    for (int u = 1; u < w - 1; ++u) flags[u] = static_cast<uint8_t>(flags[u] & (mk[u] == 0));
+}
 
 void check_sizes(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt) {
   if (gray.empty() || gray.type() != CV_8UC1) throw InputError("image: expected an 8-bit single-channel image");
@@ -152,35 +176,33 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   const int32_t hi2 = static_cast<int32_t>(std::min(std::floor(hi2d), 4.0e6));
   PlanEdges out;
   out.plan = calib.plan;
-  out.points.reserve(16384);
+  out.points.reserve(32768);
   PointSink sink(calib, opt, thr, out, st);
   const int w = g.cols, h = g.rows;
-  std::vector<int32_t> m2buf(static_cast<size_t>(w), 0);
-  int32_t* m2 = m2buf.data();
+  std::vector<uint8_t> flagbuf(static_cast<size_t>(w) + 8, 0);
+  uint8_t* flags = flagbuf.data();
   const bool masked = !opt.edges.mask.empty();
   for (int v = 1; v < h - 1; ++v) {
     const uchar* r0 = g.ptr<uchar>(v - 1);
     const uchar* r1 = g.ptr<uchar>(v);
     const uchar* r2 = g.ptr<uchar>(v + 1);
-    // Pass 1 (vectorizable): squared gradient magnitude, 0 when outside [lo2, hi2].
-    for (int u = 1; u < w - 1; ++u) {
-      const int32_t gx = (r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]);
-      const int32_t gy = (r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]);
-      const int32_t q = gx * gx + gy * gy;
-      m2[u] = (q >= lo2 && q <= hi2) ? q : 0;
-    }
-    if (masked) {
-      const uchar* mk = opt.edges.mask.ptr<uchar>(v);
-      for (int u = 1; u < w - 1; ++u)
-        if (mk[u]) m2[u] = 0;
-    }
-    // Pass 2: the (few) accepted pixels.
-    for (int u = 1; u < w - 1; ++u) {
-      const int32_t q = m2[u];
-      if (q == 0) continue;
-      const int gx = (r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]);
-      const int gy = (r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]);
-      sink.add(u, v, gx, gy, std::sqrt(static_cast<double>(q)));
+    sobel_flags_row(r0, r1, r2, masked ? opt.edges.mask.ptr<uchar>(v) : nullptr, flags, w, lo2, hi2);
+    // The (few) accepted pixels: skip empty runs 8 flags at a time.
+    for (int u = 1; u < w - 1;) {
+      uint64_t word;
+      std::memcpy(&word, flags + u, sizeof word);  // flags has 8 bytes of zero padding
+      if (word == 0) {
+        u += 8;
+        continue;
+      }
+      const int end = std::min(u + 8, w - 1);
+      const cv::Vec2f* frow = calib.image_to_floor.ptr<cv::Vec2f>(v);
+      for (; u < end; ++u) {
+        if (!flags[u]) continue;
+        const int gx = (r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]);
+        const int gy = (r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]);
+        sink.add(u, v, frow[u], gx, gy, std::sqrt(static_cast<double>(gx * gx + gy * gy)));
+      }
     }
   }
   st.plan_edges = static_cast<long>(out.points.size());
