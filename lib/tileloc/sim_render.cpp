@@ -94,6 +94,7 @@ struct FrameScene {
   double bx0 = 0, by0 = 0, bcell = 0.5;
   int bnx = 0, bny = 0;
   std::vector<std::vector<std::uint32_t>> bins;
+  mutable double* hits = nullptr;  // per ItemKind (+ walls at kLed + 1, wood at + 2): samples covered
 
   void bin(std::uint32_t code, const Box& b) {
     const int i0 = std::max(0, static_cast<int>(std::floor((b.x0 - bx0) / bcell)));
@@ -173,6 +174,7 @@ float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, 
         const float blot = 0.6f + 0.4f * value_noise(x / 0.03, y / 0.03, 0x57A1u);
         const float edge = 1 - q * q;
         r *= 1 - static_cast<float>(s->darkness) * clamp01(edge * 2.0f) * blot;
+        fs.hits[kStain] += 1;
         break;
       }
       case kStreak: {
@@ -188,8 +190,9 @@ float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, 
         const double frac = (ang < 0 ? ang + 2 * kPi : ang) / span;
         if (frac < 0 || frac > 1) break;
         const float taper = static_cast<float>(std::sin(kPi * frac));
-        r *= 1 - static_cast<float>(s->darkness) * std::sqrt(taper) *
-                     box_cov(d, 0.5f * static_cast<float>(s->width), h);
+        const float cov = box_cov(d, 0.5f * static_cast<float>(s->width), h);
+        r *= 1 - static_cast<float>(s->darkness) * std::sqrt(taper) * cov;
+        fs.hits[kStreak] += cov;
         break;
       }
       case kStrip: {
@@ -209,6 +212,7 @@ float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, 
           b *= 1 + 0.12f * a * grain + 0.05f * value_noise(t / 0.05, n / 0.02, 0xB00Eu);
         }
         r += (b - r) * cov;
+        fs.hits[s.wood ? kLed + 2 : kStrip] += cov;
         break;
       }
       case kTarp: {
@@ -222,13 +226,17 @@ float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, 
         for (int k = 0; k < 3; ++k) w += std::sin((tp.dir[k][0] * x + tp.dir[k][1] * y) * tp.freq[k] + tp.phase[k]);
         const float b = static_cast<float>(tp.t->brightness * (1 + tp.t->wrinkle * w / 1.5));
         r += (b - r) * cov;
+        fs.hits[kTarp] += cov;
         break;
       }
       case kMark: {
         const SimMark* m = fs.marks[idx];
         const float h = static_cast<float>(0.5 * m->size);
         const float c = box_cov(static_cast<float>(x - m->x), h, hx) * box_cov(static_cast<float>(y - m->y), h, hy);
-        if (c > 0) r += (static_cast<float>(m->brightness) - r) * c;
+        if (c > 0) {
+          r += (static_cast<float>(m->brightness) - r) * c;
+          fs.hits[kMark] += c;
+        }
         break;
       }
       case kLed: {
@@ -238,6 +246,7 @@ float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, 
         if (d > rad + fp) break;
         const float cov = clamp01(0.5f + (rad - d) / fp);
         r += (fs.led_level[idx] - r) * cov;
+        fs.hits[kLed] += cov;
         break;
       }
       default:
@@ -411,7 +420,9 @@ Vec2 sim_led_world(const SimScene& scene, const Pose2& pose, int i) {
   return pose.apply({scene.leds.x, scene.leds.y - i * scene.leds.spacing});
 }
 
-cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& poses_in, double capture_time) const {
+cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& poses_in, double capture_time,
+                              SimRenderStats* stats) const {
+  double hits[kLed + 3] = {0, 0, 0, 0, 0, 0, 0, 0};
   std::vector<Pose2> poses = poses_in;
   if (poses.empty()) poses.push_back(Pose2{});
   const int S = ss_ * ss_;
@@ -445,6 +456,7 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
       }
     FrameScene fs;
     fs.sc = &sc;
+    fs.hits = hits;
     fs.bx0 = view.x0;
     fs.by0 = view.y0;
     fs.bcell = 0.25;
@@ -648,6 +660,7 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
           }
           if (hit) {
             acc += shade_wall(*hit->w, along, zhit, sbest * fov_foot);
+            hits[kLed + 1] += 1;
           } else if (std::isfinite(sf)) {
             acc += shade_floor(fs, wxs[q], wys[q], hx, hy, sf < kClutterRange, texture);
           } else {
@@ -658,11 +671,33 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
       }
     }
   }
+  if (stats) {
+    const double total = static_cast<double>(S) * K * w_ * h_;
+    stats->stains = hits[kStain] / total;
+    stats->streaks = hits[kStreak] / total;
+    stats->tape = hits[kStrip] / total;
+    stats->wood = hits[kLed + 2] / total;
+    stats->tarp = hits[kTarp] / total;
+    stats->marks = hits[kMark] / total;
+    stats->leds = hits[kLed] / total;
+    stats->walls = hits[kLed + 1] / total;
+  }
   return out;
 }
 
-cv::Mat SimRenderer::render(const SimScene& sc, const std::vector<Pose2>& poses, const SimRenderOptions& opt) const {
-  cv::Mat L = radiance(sc, poses, opt.capture_time);
+Json SimRenderStats::to_json() const {
+  Json j = Json::object();
+  const std::pair<const char*, double> kinds[] = {{"stains", stains}, {"streaks", streaks}, {"tape", tape},
+                                                  {"wood", wood},     {"tarp", tarp},       {"walls", walls},
+                                                  {"marks", marks},   {"leds", leds}};
+  for (const auto& [name, f] : kinds)
+    if (f > 0) j[name] = std::round(f * 1e5) / 1e5;
+  return j;
+}
+
+cv::Mat SimRenderer::render(const SimScene& sc, const std::vector<Pose2>& poses, const SimRenderOptions& opt,
+                            SimRenderStats* stats) const {
+  cv::Mat L = radiance(sc, poses, opt.capture_time, stats);
   if (sc.sensor.psf_sigma > 0) cv::GaussianBlur(L, L, cv::Size(0, 0), sc.sensor.psf_sigma, sc.sensor.psf_sigma, cv::BORDER_REFLECT);
   const SimSensor& sn = sc.sensor;
   std::mt19937_64 rng(sim_hash(opt.noise_seed, 0x4E015Eu));

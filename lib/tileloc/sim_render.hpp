@@ -23,16 +23,23 @@ struct SimRenderOptions {
   double capture_time = 0.0;      // true capture time (centre of the exposure), drives the LEDs
 };
 
+// Fraction of the image's samples covered by each kind of clutter (coverage-weighted).
+struct SimRenderStats {
+  double stains = 0, streaks = 0, tape = 0, wood = 0, tarp = 0, walls = 0, marks = 0, leds = 0;
+  Json to_json() const;  // the kinds seen, {"walls": 0.23, ...}
+};
+
 class SimRenderer {
  public:
   SimRenderer(const CameraModel& cam, int supersample);
 
   // Mean reflectance seen by each pixel (CV_32F, vignetting not applied), averaged over the
   // exposure poses (motion blur: poses spread over the exposure, in time order).
-  cv::Mat radiance(const SimScene& scene, const std::vector<Pose2>& exposure_poses, double capture_time) const;
+  cv::Mat radiance(const SimScene& scene, const std::vector<Pose2>& exposure_poses, double capture_time,
+                   SimRenderStats* stats = nullptr) const;
   // The full sensor model: radiance -> vignetting, lens blur, gain, noise, 8-bit (CV_8U).
   cv::Mat render(const SimScene& scene, const std::vector<Pose2>& exposure_poses,
-                 const SimRenderOptions& opt) const;
+                 const SimRenderOptions& opt, SimRenderStats* stats = nullptr) const;
 
   const CameraModel& camera() const { return cam_; }
   int supersample() const { return ss_; }

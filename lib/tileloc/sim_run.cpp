@@ -440,6 +440,7 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
   std::atomic<int> next{0};
   std::atomic<long long> cpu_us{0};
   std::vector<int> blur_samples(n, 1);
+  std::vector<SimRenderStats> stats(n);
   std::mutex err_mu;
   std::exception_ptr err;
   Progress progress("rendering", n);
@@ -474,7 +475,7 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
         ro.noise = opt.noise;
         ro.noise_seed = sim_hash(opt.seed, 0xF4A3Eu + static_cast<std::uint64_t>(i));
         ro.capture_time = f.t;
-        const cv::Mat img = renderer.render(sc, poses, ro);
+        const cv::Mat img = renderer.render(sc, poses, ro, &stats[i]);
         cpu_us += static_cast<long long>(1e6 * (thread_cpu_s() - t0));
         write_image(out_dir / frame_name(i), img);
         std::lock_guard<std::mutex> lk(prog_mu);
@@ -512,6 +513,7 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
       sim["preset"] = opt.preset;
       sim["noise"] = {{"read", opt.noise ? sc.sensor.read_noise : 0.0}, {"shot", opt.noise ? sc.sensor.shot_noise : 0.0}};
       sim["clutter"] = sc.clutter();
+      sim["visible"] = stats[i].to_json();
       sim["blur_samples"] = blur_samples[i];
       for (auto it = f.sim.begin(); it != f.sim.end(); ++it) sim[it.key()] = it.value();
       r["sim"] = sim;
