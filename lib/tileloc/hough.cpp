@@ -17,6 +17,7 @@ HoughPoints quantize_points(const PlanEdges& e, bool weighted) {
   const double maxabs = std::max({std::abs(lo_x), std::abs(hi_x), std::abs(lo_y), std::abs(hi_y), 1e-3});
   HoughPoints p;
   p.q = maxabs / 32000.0;
+  p.unit_weights = !weighted;
   float wmax = 0;
   if (weighted)
     for (const EdgePoint& pt : e.points) wmax = std::max(wmax, pt.w);
@@ -31,8 +32,9 @@ HoughPoints quantize_points(const PlanEdges& e, bool weighted) {
       if (!(pt.w > 0)) continue;
       w = static_cast<uint16_t>(std::clamp<long>(std::lround(pt.w / wmax * 255.0), 1, 255));
     }
-    const auto xq = static_cast<int16_t>(std::lround(pt.x * inv));
-    const auto yq = static_cast<int16_t>(std::lround(pt.y * inv));
+    constexpr double magic = 6755399441055744.0;  // 1.5 * 2^52: round to nearest without a call
+    const auto xq = static_cast<int16_t>((pt.x * inv + magic) - magic);
+    const auto yq = static_cast<int16_t>((pt.y * inv + magic) - magic);
     p.xy.push_back(xq);
     p.xy.push_back(yq);
     p.w.push_back(w);
@@ -48,6 +50,23 @@ HoughPoints quantize_points(const PlanEdges& e, bool weighted) {
     }
   }
   return p;
+}
+
+HoughPoints subsample(const HoughPoints& p, int stride) {
+  if (stride <= 1) return p;
+  HoughPoints s;
+  s.q = p.q;
+  s.unit_weights = p.unit_weights;
+  s.xq_min = p.xq_min, s.xq_max = p.xq_max, s.yq_min = p.yq_min, s.yq_max = p.yq_max;
+  const size_t n = p.size(), st = static_cast<size_t>(stride);
+  s.xy.reserve(2 * (n / st + 1));
+  s.w.reserve(n / st + 1);
+  for (size_t i = 0; i < n; i += st) {
+    s.xy.push_back(p.xy[2 * i]);
+    s.xy.push_back(p.xy[2 * i + 1]);
+    s.w.push_back(p.w[i]);
+  }
+  return s;
 }
 
 namespace {
@@ -131,15 +150,26 @@ void hough_window(const HoughPoints& pts, const HoughSpec& spec, HoughWindow& ou
       }
 #endif
       for (; i < m; ++i) idx[i] = fixed_bin(xy[2 * (base + i)], xy[2 * (base + i) + 1], c, s, t.shift) - off;
-      const uint16_t* ww = wt + base;
       size_t j = 0;
-      for (; j + 4 <= m; j += 4) {
-        sub[4 * static_cast<size_t>(idx[j])] += ww[j];
-        sub[4 * static_cast<size_t>(idx[j + 1]) + 1] += ww[j + 1];
-        sub[4 * static_cast<size_t>(idx[j + 2]) + 2] += ww[j + 2];
-        sub[4 * static_cast<size_t>(idx[j + 3]) + 3] += ww[j + 3];
+      uint32_t* h = sub.data();
+      if (pts.unit_weights) {
+        for (; j + 4 <= m; j += 4) {
+          ++h[4 * static_cast<size_t>(idx[j])];
+          ++h[4 * static_cast<size_t>(idx[j + 1]) + 1];
+          ++h[4 * static_cast<size_t>(idx[j + 2]) + 2];
+          ++h[4 * static_cast<size_t>(idx[j + 3]) + 3];
+        }
+        for (; j < m; ++j) ++h[4 * static_cast<size_t>(idx[j])];
+      } else {
+        const uint16_t* ww = wt + base;
+        for (; j + 4 <= m; j += 4) {
+          h[4 * static_cast<size_t>(idx[j])] += ww[j];
+          h[4 * static_cast<size_t>(idx[j + 1]) + 1] += ww[j + 1];
+          h[4 * static_cast<size_t>(idx[j + 2]) + 2] += ww[j + 2];
+          h[4 * static_cast<size_t>(idx[j + 3]) + 3] += ww[j + 3];
+        }
+        for (; j < m; ++j) h[4 * static_cast<size_t>(idx[j])] += ww[j];
       }
-      for (; j < m; ++j) sub[4 * static_cast<size_t>(idx[j])] += ww[j];
     }
     uint32_t* row = out.votes.data() + static_cast<size_t>(k) * nrho;
     for (size_t b = 0; b < nrho; ++b) row[b] = sub[4 * b] + sub[4 * b + 1] + sub[4 * b + 2] + sub[4 * b + 3];

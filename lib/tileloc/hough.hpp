@@ -21,6 +21,7 @@ struct HoughPoints {
   double q = 0;                // metres per unit
   std::vector<int16_t> xy;     // interleaved x0, y0, x1, y1, ...
   std::vector<uint16_t> w;     // vote weight per point (1 when unweighted)
+  bool unit_weights = true;    // all weights are 1 (faster voting)
   int16_t xq_min = 0, xq_max = 0, yq_min = 0, yq_max = 0;  // bounding box of the quantized points
   size_t size() const { return w.size(); }
 };
@@ -28,6 +29,9 @@ struct HoughPoints {
 // Quantizes the points (weighted: w scaled so that the largest weight is 255; points with
 // weight <= 0 are dropped). Points outside the plan geometry (by more than a cell) are dropped.
 HoughPoints quantize_points(const PlanEdges& edges, bool weighted);
+
+// Every stride-th point (same quantization and bounding box).
+HoughPoints subsample(const HoughPoints& pts, int stride);
 
 struct HoughSpec {
   double phi0 = 0;       // normal angle of bin 0 (rad)

@@ -26,53 +26,85 @@ struct Refined {
   double theta, rx, ry;
   size_t nx = 0, ny = 0;
   double rms = 0;
-  bool ok = true;
 };
 
 // Least-squares fit of the rigid grid (heading + offsets) to the points near its lines.
 // Residual of an x-line inlier: d = (x cos t - y sin t) - rx - k Px; d/dt = -(x sin t + y cos t).
 // Residual of a y-line inlier: d = (x sin t + y cos t) - ry - k Py; d/dt = (x cos t - y sin t).
-Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, double ry, const MatchOptions& o) {
+// The inliers (points within the band of exactly one family) are selected once from the Hough
+// estimate; the iterations re-apply the band to them with the current estimate.
+Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, double ry, const MatchOptions& o,
+                    MatchWorkspace& ws) {
   const double Px = o.grid.period_x, Py = o.grid.period_y;
+  const double ipx = 1.0 / Px, ipy = 1.0 / Py;
   const double band = o.inlier_band;
+  const double sel = 2.0 * band;  // selection band: room for the refinement to move
   Refined res{theta, rx, ry};
+  auto& X = ws.in_x;
+  auto& Y = ws.in_y;
+  auto& W = ws.in_w;
+  const size_t n = e.points.size();
+  // Branch-free selection: x-family inliers fill the arrays from the front, y-family inliers
+  // from the back (then moved down behind the x ones).
+  X.resize(n), Y.resize(n), W.resize(n);
+  size_t n_x = 0, n_y = 0;
+  {
+    const double c = std::cos(theta), s = std::sin(theta);
+    for (size_t i = 0; i < n; ++i) {
+      const EdgePoint& p = e.points[i];
+      const double ux = p.x * c - p.y * s, uy = p.x * s + p.y * c;
+      double dx = ux - rx;
+      dx -= Px * round_fast(dx * ipx);
+      double dy = uy - ry;
+      dy -= Py * round_fast(dy * ipy);
+      const bool inx = std::abs(dx) < sel, iny = std::abs(dy) < sel;
+      const float w = weighted ? p.w : 1.0f;
+      const size_t ix = n_x, iy = n - 1 - n_y;
+      X[ix] = p.x, Y[ix] = p.y, W[ix] = w;
+      n_x += (inx && !iny);
+      X[iy] = p.x, Y[iy] = p.y, W[iy] = w;  // overwritten by x inliers only when full
+      n_y += (iny && !inx);
+    }
+    // y inliers are at [n - n_y, n); move them to [n_x, n_x + n_y).
+    std::copy(X.begin() + (n - n_y), X.end(), X.begin() + n_x);
+    std::copy(Y.begin() + (n - n_y), Y.end(), Y.begin() + n_x);
+    std::copy(W.begin() + (n - n_y), W.end(), W.begin() + n_x);
+  }
+  const size_t n_all = n_x + n_y;
   for (int it = 0; it < o.refine_iterations; ++it) {
     const double c = std::cos(res.theta), s = std::sin(res.theta);
-    const double ipx = 1.0 / Px, ipy = 1.0 / Py;
-    // Normal equations for (dtheta, drx, dry).
+    // Normal equations for (dtheta, drx, dry): J_x = (-uy, -1, 0), J_y = (ux, 0, -1).
     double A00 = 0, A01 = 0, A02 = 0, A11 = 0, A22 = 0, b0 = 0, b1 = 0, b2 = 0, ss = 0, sw = 0;
     size_t nx = 0, ny = 0;
-    for (const EdgePoint& p : e.points) {
-      const double ux = p.x * c - p.y * s, uy = p.x * s + p.y * c;
-      double dx = ux - res.rx;
-      dx -= Px * round_fast(dx * ipx);
-      double dy = uy - res.ry;
-      dy -= Py * round_fast(dy * ipy);
-      const bool inx = std::abs(dx) < band, iny = std::abs(dy) < band;
-      if (inx == iny) continue;  // neither, or near an intersection (ambiguous)
-      const double w = weighted ? p.w : 1.0;
-      if (inx) {
-        // d + J . delta with J = (-uy, -1, 0); minimize sum w (d + J delta)^2
-        const double j0 = -uy;
-        A00 += w * j0 * j0;
-        A01 += w * j0 * -1.0;
-        A11 += w;
-        b0 -= w * j0 * dx;
-        b1 -= w * -1.0 * dx;
-        ss += w * dx * dx;
-        ++nx;
-      } else {
-        const double j0 = ux;
-        A00 += w * j0 * j0;
-        A02 += w * j0 * -1.0;
-        A22 += w;
-        b0 -= w * j0 * dy;
-        b2 -= w * -1.0 * dy;
-        ss += w * dy * dy;
-        ++ny;
-      }
-      sw += w;
+    for (size_t i = 0; i < n_x; ++i) {
+      const double x = X[i], y = Y[i];
+      const double ux = x * c - y * s, uy = x * s + y * c;
+      double d = ux - res.rx;
+      d -= Px * round_fast(d * ipx);
+      const double w = std::abs(d) < band ? static_cast<double>(W[i]) : 0.0;
+      nx += w > 0;
+      A00 += w * uy * uy;
+      A01 += w * uy;
+      A11 += w;
+      b0 += w * uy * d;
+      b1 += w * d;
+      ss += w * d * d;
     }
+    for (size_t i = n_x; i < n_all; ++i) {
+      const double x = X[i], y = Y[i];
+      const double ux = x * c - y * s, uy = x * s + y * c;
+      double d = uy - res.ry;
+      d -= Py * round_fast(d * ipy);
+      const double w = std::abs(d) < band ? static_cast<double>(W[i]) : 0.0;
+      ny += w > 0;
+      A00 += w * ux * ux;
+      A02 -= w * ux;
+      A22 += w;
+      b0 -= w * ux * d;
+      b2 += w * d;
+      ss += w * d * d;
+    }
+    sw = A11 + A22;
     res.nx = nx;
     res.ny = ny;
     res.rms = sw > 0 ? std::sqrt(ss / sw) : 0;
@@ -92,7 +124,7 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     res.theta += dt;
     res.rx = pos_mod(res.rx + d1, Px);
     res.ry = pos_mod(res.ry + d2, Py);
-    if (std::abs(dt) < 1e-8 && std::abs(d1) < 1e-7 && std::abs(d2) < 1e-7) break;
+    if (std::abs(dt) < 1e-9 && std::abs(d1) < 1e-8 && std::abs(d2) < 1e-8) break;
   }
   return res;
 }
@@ -120,6 +152,7 @@ void validate(const MatchOptions& o) {
   if (o.smooth < 0) bad("--smooth: must not be negative");
   if (!(o.inlier_band > 0)) bad("--inlier-band: must be positive");
   if (o.refine_iterations < 1) bad("--refine-iterations: must be at least 1");
+  if (o.hough_stride < 1 || o.hough_stride > 64) bad("--hough-stride: must be in [1, 64]");
 }
 
 MatchResult no_result(const Pose2& prior, const std::string& reason) {
@@ -171,14 +204,18 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
   const int nrx = bins_per_period(Px, cell), nry = bins_per_period(Py, cell);
 
   const auto th = Clock::now();
-  hough_window(ws.pts, HoughSpec{-theta0, -step, nk, Px / nrx}, ws.hx);
-  hough_window(ws.pts, HoughSpec{0.5 * kPi - theta0, -step, nk, Py / nry}, ws.hy);
+  const bool strided = o.hough_stride > 1;
+  if (strided) ws.sub = subsample(ws.pts, o.hough_stride);
+  const HoughPoints& hp = strided ? ws.sub : ws.pts;
+  hough_window(hp, HoughSpec{-theta0, -step, nk, Px / nrx}, ws.hx);
+  hough_window(hp, HoughSpec{0.5 * kPi - theta0, -step, nk, Py / nry}, ws.hy);
   r.time.hough = ms_since(th);
 
   const auto tm = Clock::now();
   fold_modspace(ws.hx, Px, nrx, o.alpha, ws.mx);
   fold_modspace(ws.hy, Py, nry, o.alpha, ws.my);
-  const std::vector<double> cx = heading_confidence(ws.mx), cy = heading_confidence(ws.my);
+  const std::vector<double> cx = heading_confidence(ws.mx, o.smooth / (Px / nrx));
+  const std::vector<double> cy = heading_confidence(ws.my, o.smooth / (Py / nry));
   std::vector<double> cc(nk);
   for (int k = 0; k < nk; ++k) cc[k] = cx[k] + cy[k];
   const size_t kbest = argmax(cc);
@@ -192,8 +229,21 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
   r.conf_theta.period = 0;
   r.conf_theta.values = cc;
   const int k = static_cast<int>(kbest);
-  r.conf_x = offset_function(ws.mx, k, o.smooth / (Px / nrx));
-  r.conf_y = offset_function(ws.my, k, o.smooth / (Py / nry));
+  if (strided) {
+    // The offset functions from all points at the chosen heading (band maxima of that row).
+    const double theta_k = theta0 + k * step;
+    const auto t1 = Clock::now();
+    hough_window(ws.pts, HoughSpec{-theta_k, -step, 1, Px / nrx}, ws.hx1);
+    hough_window(ws.pts, HoughSpec{0.5 * kPi - theta_k, -step, 1, Py / nry}, ws.hy1);
+    r.time.hough += ms_since(t1);
+    fold_modspace(ws.hx1, Px, nrx, o.alpha, ws.mx1);
+    fold_modspace(ws.hy1, Py, nry, o.alpha, ws.my1);
+    r.conf_x = offset_function(ws.mx1, 0, o.smooth / (Px / nrx));
+    r.conf_y = offset_function(ws.my1, 0, o.smooth / (Py / nry));
+  } else {
+    r.conf_x = offset_function(ws.mx, k, o.smooth / (Px / nrx));
+    r.conf_y = offset_function(ws.my, k, o.smooth / (Py / nry));
+  }
   const size_t jx = argmax(r.conf_x.values), jy = argmax(r.conf_y.values);
   double rx = (parabolic_peak(r.conf_x.values, jx, true) + 0.5) * r.conf_x.step;
   double ry = (parabolic_peak(r.conf_y.values, jy, true) + 0.5) * r.conf_y.step;
@@ -204,13 +254,13 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
   double theta = theta_c;
   if (o.refine) {
     const auto tr = Clock::now();
-    Refined f = refine_grid(*edges, o.weighted, theta_c, rx, ry, o);
+    Refined f = refine_grid(*edges, o.weighted, theta_c, rx, ry, o, ws);
     r.inliers_x = f.nx;
     r.inliers_y = f.ny;
     r.residual_rms = f.rms;
     // A refinement that leaves the Hough peak is not trusted: keep the coarse answer.
-    if (std::abs(f.theta - theta_c) <= 2 * step && std::abs(cyclic_diff(f.rx, rx, Px)) <= o.inlier_band &&
-        std::abs(cyclic_diff(f.ry, ry, Py)) <= o.inlier_band) {
+    if (std::abs(f.theta - theta_c) <= 5 * step && std::abs(cyclic_diff(f.rx, rx, Px)) <= 2 * o.inlier_band &&
+        std::abs(cyclic_diff(f.ry, ry, Py)) <= 2 * o.inlier_band) {
       theta = f.theta;
       rx = f.rx;
       ry = f.ry;

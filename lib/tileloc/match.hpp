@@ -40,15 +40,17 @@ struct MatchOptions {
   TileGrid grid;
   double window = deg2rad(2.0);       // half-width of the heading window around the prior (rad)
   double theta_step = deg2rad(0.1);   // heading bin (rad)
+  int hough_stride = 1;               // heading search on every n-th point only (speed); the
+                                      // offsets and the refinement always use all points
   double rho_step = 0;                // wanted rho bin (m); 0 = the plan cell. The bin used is
                                       // P / round(P / rho_step), so that it divides the period.
   bool weighted = false;              // vote with the edge strength instead of 1
   double alpha = 0.5;                 // band normalization weight
-  double smooth = 0.006;              // m: triangular cyclic smoothing half-width of the offset
+  double smooth = 0.018;              // m: triangular cyclic smoothing half-width of the offset
                                       // functions (about the grout line width; 0 = none)
   bool refine = true;                 // least-squares refinement on the inlier points
-  double inlier_band = 0.012;         // m: points within this of a grid line are inliers
-  int refine_iterations = 3;
+  double inlier_band = 0.018;         // m: points within this of a grid line are inliers
+  int refine_iterations = 10;
   size_t min_points = 20;             // fewer edge points: no result
   WallCutOptions wall;
   bool keep_modspace = false;         // keep the mod spaces in the result (for pictures)
@@ -80,10 +82,11 @@ struct MatchResult {
 
 // Reusable buffers (one per thread) so that a frame allocates nothing in steady state.
 struct MatchWorkspace {
-  HoughPoints pts;
-  HoughWindow hx, hy;
-  ModSpace mx, my;
+  HoughPoints pts, sub;
+  HoughWindow hx, hy, hx1, hy1;
+  ModSpace mx, my, mx1, my1;
   PlanEdges cut;
+  std::vector<float> in_x, in_y, in_w;  // refinement inliers
 };
 
 // Checks the options (throws UsageError naming the option).

@@ -38,11 +38,15 @@ void fold_modspace(const HoughWindow& h, double period, int nr, double alpha, Mo
   const size_t nbands = static_cast<size_t>(n1 - n0 + 1);
   // Band maxima over the whole angle window.
   std::vector<uint32_t> L(nbands, 0u);
+  const long r0 = h.rho_first - n0 * nr;  // r of column 0 (in [0, nr))
   for (int k = 0; k < h.spec.nphi; ++k) {
     const uint32_t* row = h.row(k);
-    for (int j = 0; j < h.nrho; ++j) {
-      const size_t band = static_cast<size_t>(floor_div(h.rho_first + j, nr) - n0);
-      L[band] = std::max(L[band], row[j]);
+    int j = 0;
+    for (size_t band = 0; band < nbands; ++band) {
+      const int jend = std::min<long>(h.nrho, static_cast<long>(band + 1) * nr - r0);
+      uint32_t m = L[band];
+      for (; j < jend; ++j) m = std::max(m, row[j]);
+      L[band] = m;
     }
   }
   const uint32_t G = *std::max_element(L.begin(), L.end());
@@ -51,24 +55,33 @@ void fold_modspace(const HoughWindow& h, double period, int nr, double alpha, Mo
   for (size_t b = 0; b < nbands; ++b)
     if (L[b] > 0) wn[b] = static_cast<float>(alpha / L[b] + (1.0 - alpha) / G);
   // Fold: bin j has absolute bin a = rho_first + j, r = a mod nr, band = floor(a / nr).
-  const long r0 = h.rho_first - n0 * nr;  // r of column 0 (in [0, nr))
   for (int k = 0; k < h.spec.nphi; ++k) {
     const uint32_t* row = h.row(k);
     float* dst = ms.m.data() + static_cast<size_t>(k) * nr;
-    long r = r0;
-    size_t band = 0;
-    for (int j = 0; j < h.nrho; ++j) {
-      if (row[j]) dst[r] += wn[band] * static_cast<float>(row[j]);
-      if (++r == nr) r = 0, ++band;
+    int j = 0;
+    for (size_t band = 0; band < nbands; ++band) {
+      const int jend = std::min<long>(h.nrho, static_cast<long>(band + 1) * nr - r0);
+      const float w = wn[band];
+      const long shift = static_cast<long>(band) * nr - r0;  // r of column j = j - shift
+      if (w != 0.0f)
+        for (; j < jend; ++j) dst[j - shift] += w * static_cast<float>(row[j]);
+      j = jend;
     }
   }
 }
 
-std::vector<double> heading_confidence(const ModSpace& ms) {
-  std::vector<double> c(ms.nphi, 0.0);
+std::vector<double> heading_confidence(const ModSpace& ms, double smooth_bins) {
+  std::vector<double> c(ms.nphi, 0.0), f;
   for (int k = 0; k < ms.nphi; ++k) {
     const float* row = ms.row(k);
-    c[k] = ms.nr ? *std::max_element(row, row + ms.nr) : 0.0;
+    if (ms.nr == 0) continue;
+    if (smooth_bins > 1) {
+      f.assign(row, row + ms.nr);
+      f = smooth_cyclic(f, smooth_bins);
+      c[k] = *std::max_element(f.begin(), f.end());
+    } else {
+      c[k] = *std::max_element(row, row + ms.nr);
+    }
   }
   return c;
 }

@@ -30,8 +30,11 @@ int bins_per_period(double period, double cell);
 void fold_modspace(const HoughWindow& h, double period, int nr, double alpha, ModSpace& out);
 ModSpace fold_modspace(const HoughWindow& h, double period, int nr, double alpha);
 
-// C(phi_k) = max over r of M(r, phi_k), for every angle bin.
-std::vector<double> heading_confidence(const ModSpace& ms);
+// C(phi_k) = max over r of M(r, phi_k), for every angle bin; with smooth_bins > 1 each row is
+// first smoothed cyclically (smooth_cyclic), so that the two edges of one grout line count together
+// (they are not quite parallel to the line: their offset grows with distance as the image blur
+// covers more floor, and unsmoothed the best heading aligns one edge instead of the line).
+std::vector<double> heading_confidence(const ModSpace& ms, double smooth_bins = 0);
 
 // Cyclic smoothing with a normalized triangular kernel of half-width `half_bins` (fractional
 // allowed; <= 1 leaves the function unchanged).

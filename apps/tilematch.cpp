@@ -1,0 +1,289 @@
+// tilematch: plan-view edges -> grid template match in mod space -> world pose and confidence
+// functions (thesis 4.5-4.8).
+//   tilematch [options] [INPUT]
+// Adds a "match" object to each record (tilematch(1), RECORD FORMAT) and passes everything else
+// through. Input records come from tileplan (plan.image + plan.geometry) or, with --calib, are
+// frame records whose images are turned into plan-view edges in-process (the fast path).
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/core/utils/logger.hpp>
+
+#include "tileloc/calib_table.hpp"
+#include "tileloc/cli.hpp"
+#include "tileloc/credibility.hpp"
+#include "tileloc/errors.hpp"
+#include "tileloc/image_io.hpp"
+#include "tileloc/match.hpp"
+#include "tileloc/odometry.hpp"
+#include "tileloc/overlay.hpp"
+#include "tileloc/plan.hpp"
+#include "tileloc/pose.hpp"
+#include "tileloc/records.hpp"
+
+using namespace tileloc;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Job {
+  Json rec;
+  Where where;
+  long index = 0;
+  std::optional<Pose2> prior;  // from the record (or tracking, filled in sequentially)
+  std::exception_ptr error;
+  MatchResult result;
+};
+
+struct Matcher {
+  MatchOptions opt;
+  const CalibTable* calib = nullptr;
+  std::unique_ptr<PlanRunner> runner;
+  fs::path base_dir;
+  fs::path overlay_dir;
+
+  PlanEdges edges_of(Json& rec, const Where& w, long index) const {
+    if (runner) return runner->process(rec, w, base_dir, index);
+    if (!has_field(rec, "plan.image"))
+      throw InputError(w.file, w.line, "plan.image",
+                       has_field(rec, "image") ? "missing (a frame record: give --calib to find its edges in-process)"
+                                               : "missing (run tileplan --save-plan DIR first, or give --calib)");
+    PlanGeometry g;
+    g.x_min = require_number(rec, "plan.geometry.x_min", w);
+    g.x_max = require_number(rec, "plan.geometry.x_max", w);
+    g.y_min = require_number(rec, "plan.geometry.y_min", w);
+    g.y_max = require_number(rec, "plan.geometry.y_max", w);
+    g.cell = require_number(rec, "plan.geometry.cell", w);
+    if (!(g.cell > 0) || !(g.x_max > g.x_min) || !(g.y_max > g.y_min) || g.cols() < 1 || g.rows() < 1 ||
+        static_cast<double>(g.cols()) * g.rows() > 1e8)
+      throw InputError(w.file, w.line, "plan.geometry", "not a valid plan area");
+    const std::string rel = require_string(rec, "plan.image", w);
+    const fs::path path = rel.empty() || fs::path(rel).is_absolute() ? fs::path(rel) : base_dir / rel;
+    const std::string where = format_position(w.file, w.line, "plan.image", "");
+    cv::Mat img = load_mono8(path, where.substr(0, where.size() - 2));
+    if (img.cols != g.cols() || img.rows != g.rows())
+      throw InputError(w.file, w.line, "plan.image",
+                       path.string() + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                           " but plan.geometry says " + std::to_string(g.cols()) + "x" + std::to_string(g.rows()));
+    return plan_edges_from_image(img, g);
+  }
+
+  void run(Job& j, MatchWorkspace& ws) const {
+    try {
+      PlanEdges e = edges_of(j.rec, j.where, j.index);
+      j.result = match_frame(e, *j.prior, opt, &ws);
+      j.rec["match"] = to_json(j.result, opt);
+      if (!overlay_dir.empty()) write_pictures(j, e);
+    } catch (...) {
+      j.error = std::current_exception();
+    }
+  }
+
+  void write_pictures(const Job& j, const PlanEdges& e) const {
+    const long frame = j.rec.contains("frame") && j.rec["frame"].is_number_integer() ? j.rec["frame"].get<long>() : j.index;
+    char name[64];
+    std::snprintf(name, sizeof name, "%06ld", frame);
+    write_image(overlay_dir / (std::string("match-") + name + ".png"), match_overlay(e, j.result, opt));
+    const cv::Mat heat = modspace_heatmap(j.result);
+    if (!heat.empty()) write_image(overlay_dir / (std::string("modspace-") + name + ".png"), heat);
+  }
+};
+
+std::optional<Pose2> record_prior(const Json& rec, const Where& w) {
+  if (!rec.contains("prior")) return std::nullopt;
+  return Pose2{require_number(rec, "prior.x", w), require_number(rec, "prior.y", w),
+               require_number(rec, "prior.theta", w)};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Match the tile grid in plan-view edges: Hough windows, mod space, pose and confidence functions",
+               "tilematch"};
+  CommonOptions common;
+  add_common_options(app, common);
+  MatchOptions opt;
+  add_tile_options(app, opt.grid);
+
+  std::string input = "-", output = "-", calib_path, odom_path, start_text, cred_path, overlay, mask_path;
+  std::string detector = "sobel", bayer = "direct";
+  double low = std::numeric_limits<double>::quiet_NaN(), high = low;
+  bool auto_threshold = false, no_timing = false, no_refine = false;
+  int threads = 1;
+  app.add_option("input", input, "Records (JSON Lines) from tileplan, or frame records with --calib; - or absent = stdin")
+      ->type_name("FILE");
+  app.add_option("-o,--output", output, "Write the records to FILE (atomically) instead of stdout")->type_name("FILE");
+  app.add_option("--calib", calib_path, "Find edges in each frame's image in-process through this calibration")
+      ->type_name("FILE");
+  app.add_option("--detector", detector, "With --calib: edge detector sobel (default), canny, laplace, wlv")
+      ->type_name("NAME")
+      ->check(CLI::IsMember({"sobel", "canny", "laplace", "wlv"}));
+  app.add_option("--low", low, "With --calib: lower edge threshold (see tileplan(1))")->type_name("T")->check(CLI::NonNegativeNumber);
+  app.add_option("--high", high, "With --calib: upper edge threshold (see tileplan(1))")->type_name("T")->check(CLI::NonNegativeNumber);
+  app.add_flag("--auto-threshold", auto_threshold, "With --calib: thresholds from each frame's gradient histogram");
+  app.add_option("--bayer", bayer, "With --calib: Bayer RGGB to gray, direct (default) or demosaic")
+      ->type_name("METHOD")
+      ->check(CLI::IsMember({"direct", "demosaic"}));
+  app.add_option("--mask", mask_path, "With --calib: static mask image (nonzero = never floor)")->type_name("FILE");
+  app.add_option("--odom", odom_path, "Tracking mode: odometry records for frames without a prior")->type_name("FILE");
+  app.add_option("--start", start_text, "Tracking mode: world pose X,Y,THETA at the first frame's time")
+      ->type_name("X,Y,THETA");
+  app.add_option("--cred-params", cred_path,
+                 "Tracking mode: credibility thresholds (default: the shipped credibility.json)")
+      ->type_name("FILE");
+  add_angle_option(app, "--window", opt.window, "Half-width of the heading window around the prior (default 2deg)");
+  add_angle_option(app, "--theta-step", opt.theta_step, "Heading bin (default 0.1deg)");
+  add_length_option(app, "--rho-step", opt.rho_step, "Hough rho bin (default: the plan cell)");
+  app.add_option("--alpha", opt.alpha, "Band normalization weight in [0, 1] (default 0.5)")->type_name("A");
+  add_length_option(app, "--smooth", opt.smooth, "Cyclic smoothing half-width of the offset functions (default 6mm)");
+  app.add_flag("--weighted", opt.weighted, "Vote with the edge strength instead of 1");
+  app.add_option("--hough-stride", opt.hough_stride, "Heading search on every N-th edge point (default 1)")
+      ->type_name("N");
+  app.add_flag("--no-refine", no_refine, "Skip the least-squares refinement (Hough peaks only)");
+  add_length_option(app, "--inlier-band", opt.inlier_band, "Refinement: points this close to a grid line (default 12mm)");
+  app.add_option("--refine-iterations", opt.refine_iterations, "Refinement iterations (default 3)")->type_name("N");
+  app.add_flag("--wall-cut", opt.wall.enabled, "Drop plan-view points beyond a detected hallway wall foot");
+  app.add_option("--threads", threads, "Worker threads when priors come from the records (default 1)")
+      ->type_name("N")
+      ->check(CLI::Range(1, 64));
+  app.add_option("--overlay", overlay, "Write match-FRAME.png and modspace-FRAME.png pictures into DIR")->type_name("DIR");
+  app.add_flag("--no-timing", no_timing, "Leave time_ms out of the match object (byte-identical reruns)");
+
+  return run_tool(app, argc, argv, common, [&] {
+    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+    opt.refine = !no_refine;
+    opt.timing = !no_timing;
+    opt.keep_modspace = !overlay.empty();
+    validate(opt);
+    if (odom_path.empty() != start_text.empty()) throw UsageError("--odom and --start go together (tracking mode)");
+
+    Matcher m;
+    m.opt = opt;
+    std::unique_ptr<CalibTable> calib;
+    if (!calib_path.empty()) {
+      calib = std::make_unique<CalibTable>(CalibTable::load(calib_path));
+      PlanRunOptions ro;
+      ro.plan.edges.detector = parse_edge_detector(detector);
+      ro.plan.edges.low = low;
+      ro.plan.edges.high = high;
+      ro.plan.edges.auto_threshold = auto_threshold;
+      ro.bayer = parse_bayer_method(bayer);
+      ro.timing = !no_timing;
+      ro.calib_name = calib_path;
+      if (!mask_path.empty()) ro.plan.edges.mask = load_mono8(mask_path, "--mask");
+      m.runner = std::make_unique<PlanRunner>(*calib, ro);
+    } else if (!mask_path.empty() || !std::isnan(low) || !std::isnan(high) || auto_threshold) {
+      throw UsageError("--mask, --low, --high and --auto-threshold need --calib");
+    }
+    if (!overlay.empty()) {
+      std::error_code ec;
+      fs::create_directories(overlay, ec);
+      if (ec) throw IoError(overlay + ": cannot create directory: " + ec.message());
+      m.overlay_dir = overlay;
+    }
+
+    std::optional<OdometryTrack> odom;
+    std::optional<PoseTracker> tracker;
+    CredibilityParams cred;
+    if (!odom_path.empty()) {
+      odom = read_odometry_file(odom_path, common.skip_invalid, common.root);
+      tracker.emplace(*odom, parse_pose(start_text));
+      cred = CredibilityParams::load(cred_path.empty() ? share_file("credibility.json") : cred_path);
+    } else if (!cred_path.empty()) {
+      throw UsageError("--cred-params is for tracking mode (--odom, --start)");
+    }
+
+    auto reader = RecordReader::open(input, common.root);
+    m.base_dir = reader->base_dir();
+    RecordOutput out(output);
+    const int nthreads = tracker ? 1 : threads;
+    if (tracker && threads > 1) log_verbose("tracking mode: priors depend on earlier frames, running on one thread");
+    std::vector<MatchWorkspace> ws(static_cast<size_t>(nthreads));
+    long index = 0, skipped = 0, matched = 0, failed = 0, trusted = 0;
+    bool eof = false;
+    const size_t batch = static_cast<size_t>(nthreads) * 8;
+    auto skip_or_throw = [&](const std::exception_ptr& e) {
+      try {
+        std::rethrow_exception(e);
+      } catch (const InputError& ex) {
+        if (!common.skip_invalid) throw;
+        ++skipped;
+        log_warn(std::string(ex.what()) + " (skipped)");
+      }
+    };
+    while (!eof) {
+      std::vector<Job> jobs;
+      while (jobs.size() < batch) {
+        Job j;
+        try {
+          if (!reader->next(j.rec)) {
+            eof = true;
+            break;
+          }
+          j.where = reader->where();
+          j.index = index++;
+          j.prior = record_prior(j.rec, j.where);
+          if (!j.prior && !tracker)
+            throw InputError(j.where.file, j.where.line, "prior",
+                             "missing (frames without a prior need tracking mode: --odom and --start)");
+        } catch (const InputError&) {
+          if (!common.skip_invalid) throw;
+          skip_or_throw(std::current_exception());
+          continue;
+        }
+        jobs.push_back(std::move(j));
+        if (tracker) break;  // sequential: the next prior depends on this result
+      }
+      if (jobs.empty()) continue;
+      if (tracker) {
+        Job& j = jobs.front();
+        try {
+          const double t = require_number(j.rec, "t", j.where);
+          if (!j.prior) j.prior = tracker->prior_at(t, j.where.file + ":" + std::to_string(j.where.line) + ": t");
+          m.run(j, ws[0]);
+          if (!j.error && j.result.ok) {
+            const CredibilityResult c = assess_credibility(j.result.conf_theta, j.result.conf_x, j.result.conf_y, cred);
+            const bool ok = match_trusted(c);
+            tracker->update(t, j.result.pose, ok);
+            trusted += ok;
+          }
+        } catch (...) {
+          j.error = std::current_exception();
+        }
+      } else if (nthreads == 1 || jobs.size() == 1) {
+        for (Job& j : jobs) m.run(j, ws[0]);
+      } else {
+        std::atomic<size_t> next{0};
+        std::vector<std::thread> pool;
+        for (int t = 0; t < nthreads; ++t)
+          pool.emplace_back([&, t] {
+            for (size_t i; (i = next++) < jobs.size();) m.run(jobs[i], ws[static_cast<size_t>(t)]);
+          });
+        for (auto& th : pool) th.join();
+      }
+      for (Job& j : jobs) {
+        if (j.error) {
+          skip_or_throw(j.error);
+          continue;
+        }
+        out.write(j.rec);
+        ++matched;
+        failed += !j.result.ok;
+      }
+    }
+    out.commit();
+    if (skipped) log_warn("skipped " + std::to_string(skipped) + " invalid record(s)");
+    log_verbose(std::to_string(matched) + " record(s) matched, " + std::to_string(failed) + " without a result" +
+                (tracker ? ", " + std::to_string(trusted) + " trusted (tracking anchors)" : std::string()));
+  });
+}
