@@ -72,6 +72,7 @@ struct WallR {  // a wall in the robot frame of one exposure pose
   const SimWall* w;
   double ax, ay, ex, ey, len;
   float axf, ayf, exf, eyf, hf;  // foot start relative to the camera, direction, height
+  float cam_side;                 // sign of cross(e, camera - a)
 };
 
 // Everything of a scene that a frame needs, culled to the frame's view and binned on a coarse
@@ -573,7 +574,8 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
         Vec2 a = inv.apply({w.x0, w.y0}), b = inv.apply({w.x1, w.y1});
         const WallR r{&w, a.x, a.y, b.x - a.x, b.y - a.y, std::sqrt((b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y)),
                       static_cast<float>(a.x - o[0]), static_cast<float>(a.y - o[1]), static_cast<float>(b.x - a.x),
-                      static_cast<float>(b.y - a.y), static_cast<float>(w.height)};
+                      static_cast<float>(b.y - a.y), static_cast<float>(w.height),
+                      (b.x - a.x) * (o[1] - a.y) - (b.y - a.y) * (o[0] - a.x) > 0 ? 1.0f : -1.0f};
         // Clip to the half plane ahead of the camera, then compare azimuths with the view's.
         const double xmin = o[0] + 0.01;
         if (a.x < xmin && b.x < xmin) continue;
@@ -585,6 +587,8 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
       }
     }
     const float fov_foot = static_cast<float>(1.0 / (cam_.intrinsics().fx * ss_));
+    const Pose2 &Pf = poses.front(), &Pb = poses.back();
+    const double cf = std::cos(Pf.theta), sf0 = std::sin(Pf.theta), cb = std::cos(Pb.theta), sb = std::sin(Pb.theta);
 
     for (int v = 0; v < h_; ++v) {
       float* orow = out.ptr<float>(v);
@@ -620,8 +624,9 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
             const size_t i = pix * S;
             const double fx = floor_[2 * i], fy = floor_[2 * i + 1];
             if (std::isfinite(fx)) {
-              const Vec2 a = poses.front().apply({fx, fy}), b = poses.back().apply({fx, fy});
-              tex_fp = std::max(tex_fp, static_cast<float>(std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y)) / K));
+              const double ax = Pf.x + cf * fx - sf0 * fy, ay = Pf.y + sf0 * fx + cf * fy;
+              const double bx = Pb.x + cb * fx - sb * fy, by = Pb.y + sb * fx + cb * fy;
+              tex_fp = std::max(tex_fp, static_cast<float>(std::sqrt((ax - bx) * (ax - bx) + (ay - by) * (ay - by)) / K));
             }
           }
           texture = floor_texture(sc.floor, mx / cnt, my / cnt, tex_fp);
@@ -637,7 +642,14 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
           const std::vector<WallR>& walls = qwalls[q];
           if (!walls.empty()) {
             const float dx = dir_[3 * i], dy = dir_[3 * i + 1], dz = dir_[3 * i + 2];
+            const bool on_floor = std::isfinite(sf);
+            const float flx = floor_[2 * i], fly = floor_[2 * i + 1];
             for (const WallR& w : walls) {
+              // A floor point on the camera's side of the wall's line: the ray reaches the floor
+              // before the wall's plane.
+              if (on_floor && (w.exf * (fly - w.ayf - static_cast<float>(o[1])) -
+                               w.eyf * (flx - w.axf - static_cast<float>(o[0]))) * w.cam_side > 0)
+                continue;
               // Ray o + t d against the foot segment a + q e: t = nt / den, q = nq / den, tested
               // without dividing until the hit is known to be nearer.
               float den = dx * w.eyf - dy * w.exf;
