@@ -231,6 +231,16 @@ void add_loop_walls(SimScene& sc, const SimTrajectory& tr, Rng& rng) {
 
 std::vector<std::pair<std::string, std::string>> sim_presets() { return kPresets; }
 
+std::string sim_scene_path(const std::string& name) {
+  if (fs::exists(name) || name.find('/') != std::string::npos) return name;
+  const std::string file = name.size() > 5 && name.substr(name.size() - 5) == ".json" ? name : name + ".json";
+  try {
+    return share_file("scenes/" + file);
+  } catch (const IoError&) {
+    throw IoError("cannot open scene '" + name + "': no such file, and no share/tileloc/scenes/" + file);
+  }
+}
+
 SimScene sim_preset_scene(const std::string& preset, std::uint64_t seed) {
   if (!is_preset(preset)) throw UsageError("unknown preset '" + preset + "' (see tilesim --list-presets)");
   SimScene sc;
@@ -409,7 +419,7 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
   if (opt.leds < 0 || opt.leds > 48) throw UsageError("--leds must be 0..48");
   const auto t_start = std::chrono::steady_clock::now();
 
-  SimScene base = opt.scene_file.empty() ? sim_preset_scene(opt.preset, opt.seed) : SimScene::load(opt.scene_file);
+  SimScene base = opt.scene_file.empty() ? sim_preset_scene(opt.preset, opt.seed) : SimScene::load(sim_scene_path(opt.scene_file));
   if (opt.grid) base.grid = *opt.grid;
   if (opt.preset == "metric" && !opt.grid && opt.scene_file.empty()) base.grid.period_x = base.grid.period_y = 0.30;
   if (opt.leds > 0) base.leds.count = opt.leds;

@@ -47,6 +47,10 @@ std::vector<std::pair<std::string, std::string>> sim_presets();
 // The base scene of a preset (clutter placed with `seed`).
 SimScene sim_preset_scene(const std::string& preset, std::uint64_t seed);
 
+// A scene file: the path itself when it exists (or contains a '/'), else a scene shipped in
+// share/tileloc/scenes/ by name ("hallway" or "hallway.json"). Throws IoError.
+std::string sim_scene_path(const std::string& name);
+
 // Writes the run directory (created if missing). Throws UsageError for a bad preset/option,
 // InputError for a bad scene/trajectory file, IoError when writing fails.
 SimSummary simulate_run(const SimOptions& opt, const std::filesystem::path& out_dir);

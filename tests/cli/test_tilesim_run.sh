@@ -50,6 +50,11 @@ expect_exit 0 tilesim --preset straight --frames 2 --bayer --leds 10 --no-calib-
 [ "$(jdoc by/leds.json 'd["count"]')" = 10 ] || fail "leds.json count"
 [ "$(jdoc by/leds.json 'all(l["visible"] for l in d["leds"])')" = True ] || fail "LEDs not in view"
 
+# A shipped scene by name.
+expect_exit 0 tilesim --preset straight --scene hallway --frames 1 --no-calib-exact -o hw
+[ "$(jdoc hw/scene.json 'len(d["walls"])')" = 2 ] || fail "hallway scene not used"
+jq_py hw/frames.jsonl 'recs[0]["sim"]["visible"]["walls"] > 0.2' | grep -q True || fail "walls not visible"
+
 # Errors.
 expect_exit 2 tilesim --preset nosuch -o x
 expect_err "unknown preset"
@@ -58,6 +63,8 @@ expect_err "--out"
 echo '{"floor":{"grout_width":"wide"}}' > bad.json
 expect_exit 3 tilesim --preset static --frames 1 --scene bad.json -o y
 expect_err "bad.json: floor.grout_width"
+expect_exit 4 tilesim --preset static --frames 1 --scene nosuch -o y
+expect_err "nosuch"
 expect_exit 0 tilesim --list-presets
 grep -q "^calib" last.out || fail "calib not listed"
 expect_exit 0 tilesim --preset loop --print-scene
