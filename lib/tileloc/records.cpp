@@ -171,6 +171,15 @@ void RecordWriter::write(const Json& rec) {
 }
 
 AtomicFile::AtomicFile(fs::path final_path, std::ios::openmode mode) : final_(std::move(final_path)) {
+  // A device or FIFO (-o /dev/null, a named pipe) is written directly: renaming a temporary
+  // over it would replace the device node with a regular file.
+  std::error_code sec;
+  const auto st = fs::status(final_, sec);
+  if (!sec && fs::exists(st) && !fs::is_regular_file(st) && !fs::is_directory(st)) {
+    out_.open(final_, mode | std::ios::out);
+    if (!out_) throw IoError(final_.string() + ": cannot open for writing");
+    return;  // temp_ stays empty: commit() does not rename
+  }
   std::random_device rd;
   const fs::path dir = final_.has_parent_path() ? final_.parent_path() : fs::path(".");
   temp_ = dir / ("." + final_.filename().string() + ".tmp" + std::to_string(::getpid()) + "_" +
@@ -180,7 +189,7 @@ AtomicFile::AtomicFile(fs::path final_path, std::ios::openmode mode) : final_(st
 }
 
 AtomicFile::~AtomicFile() {
-  if (!committed_) {
+  if (!committed_ && !temp_.empty()) {
     out_.close();
     std::error_code ec;
     fs::remove(temp_, ec);
@@ -192,6 +201,10 @@ void AtomicFile::commit() {
   if (!out_) throw IoError(final_.string() + ": write failed (disk full?)");
   out_.close();
   if (out_.fail()) throw IoError(final_.string() + ": write failed on close (disk full?)");
+  if (temp_.empty()) {  // written in place (device or FIFO)
+    committed_ = true;
+    return;
+  }
   std::error_code ec;
   fs::rename(temp_, final_, ec);
   if (ec) throw IoError(final_.string() + ": cannot rename into place: " + ec.message());
