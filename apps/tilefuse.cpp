@@ -64,6 +64,10 @@ int main(int argc, char** argv) {
   app.add_option("--gate", opt.filter.gate,
                  "Reject a measurement whose Mahalanobis distance exceeds D (default 5; 0 = no gate)")
       ->type_name("D");
+  app.add_option("--gate-reset", opt.filter.gate_reset,
+                 "After N consecutive gated measurements apply the next one ungated (default 5; 0 = never)")
+      ->type_name("N")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--noise-forward", opt.filter.noise.forward,
                  "Process noise: forward variance per metre travelled, m^2/m (default 1e-4)")
       ->type_name("VAR");
@@ -109,7 +113,8 @@ int main(int argc, char** argv) {
              " measurements: " + std::to_string(c.applied) + " applied, " + std::to_string(c.gated) + " gated, " +
              std::to_string(c.untrusted) + " untrusted, " + std::to_string(c.too_old) + " too old, " +
              std::to_string(c.outside_odometry) + " outside the odometry, " + std::to_string(c.before_init) +
-             " before the start; " + std::to_string(c.rewinds) + " rewinds; " + std::to_string(run.written) +
+             " before the start; " + std::to_string(c.rewinds) + " rewinds, " +
+             std::to_string(c.gate_resets) + " gate resets; " + std::to_string(run.written) +
              " poses written");
 
     std::vector<TimedPose> odo_world;

@@ -77,6 +77,7 @@ Json counts_json(const FusionCounts& c) {
   j["outside_odometry"] = c.outside_odometry;
   j["before_init"] = c.before_init;
   j["rewinds"] = c.rewinds;
+  j["gate_resets"] = c.gate_resets;
   j["axes_applied"] = {{"x", c.axes_applied[0]}, {"y", c.axes_applied[1]}, {"theta", c.axes_applied[2]}};
   return j;
 }
@@ -181,6 +182,11 @@ void Fusion::process(std::size_t k) {
   if (k == 0) return;  // the oldest event keeps its state
   const Event& p = events_[k - 1];
   e.has_state = p.has_state;
+  e.gated_run = p.gated_run;
+  if (e.reset) {
+    --counts_.gate_resets;
+    e.reset = false;
+  }
   if (p.has_state) {
     e.x = p.x;
     e.P = p.P;
@@ -204,10 +210,18 @@ void Fusion::process(std::size_t k) {
     set_status(e, Status::untrusted);
     return;
   }
-  if (update(e.x, e.P, m, opt_.gate))
+  const bool reset = opt_.gate_reset > 0 && p.gated_run >= opt_.gate_reset;
+  if (update(e.x, e.P, m, reset ? 0.0 : opt_.gate)) {
     set_status(e, Status::applied, {m.trusted[0], m.trusted[1], m.trusted[2]});
-  else
+    e.gated_run = 0;
+    if (reset) {
+      e.reset = true;
+      ++counts_.gate_resets;
+    }
+  } else {
     set_status(e, Status::gated);
+    e.gated_run = p.gated_run + 1;
+  }
 }
 
 void Fusion::replay(std::size_t from) {

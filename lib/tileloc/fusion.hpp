@@ -34,6 +34,8 @@ struct ProcessNoise {
 struct FusionOptions {
   ProcessNoise noise;
   double gate = 5.0;     // Mahalanobis distance above which a measurement is rejected; <= 0: no gate
+  int gate_reset = 5;    // after this many consecutive gated measurements the next one is applied
+                         // ungated (the filter, not the vision, is assumed lost); 0: never
   double history = 2.0;  // s of states kept for late measurements
   double max_extrapolation = 0.5;  // s: at the end, measurements up to this far after the last
                                    // odometry sample are applied with the pose held
@@ -77,6 +79,7 @@ struct FusionCounts {
   long outside_odometry = 0; // before the first / too far after the last odometry sample: dropped
   long before_init = 0;      // no start pose yet (waiting for a fully trusted measurement)
   long rewinds = 0;          // late measurements that rewound the filter
+  long gate_resets = 0;      // measurements applied ungated after gate_reset gated ones
   std::array<long, 3> axes_applied{0, 0, 0};
 };
 Json counts_json(const FusionCounts& c);
@@ -127,6 +130,8 @@ class Fusion {
     Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
     Status status = Status::none;
     std::array<bool, 3> used{false, false, false};  // axes applied
+    int gated_run = 0;  // consecutive gated measurements up to this event
+    bool reset = false; // applied ungated after a run of gated ones
   };
 
   void process(std::size_t k);          // recomputes events_[k] from events_[k-1]
