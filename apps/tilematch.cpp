@@ -145,14 +145,13 @@ int main(int argc, char** argv) {
   add_angle_option(app, "--theta-step", opt.theta_step, "Heading bin (default 0.1deg)");
   add_length_option(app, "--rho-step", opt.rho_step, "Hough rho bin (default: the plan cell)");
   app.add_option("--alpha", opt.alpha, "Band normalization weight in [0, 1] (default 0.5)")->type_name("A");
-  add_length_option(app, "--smooth", opt.smooth, "Cyclic smoothing half-width of the offset functions (default 6mm)");
+  add_length_option(app, "--smooth", opt.smooth, "Cyclic smoothing half-width of the mod-space rows and offset functions (default 12mm)");
   app.add_flag("--weighted", opt.weighted, "Vote with the edge strength instead of 1");
   app.add_option("--hough-stride", opt.hough_stride, "Heading search on every N-th edge point (default 1)")
       ->type_name("N");
   app.add_flag("--no-refine", no_refine, "Skip the least-squares refinement (Hough peaks only)");
-  add_length_option(app, "--inlier-band", opt.inlier_band, "Refinement: points this close to a grid line (default 12mm)");
-  app.add_option("--refine-iterations", opt.refine_iterations, "Refinement iterations (default 3)")->type_name("N");
-  app.add_flag("--wall-cut", opt.wall.enabled, "Drop plan-view points beyond a detected hallway wall foot");
+  add_length_option(app, "--inlier-band", opt.inlier_band, "Refinement: Tukey band, points this close to a grid line (default 25mm)");
+  app.add_option("--refine-iterations", opt.refine_iterations, "Refinement iterations (default 10)")->type_name("N");
   app.add_option("--threads", threads, "Worker threads when priors come from the records (default 1)")
       ->type_name("N")
       ->check(CLI::Range(1, 64));

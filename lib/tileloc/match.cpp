@@ -73,6 +73,7 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
   const size_t n_all = n_x + n_y;
   for (int it = 0; it < o.refine_iterations; ++it) {
     const double c = std::cos(res.theta), s = std::sin(res.theta);
+    const double ib = 1.0 / band;  // Tukey biweight: w (1 - (d/band)^2)^2 inside the band
     // Normal equations for (dtheta, drx, dry): J_x = (-uy, -1, 0), J_y = (ux, 0, -1).
     double A00 = 0, A01 = 0, A02 = 0, A11 = 0, A22 = 0, b0 = 0, b1 = 0, b2 = 0, ss = 0, sw = 0;
     size_t nx = 0, ny = 0;
@@ -81,7 +82,7 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
       const double ux = x * c - y * s, uy = x * s + y * c;
       double d = ux - res.rx;
       d -= Px * round_fast(d * ipx);
-      const double w = std::abs(d) < band ? static_cast<double>(W[i]) : 0.0;
+      const double u = d * ib, w = std::abs(d) < band ? static_cast<double>(W[i]) * (1 - u * u) * (1 - u * u) : 0.0;
       nx += w > 0;
       A00 += w * uy * uy;
       A01 += w * uy;
@@ -95,7 +96,7 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
       const double ux = x * c - y * s, uy = x * s + y * c;
       double d = uy - res.ry;
       d -= Py * round_fast(d * ipy);
-      const double w = std::abs(d) < band ? static_cast<double>(W[i]) : 0.0;
+      const double u = d * ib, w = std::abs(d) < band ? static_cast<double>(W[i]) * (1 - u * u) * (1 - u * u) : 0.0;
       ny += w > 0;
       A00 += w * ux * ux;
       A02 -= w * ux;

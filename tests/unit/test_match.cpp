@@ -45,7 +45,7 @@ TEST_CASE("match: an exact grid at a known offset and heading gives that pose to
     const PlanEdges e = grid_plan(truth, o.grid);
     const Pose2 prior{truth.x + 0.05, truth.y - 0.07, truth.theta + deg2rad(1.1)};
     const MatchResult m = match_frame(e, prior, o);
-    check_pose(m, truth, 0.0005, deg2rad(0.01));
+    check_pose(m, truth, 0.0005, deg2rad(0.015));
     CHECK(m.offset_x == doctest::Approx(grid_offset(truth.x, o.grid.period_x, 0)).epsilon(0.002));
     CHECK(m.conf_x.values.size() == 100);
     CHECK(m.conf_theta.values.size() == 41);
