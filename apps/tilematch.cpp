@@ -145,7 +145,7 @@ int main(int argc, char** argv) {
   add_angle_option(app, "--theta-step", opt.theta_step, "Heading bin (default 0.1deg)");
   add_length_option(app, "--rho-step", opt.rho_step, "Hough rho bin (default: the plan cell)");
   app.add_option("--alpha", opt.alpha, "Band normalization weight in [0, 1] (default 0.5)")->type_name("A");
-  add_length_option(app, "--smooth", opt.smooth, "Cyclic smoothing half-width of the mod-space rows and offset functions (default 12mm)");
+  add_length_option(app, "--smooth", opt.smooth, "Cyclic smoothing half-width of the mod-space rows and offset functions (default 18mm)");
   app.add_flag("--weighted", opt.weighted, "Vote with the edge strength instead of 1");
   app.add_option("--hough-stride", opt.hough_stride, "Heading search on every N-th edge point (default 1)")
       ->type_name("N");

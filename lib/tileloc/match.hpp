@@ -46,7 +46,7 @@ struct MatchOptions {
                                       // P / round(P / rho_step), so that it divides the period.
   bool weighted = false;              // vote with the edge strength instead of 1
   double alpha = 0.5;                 // band normalization weight
-  double smooth = 0.012;              // m: triangular cyclic smoothing half-width of the offset
+  double smooth = 0.018;              // m: triangular cyclic smoothing half-width of the offset
                                       // functions (about the grout line width; 0 = none)
   bool refine = true;                 // least-squares refinement on the inlier points
   double inlier_band = 0.025;         // m: points within this of a grid line are inliers

@@ -94,10 +94,14 @@ std::vector<double> smooth_cyclic(const std::vector<double>& f, double half) {
   double sum = 0;
   for (int d = -h; d <= h; ++d) sum += (k[d + h] = 1.0 - std::abs(d) / half);
   for (double& v : k) v /= sum;
+  // Pad cyclically once, then a plain convolution.
+  std::vector<double> pad(static_cast<size_t>(n + 2 * h));
+  for (int i = -h; i < n + h; ++i) pad[static_cast<size_t>(i + h)] = f[static_cast<size_t>(((i % n) + n) % n)];
   std::vector<double> out(n, 0.0);
   for (int i = 0; i < n; ++i) {
+    const double* p = pad.data() + i;
     double acc = 0;
-    for (int d = -h; d <= h; ++d) acc += k[d + h] * f[((i + d) % n + n) % n];
+    for (int d = 0; d <= 2 * h; ++d) acc += k[d] * p[d];
     out[i] = acc;
   }
   return out;
