@@ -322,10 +322,12 @@ int cmd_rss(const std::vector<std::string>& args) {
   if (wait4(pid, &status, 0, &ru) < 0) die("rss: wait4 failed");
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  const double cpu = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
-                     1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  const double user = static_cast<double>(ru.ru_utime.tv_sec) + 1e-6 * static_cast<double>(ru.ru_utime.tv_usec);
+  const double sys = static_cast<double>(ru.ru_stime.tv_sec) + 1e-6 * static_cast<double>(ru.ru_stime.tv_usec);
+  // Note: the child's peak RSS includes the forked copy of this process before exec (~10 MB);
+  // bench/run.sh prefers /usr/bin/time, whose own image is small.
   write_json_file(out, Json{{"version", 1}, {"command", args[i]}, {"max_rss_kb", ru.ru_maxrss}, {"wall_s", wall},
-                            {"cpu_s", cpu}, {"exit", code}});
+                            {"user_s", user}, {"sys_s", sys}, {"exit", code}, {"via", "bench_accuracy rss (fork+exec)"}});
   return code;
 }
 
@@ -430,8 +432,11 @@ int cmd_summary(const std::vector<std::string>& args) {
   }
   for (const auto& [name, file] : calib)
     if (const auto c = try_read(file))
-      o << "| calibration table error vs truth, " << name << " (plan->pixel RMS / max) | – | " << fmt(getd(*c, {"truth", "plan_px", "rms"}), 3)
-        << " / " << fmt(getd(*c, {"truth", "plan_px", "max"}), 2) << " px | – |\n";
+    {
+      const char* k = c->contains("truth") && c->at("truth").contains("plan_to_image_px") ? "plan_to_image_px" : "plan_px";
+      o << "| calibration table error vs truth, " << name << " (plan->pixel RMS / max) | – | " << fmt(getd(*c, {"truth", k, "rms"}), 3)
+        << " / " << fmt(getd(*c, {"truth", k, "max"}), 2) << " px | – |\n";
+    }
   if (const auto p = try_read(pipe)) {
     o << "| tools chained by pipes vs in-process (frames/s) | – | " << fmt(getd(*p, {"pipe_fps"}), 0) << " vs "
       << fmt(getd(*p, {"inprocess_fps"}), 0) << " | – |\n";

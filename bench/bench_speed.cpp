@@ -740,16 +740,18 @@ int main(int argc, char** argv) {
         std::cout << "| +-" << w_deg << " deg | " << ms(to) << " | " << ms(tb) << " | " << fmt(tb / to, 1) << "x |\n";
         scaling["window"].push_back({{"window_deg", w_deg}, {"ours_ms", to}, {"baseline_ms", tb}});
       }
-      std::cout << "\nEdge count (the lower Sobel threshold varied; upper " << fmt(thr.high, 0) << "):\n\n";
+      std::cout << "\nEdge count (the lower Sobel threshold varied around the default " << fmt(thr.low, 0) << "; upper "
+                << fmt(thr.high, 0) << "):\n\n";
       std::cout << "| low threshold | tileloc edge points | tileloc ms | baseline ms | speedup |\n|---:|---:|---:|---:|---:|\n";
-      for (double lo : {120.0, 80.0, 60.0, 40.0, 30.0, 20.0}) {
+      for (double f : {2.0, 1.5, 1.25, 1.0, 0.8, 0.6}) {
+        const double lo = std::min(thr.low * f, 0.9 * thr.high);
         OurConfig c = cfg;
         c.plan.edges.low = lo;
         Baseline b = base;
         b.low = lo;
         Stats pts;
         const double to = time_ours(d.calib, c, pts), tb = time_base(b, c.match);
-        std::cout << "| " << lo << " | " << fmt(pts.median(), 0) << " | " << ms(to) << " | " << ms(tb) << " | "
+        std::cout << "| " << fmt(lo, 1) << " | " << fmt(pts.median(), 0) << " | " << ms(to) << " | " << ms(tb) << " | "
                   << fmt(tb / to, 1) << "x |\n";
         scaling["edges"].push_back({{"low", lo}, {"points", pts.median()}, {"ours_ms", to}, {"baseline_ms", tb}});
       }

@@ -14,6 +14,8 @@
 #   BENCH_QUICK=1       small frame counts and one pass (a smoke run, numbers are noisier)
 #   BENCH_LONG=1        also measure tilematch's peak RSS at 20,000 frames
 #   BENCH_NO_README=1   do not touch README.md
+#   BENCH_REUSE=1       with BENCH_SCRATCH: keep the tilesim runs and the speed results already
+#                       there (development only: the published numbers come from a full run)
 set -euo pipefail
 
 SRC=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -32,7 +34,12 @@ btype=$(sed -n 's/^CMAKE_BUILD_TYPE:[A-Z]*=//p' "$BUILD/CMakeCache.txt")
 if [[ $btype != Release ]]; then
   log "warning: $BUILD is a '$btype' build, not Release: speed numbers will not be representative"
 fi
-cmake --build "$BUILD" -j"$JOBS" >&2
+TARGETS=(tilesim tileplan tilematch tilecred tilefuse tilecalib tilecap bench_speed bench_accuracy)
+# Only what the benchmarks run (not the unit tests); a target that does not exist yet is skipped.
+avail=$(cmake --build "$BUILD" --target help 2>/dev/null | sed -n 's/^\.\.\. \([A-Za-z_0-9]*\).*/\1/p')
+build_targets=()
+for t in "${TARGETS[@]}"; do grep -qx "$t" <<<"$avail" && build_targets+=("$t"); done
+cmake --build "$BUILD" -j"$JOBS" --target "${build_targets[@]}" >&2
 BIN=$BUILD/bin
 BB=$BUILD/bench
 export PATH=$BIN:$PATH
@@ -71,14 +78,21 @@ for pf in "${PRESETS[@]}"; do
   args=(--preset "$p" --bayer --out "$S/runs/$p")
   [[ $n != -1 ]] && args+=(--frames "$n")
   [[ $p == loop ]] && args+=(--rate "$LOOP_RATE")
+  if [[ ${BENCH_REUSE:-0} == 1 && -f $S/runs/$p/truth.jsonl ]]; then continue; fi
   log "tilesim ${args[*]}"
   tilesim "${args[@]}" 2>>"$S/tilesim.log"
 done
-tilesim --preset calib --out "$S/runs/calib" 2>>"$S/tilesim.log"
+if [[ ${BENCH_REUSE:-0} != 1 || ! -f $S/runs/calib/picks.jsonl ]]; then
+  tilesim --preset calib --out "$S/runs/calib" 2>>"$S/tilesim.log"
+fi
 
 # ------------------------------------------------------------------ speed
-log "bench_speed (this takes a while)"
-"$BB/bench_speed" --run "$S/runs/loop" --max-frames 200 --passes "$PASSES" --summary "$S/speed.json" >"$S/speed.md"
+if [[ ${BENCH_REUSE:-0} == 1 && -f $S/speed.json && -f $S/speed.md ]]; then
+  log "reusing $S/speed.md"
+else
+  log "bench_speed (this takes a while)"
+  "$BB/bench_speed" --run "$S/runs/loop" --max-frames 200 --passes "$PASSES" --summary "$S/speed.json" >"$S/speed.md"
+fi
 
 # ------------------------------------------------------------------ matching every preset
 # The start pose of tracking presets (no per-frame prior): the first true frame pose.
@@ -151,9 +165,12 @@ if [[ $HAVE_TILEMATCH == 1 ]]; then
   # shellcheck disable=SC2207
   targs=($(tile_args "$L"))
   t0=$(now)
-  tileplan --calib "$L/calib-exact.json" --no-timing "$L/frames.jsonl" |
-    tilematch "${targs[@]}" --odom "$L/odom.jsonl" --start "$(start_of "$L")" --no-timing |
-    tilecred >"$S/pipe.jsonl"
+  mkdir -p "$S/plan-images"
+  st0=$(start_of "$L")
+  # from the run dir: paths in records on stdin resolve against the working directory
+  (cd "$L" && tileplan --calib calib-exact.json --save-plan "$S/plan-images" --no-timing frames.jsonl |
+    tilematch "${targs[@]}" --odom odom.jsonl --start "$st0" --no-timing |
+    tilecred >"$S/pipe.jsonl")
   t1=$(now)
   pipe_fps=$(awk -v n="$nloop" -v a="$t0" -v b="$t1" 'BEGIN { printf "%.3f", n / (b - a) }')
   t0=$(now)
@@ -174,8 +191,14 @@ if [[ $HAVE_TILEMATCH == 1 && $HAVE_TILECAP == 1 ]]; then
   st=$S/runs/static
   for n in "${counts[@]}"; do
     tilecap --replay "$st/frames.jsonl" --loop --frames "$n" -o "$S/frames-$n.jsonl" 2>>"$S/tilecap.log"
-    "$BB/bench_accuracy" rss -o "$S/rss-$n.json" -- tilematch --calib "$st/calib-exact.json" --no-timing \
-      -o /dev/null "$S/frames-$n.jsonl"
+    mcmd=(tilematch --calib "$st/calib-exact.json" --no-timing -o /dev/null "$S/frames-$n.jsonl")
+    if [[ -x /usr/bin/time ]]; then
+      /usr/bin/time -o "$S/rss-$n.json" \
+        -f '{"version":1,"max_rss_kb":%M,"wall_s":%e,"user_s":%U,"sys_s":%S,"exit":%x,"via":"/usr/bin/time"}' \
+        "${mcmd[@]}"
+    else
+      "$BB/bench_accuracy" rss -o "$S/rss-$n.json" -- "${mcmd[@]}"
+    fi
     rss_args+=(--rss "$n frames=$S/rss-$n.json")
   done
 fi
@@ -229,10 +252,12 @@ for p in "${names[@]}"; do acc_files+=("$S/acc/$p.json"); done
   echo
   echo "## Calibration table error vs truth (tilesim \`calib\` preset, \`tilecalib build --truth\`)"
   echo
-  echo "| method | plan->pixel RMS (px) | p95 (px) | max (px) | image->floor RMS (mm) | p95 (mm) | max (mm) | cells compared |"
+  echo "| method | plan->pixel RMS (px) | p95 (px) | max (px) | image->floor RMS (mm) | p95 (mm) | max (mm) | plan cells covered |"
   echo "|---|---:|---:|---:|---:|---:|---:|---:|"
   for m in bilinear model; do
-    jq -r --arg m "$m" '.truth as $t | "| \($m) | \($t.plan_px.rms*1000|round/1000) | \($t.plan_px.p95*1000|round/1000) | \($t.plan_px.max*1000|round/1000) | \($t.image_mm.rms*100|round/100) | \($t.image_mm.p95*100|round/100) | \($t.image_mm.max*100|round/100) | \($t.plan_px.n) |"' \
+    jq -r --arg m "$m" '.truth as $t | ($t.plan_to_image_px // $t.plan_px) as $p | ($t.image_to_floor_mm // $t.image_mm) as $i |
+      def r(k): if . == null then "–" else (.*k|round/k) end;
+      "| \($m) | \($p.rms|r(1000)) | \($p.p95|r(1000)) | \($p.max|r(1000)) | \($i.rms|r(100)) | \($i.p95|r(100)) | \($i.max|r(100)) | \(if $t.plan_cells then "\($t.plan_cells.valid_both) of \($t.plan_cells.valid_truth)" else $p.n end) |"' \
       "$S/calib-$m-report.json"
   done
   echo
@@ -251,7 +276,7 @@ for p in "${names[@]}"; do acc_files+=("$S/acc/$p.json"); done
     echo "|---:|---:|---:|---:|"
     for n in 1000 20000; do
       [[ -f $S/rss-$n.json ]] || continue
-      jq -r --arg n "$n" '"| \($n) | \(.max_rss_kb/1024*10|round/10) | \(.wall_s*10|round/10) | \(.cpu_s*10|round/10) |"' "$S/rss-$n.json"
+      jq -r --arg n "$n" '"| \($n) | \(.max_rss_kb/1024*10|round/10) | \(.wall_s*10|round/10) | \((.user_s+.sys_s)*10|round/10) |"' "$S/rss-$n.json"
     done
   else
     echo "Not measured: tilematch or tilecap was not built."
