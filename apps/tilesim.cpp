@@ -40,6 +40,10 @@ int main(int argc, char** argv) {
   app.add_option("--snapshots", opt.snapshots, "calib: number of snapshots (default 10)")->type_name("N");
   app.add_option("--pick-noise", opt.pick_noise, "calib: pick noise in pixels, std dev per axis (default 0.3)")
       ->type_name("PX");
+  tileloc::add_length_option(app, "--park-error", opt.park_error,
+                             "calib: parking position error, std dev per axis (default 8mm)");
+  tileloc::add_angle_option(app, "--park-angle-error", opt.park_angle_error,
+                            "calib: parking heading error, std dev (default 0.25deg)");
   app.add_flag("--no-calib-exact", no_calib, "Do not write calib-exact.json/.bin");
   app.add_flag("--no-noise", no_noise, "Render without sensor noise");
   app.add_flag("--exact-odometry", exact_odom, "Odometry without wheel errors or quantization");

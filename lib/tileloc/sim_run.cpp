@@ -385,7 +385,8 @@ Plan make_plan(const SimOptions& opt, const SimScene& base) {
     for (int i = 0; i < n; ++i) {
       FramePlan f;
       f.t = i / pl.rate;
-      f.truth = pl.nominal.compose({0.008 * rng.normal(), 0.008 * rng.normal(), deg2rad(0.25) * rng.normal()});
+      const double ex = rng.normal(), ey = rng.normal(), et = rng.normal();
+      f.truth = pl.nominal.compose({opt.park_error * ex, opt.park_error * ey, opt.park_angle_error * et});
       f.prior = pl.nominal;
       f.sim["snapshot"] = i;
       pl.frames.push_back(f);
@@ -417,6 +418,8 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
   if (opt.frames < -1) throw UsageError("--frames must be >= 0");
   if (opt.rate < 0) throw UsageError("--rate must be positive");
   if (opt.leds < 0 || opt.leds > 48) throw UsageError("--leds must be 0..48");
+  if (opt.park_error < 0 || opt.park_angle_error < 0 || opt.pick_noise < 0)
+    throw UsageError("--park-error, --park-angle-error and --pick-noise must be >= 0");
   const auto t_start = std::chrono::steady_clock::now();
 
   SimScene base = opt.scene_file.empty() ? sim_preset_scene(opt.preset, opt.seed) : SimScene::load(sim_scene_path(opt.scene_file));
@@ -661,7 +664,9 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
                      {"ticks_per_rev", op.ticks_per_rev}, {"radius_error_left", op.radius_error_left},
                      {"radius_error_right", op.radius_error_right}, {"wheelbase_error", op.wheelbase_error},
                      {"samples", sum.odom_samples}};
-  if (pl.calib) run["calib"] = {{"nominal", pose_json(pl.nominal)}, {"pick_noise", opt.pick_noise}, {"picks", sum.picks}};
+  if (pl.calib)
+    run["calib"] = {{"nominal", pose_json(pl.nominal)}, {"pick_noise", opt.pick_noise}, {"park_error", opt.park_error},
+                    {"park_angle_error", opt.park_angle_error}, {"picks", sum.picks}};
   write_json_file(out_dir / "run.json", run);
 
   sum.render_ms_per_frame = n > 0 ? 1e3 * render_s / n : 0;

@@ -30,6 +30,8 @@ struct SimOptions {
   double speed = 0;              // m/s for moving presets; 0: the preset's default
   int snapshots = 0;             // calib: snapshots (0: frames or 10)
   double pick_noise = 0.3;       // calib: pick noise, px (std dev per axis)
+  double park_error = 0.008;     // calib: parking error, m (std dev per axis)
+  double park_angle_error = 0.25 * kPi / 180;  // calib: parking heading error, rad (std dev)
   SimOdometryParams odometry;
 };
 
