@@ -20,10 +20,10 @@ tilecalib build --picks "$out/snapshots/picks.jsonl" --out "$out/calib.json" \
 
 echo "== 3. localize: edges -> plan view -> mod-space match -> credibility -> fusion" >&2
 # The robot's start pose is known (it is where the run began); odometry carries the prior.
-start=$(head -n 1 "$out/run/frames.jsonl" >/dev/null; grep -m1 '"kind":"frame"' "$out/run/truth.jsonl" |
+start=$(grep -m1 '"kind":"frame"' "$out/run/truth.jsonl" |
         sed -E 's/.*"x":([^,]+),"y":([^,]+),"theta":([^,}]+).*/\1,\2,\3/')
 tileplan --calib "$out/calib.json" --save-plan "$out/plan" "$out/run/frames.jsonl" \
-  | tilematch --odom "$out/run/odom.jsonl" --start "$start" --overlay "$out/overlay" \
+  | tilematch --root "$out/run" --odom "$out/run/odom.jsonl" --start "$start" --overlay "$out/overlay" \
   | tilecred \
   | tee "$out/measurements.jsonl" \
   | tilefuse --odom "$out/run/odom.jsonl" --start "$start" --truth "$out/run/truth.jsonl" \

@@ -5,7 +5,7 @@ source "$TILELOC_SRC/tests/cli/lib.sh"
 jdoc() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
 below() { python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) < float(sys.argv[2]) else 1)" "$1" "$2"; }
 
-expect_exit 0 tilesim --preset calib --snapshots 1 --threads 2 --out run
+expect_exit 0 tilesim --preset calib --snapshots 1 --park-error 0 --park-angle-error 0 --threads 2 --out run
 expect_exit 0 tilecalib detect --frames run/frames.jsonl --truth run/picks-truth.jsonl --report det.json --output auto.jsonl
 found=$(jdoc det.json 'd["found"]')
 rms=$(jdoc det.json 'd["truth_px"]["rms"]')
