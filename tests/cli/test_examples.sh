@@ -29,4 +29,14 @@ if command -v parallel >/dev/null; then
 else
   echo "GNU parallel missing: batch example not run"
 fi
+# Live pipe on a replayed recording: one fused pose per odometry sample of the run.
+start=$(grep -m1 '"kind":"frame"' qs/run/truth.jsonl | sed -E 's/.*"x":([^,]+),"y":([^,]+),"theta":([^,}]+).*/\1,\2,\3/')
+bash "$ex/live-pipe.sh" qs/calib.json qs/run/odom.jsonl "$start" qs/run/frames.jsonl > live.jsonl 2> live.err || { cat live.err >&2; fail "live pipe failed"; }
+[ "$(wc -l < live.jsonl)" -eq "$(wc -l < qs/run/odom.jsonl)" ] || fail "live pipe: expected one pose per odometry sample"
+
+# Calibrating from snapshots with detected corners: the check pictures exist and the table built
+# from detections is within a few pixels of the true camera.
+CALIB_SNAPSHOTS=2 bash "$ex/calibrate.sh" cal 2> cal.err || { cat cal.err >&2; fail "calibrate example failed"; }
+for f in cal/calib.json cal/plan-check.png cal/sd-map.png cal/error-map.png cal/residuals.jsonl; do [ -s "$f" ] || fail "calibrate did not write $f"; done
+grep -Eq 'floor->pixel rms [0-4]\.[0-9]+ px' cal.err || fail "calibration from detected corners too far from the truth"
 echo ok
