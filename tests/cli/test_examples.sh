@@ -39,4 +39,14 @@ bash "$ex/live-pipe.sh" qs/calib.json qs/run/odom.jsonl "$start" qs/run/frames.j
 CALIB_SNAPSHOTS=2 bash "$ex/calibrate.sh" cal 2> cal.err || { cat cal.err >&2; fail "calibrate example failed"; }
 for f in cal/calib.json cal/plan-check.png cal/sd-map.png cal/error-map.png cal/residuals.jsonl; do [ -s "$f" ] || fail "calibrate did not write $f"; done
 grep -Eq 'floor->pixel rms [0-4]\.[0-9]+ px' cal.err || fail "calibration from detected corners too far from the truth"
+# Learning thresholds from a static test: a parameter file with all three axes, and every
+# measurement scored with it.
+LEARN_FRAMES=16 bash "$ex/learn-thresholds.sh" lt 2> lt.err || { cat lt.err >&2; fail "learn-thresholds failed"; }
+python3 - lt/credibility.json lt/cred.jsonl <<'PY' || fail "learned thresholds unusable"
+import json, sys
+p = json.load(open(sys.argv[1]))
+assert all(a in p and p[a]["variance"] > 0 for a in ("x", "y", "theta")), p
+recs = [json.loads(l) for l in open(sys.argv[2]) if l.strip()]
+assert len(recs) == 16 and all("cred" in r for r in recs)
+PY
 echo ok
