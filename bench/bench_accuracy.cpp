@@ -389,9 +389,14 @@ int cmd_summary(const std::vector<std::string>& args) {
     o << "| speed vs plain OpenCV baseline, same run | >= 10x | " << fmt(spd, 1) << "x (" << fmt(getd(*sp, {"baseline_ms_median"}), 1)
       << " ms vs " << fmt(med, 2) << " ms) | " << verdict(spd >= 10) << " |\n";
     const int tn = (*sp).value("threads_n", 1);
-    if (tn > 1)
+    if (tn > 1) {
+      const double cn = getd(*sp, {"cores_n"});
       o << "| throughput " << tn << " threads vs 1 | >= 1.8x | " << fmt(fn, 0) << " vs " << fmt(f1, 0) << " frames/s = "
-        << fmt(fn / f1, 2) << "x | " << verdict(fn / f1 >= 1.8) << " |\n";
+        << fmt(fn / f1, 2) << "x";
+      if (std::isfinite(cn) && cn < 0.9 * tn)
+        o << " (the " << tn << "-thread run got only " << fmt(cn, 2) << " cores: machine busy, not conclusive)";
+      o << " | " << verdict(fn / f1 >= 1.8) << " |\n";
+    }
   }
   // accuracy over all presets' trusted frames
   if (!stats_dir.empty() && fs::exists(stats_dir)) {

@@ -60,6 +60,7 @@
 #include "tileloc/pose.hpp"
 #include "tileloc/records.hpp"
 #include "tileloc/sim_run.hpp"
+#include "tileloc/svg_plot.hpp"
 
 namespace fs = std::filesystem;
 using namespace tileloc;
@@ -413,18 +414,29 @@ struct Args {
   bool scaling = true;
   int threads = 0;  // 0: hardware_concurrency
   std::string summary;
+  std::string plot_dir;
   bool verbose = false;
 };
 
 void usage() {
   std::cerr << "usage: bench_speed (--run DIR | --render N) [--max-frames N] [--passes P] [--threads T]\n"
-               "                   [--no-scaling] [--summary FILE]\n";
+               "                   [--no-scaling] [--summary FILE] [--plot-dir DIR] [--verbose]\n";
 }
 
-// Runs fn(frame_index) over all frames split across n threads; returns frames/s (wall).
-double throughput(size_t nframes, int passes, int n, const std::function<void(int, size_t)>& fn) {
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+// Runs fn(frame_index) over all frames split across n threads; returns frames/s (wall) and, in
+// *cores, the CPU cores the process actually got (process CPU time / wall time): on a shared
+// machine a 2-thread run that gets one core's worth of CPU cannot show its scaling.
+double throughput(size_t nframes, int passes, int n, const std::function<void(int, size_t)>& fn,
+                  double* cores = nullptr) {
   std::atomic<size_t> next{0};
   const size_t total = nframes * static_cast<size_t>(passes);
+  const double c0 = process_cpu_ms();
   const double t0 = wall_ms();
   std::vector<std::thread> th;
   for (int t = 0; t < n; ++t)
@@ -433,6 +445,7 @@ double throughput(size_t nframes, int passes, int n, const std::function<void(in
     });
   for (auto& x : th) x.join();
   const double dt = wall_ms() - t0;
+  if (cores) *cores = (process_cpu_ms() - c0) / dt;
   return 1e3 * static_cast<double>(total) / dt;
 }
 
@@ -457,6 +470,7 @@ int main(int argc, char** argv) {
     else if (s == "--no-scaling") a.scaling = false;
     else if (s == "--summary") a.summary = val();
     else if (s == "--verbose") a.verbose = true;
+    else if (s == "--plot-dir") a.plot_dir = val();
     else if (s == "-h" || s == "--help") {
       usage();
       return 0;
@@ -653,24 +667,35 @@ int main(int argc, char** argv) {
 
     // ---------------------------------------------------------------- throughput
     std::cout << "\n### Throughput (whole path, frames/s, wall clock)\n\n";
-    std::cout << "| threads | tileloc frames/s | baseline frames/s | ratio |\n|---:|---:|---:|---:|\n";
+    std::cout << "| threads | tileloc frames/s | CPU cores used | tileloc frames/s per core used | baseline frames/s | ratio |\n"
+                 "|---:|---:|---:|---:|---:|---:|\n";
     std::vector<int> tcounts = {1};
     if (nthreads > 1) tcounts.push_back(nthreads);
-    std::map<int, double> fps_ours, fps_base;
+    std::map<int, double> fps_ours, fps_base, cores_used;
     for (int n : tcounts) {
       std::vector<MatchWorkspace> wss(static_cast<size_t>(n));
       std::vector<cv::Mat> grays(static_cast<size_t>(n));
       std::vector<BaselineWork> bws(static_cast<size_t>(n));
-      const double fo = throughput(nf, a.passes, n, [&](int t, size_t i) {
-        our_frame(d.frames[i], d.calib, cfg, grays[static_cast<size_t>(t)], wss[static_cast<size_t>(t)]);
-      });
+      double cores = 0;
+      const double fo = throughput(
+          nf, a.passes, n,
+          [&](int t, size_t i) {
+            our_frame(d.frames[i], d.calib, cfg, grays[static_cast<size_t>(t)], wss[static_cast<size_t>(t)]);
+          },
+          &cores);
+      cores_used[n] = cores;
       const double fb = throughput(nf, 1, n, [&](int t, size_t i) {
         baseline_frame(d.frames[i], base, cfg.match, bws[static_cast<size_t>(t)], false);
       });
       fps_ours[n] = fo;
       fps_base[n] = fb;
-      std::cout << "| " << n << " | " << fmt(fo, 1) << " | " << fmt(fb, 1) << " | " << fmt(fo / fb, 1) << "x |\n";
+      std::cout << "| " << n << " | " << fmt(fo, 1) << " | " << fmt(cores, 2) << " | " << fmt(fo / cores, 1) << " | "
+                << fmt(fb, 1) << " | " << fmt(fo / fb, 1) << "x |\n";
     }
+    if (tcounts.size() > 1 && cores_used[tcounts.back()] < 0.9 * tcounts.back())
+      std::cout << "\nThe " << tcounts.back() << "-thread run got only " << fmt(cores_used[tcounts.back()], 2)
+                << " cores of CPU time (other processes were running): its frames/s do not show the scaling; "
+                   "frames/s per core used does.\n";
     std::cout << "\nThesis reference: 36 ms/frame (2.33 GHz Xeon), 218 ms/frame (laptop). This run: "
               << ms(s_total.median()) << " ms/frame median on one core, " << fmt(36.0 / s_total.median(), 0)
               << "x faster than the thesis's Xeon figure.\n";
@@ -758,6 +783,41 @@ int main(int argc, char** argv) {
     }
     std::cout << "\n";
 
+    if (a.scaling && !a.plot_dir.empty()) {
+      fs::create_directories(a.plot_dir);
+      struct Panel {
+        const char* key;
+        const char* xkey;
+        const char* title;
+        const char* xlabel;
+        double xscale;
+      };
+      const Panel panels[] = {{"cell", "cell_m", "Plan-view cell size", "cell (mm)", 1000.0},
+                              {"theta_step", "step_deg", "Hough angular resolution", "heading step (deg)", 1.0},
+                              {"window", "window_deg", "Heading window", "window half-width (deg)", 1.0},
+                              {"edges", "points", "Edge count", "edge points per frame", 1.0}};
+      std::vector<SvgChart> charts;
+      for (const Panel& pn : panels) {
+        if (!scaling.contains(pn.key)) continue;
+        std::vector<double> x, yo, yb;
+        for (const Json& e : scaling[pn.key]) {
+          x.push_back(e[pn.xkey].get<double>() * pn.xscale);
+          yo.push_back(e["ours_ms"].get<double>());
+          yb.push_back(e["baseline_ms"].get<double>());
+        }
+        SvgChart c(480, 340);
+        c.title(pn.title).x_label(pn.xlabel).y_label("ms per frame (one core)").log_y(true);
+        c.polyline(x, yo, line_style(kPlotColors[0], 2.0), "tileloc");
+        c.scatter(x, yo, point_style(kPlotColors[0], 3.0));
+        c.polyline(x, yb, line_style(kPlotColors[1], 2.0, "5 3"), "OpenCV baseline");
+        c.scatter(x, yb, point_style(kPlotColors[1], 3.0, "square"));
+        c.hline(2.0, line_style(kPlotColors[7], 1.0, "2 2"), "2 ms target");
+        charts.push_back(std::move(c));
+      }
+      if (!charts.empty()) save_svg_grid(fs::path(a.plot_dir) / "scaling.svg", charts, 2);
+      std::cout << "![time per frame versus the settings](scaling.svg)\n\n";
+    }
+
     if (!a.summary.empty()) {
       Json s = {{"version", 1},
                 {"cpu", cpu_model()},
@@ -776,6 +836,8 @@ int main(int argc, char** argv) {
                 {"fps_n", fps_ours[tcounts.back()]},
                 {"threads_n", tcounts.back()},
                 {"baseline_fps_1", fps_base[1]},
+                {"cores_1", cores_used[1]},
+                {"cores_n", cores_used[tcounts.back()]},
                 {"edge_points_median", n_points.median()},
                 {"scaling", scaling}};
       write_json_file(a.summary, s);

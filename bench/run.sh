@@ -12,7 +12,7 @@
 #   BENCH_SCRATCH=DIR   where the data goes (default a fresh mktemp dir; never committed)
 #   BENCH_KEEP=1        keep the scratch dir (default: removed at the end)
 #   BENCH_QUICK=1       small frame counts and one pass (a smoke run, numbers are noisier)
-#   BENCH_LONG=1        also measure tilematch's peak RSS at 20,000 frames
+#   BENCH_LONG=0|1      also measure tilematch's peak RSS at 20,000 frames (default 1, 0 with QUICK)
 #   BENCH_NO_README=1   do not touch README.md
 #   BENCH_REUSE=1       with BENCH_SCRATCH: keep the tilesim runs and the speed results already
 #                       there (development only: the published numbers come from a full run)
@@ -22,7 +22,7 @@ SRC=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD=${BENCH_BUILD:-$SRC/build-bench}
 JOBS=${BENCH_JOBS:-2}
 QUICK=${BENCH_QUICK:-0}
-LONG=${BENCH_LONG:-0}
+LONG=${BENCH_LONG:-}
 RESULTS=$SRC/bench/results
 log() { printf 'bench/run.sh: %s\n' "$*" >&2; }
 
@@ -73,6 +73,7 @@ else
   PASSES=3
   LOOP_RATE=1
 fi
+[[ -z $LONG ]] && { [[ $QUICK == 1 ]] && LONG=0 || LONG=1; }
 for pf in "${PRESETS[@]}"; do
   p=${pf%%:*} n=${pf##*:}
   args=(--preset "$p" --bayer --out "$S/runs/$p")
@@ -91,18 +92,19 @@ if [[ ${BENCH_REUSE:-0} == 1 && -f $S/speed.json && -f $S/speed.md ]]; then
   log "reusing $S/speed.md"
 else
   log "bench_speed (this takes a while)"
-  "$BB/bench_speed" --run "$S/runs/loop" --max-frames 200 --passes "$PASSES" --summary "$S/speed.json" >"$S/speed.md"
+  "$BB/bench_speed" --run "$S/runs/loop" --max-frames 200 --passes "$PASSES" --summary "$S/speed.json" \
+    --plot-dir "$RESULTS" >"$S/speed.md"
 fi
 
 # ------------------------------------------------------------------ matching every preset
 # The start pose of tracking presets (no per-frame prior): the first true frame pose.
 start_of() {
-  jq -r 'select(.kind=="frame") | "\(.x)m,\(.y)m,\(.theta)rad"' "$1/truth.jsonl" | head -n 1
+  jq -rn 'first(inputs | select(.kind=="frame")) | "\(.x)m,\(.y)m,\(.theta)rad"' "$1/truth.jsonl"
 }
 tile_args() {
   jq -r '.grid | "--tile-x=\(.period_x)m --tile-y=\(.period_y)m"' "$1/run.json"
 }
-has_prior() { head -n 1 "$1/frames.jsonl" | jq -e 'has("prior")' >/dev/null; }
+has_prior() { jq -en 'first(inputs) | has("prior")' "$1/frames.jsonl" >/dev/null; }
 
 match_run() {  # $1 = run dir -> $1/match.jsonl
   local r=$1
@@ -143,7 +145,7 @@ done
 
 # ------------------------------------------------------------------ fused loop
 L=$S/runs/loop
-rm -f "$RESULTS"/loop_fused.svg
+rm -f "$RESULTS/loop_fused.svg"
 tilefuse --odom "$L/odom.jsonl" --start "$(start_of "$L")" --truth "$L/truth.jsonl" --report "$S/fuse.json" \
   --plot "$RESULTS/loop_fused.svg" -o "$S/fused.jsonl" "$L/cred.jsonl" 2>>"$S/fuse.log"
 
