@@ -416,6 +416,7 @@ struct Args {
   std::string summary;
   std::string plot_dir;
   bool verbose = false;
+  double base_low = std::nan(""), base_high = std::nan("");
 };
 
 void usage() {
@@ -471,6 +472,8 @@ int main(int argc, char** argv) {
     else if (s == "--summary") a.summary = val();
     else if (s == "--verbose") a.verbose = true;
     else if (s == "--plot-dir") a.plot_dir = val();
+    else if (s == "--baseline-low") a.base_low = std::stod(val());
+    else if (s == "--baseline-high") a.base_high = std::stod(val());
     else if (s == "-h" || s == "--help") {
       usage();
       return 0;
@@ -508,6 +511,52 @@ int main(int argc, char** argv) {
     }
     const EdgeThresholds thr = resolve_thresholds(d.frames.front().gray, cfg.plan.edges);
     Baseline base = make_baseline(d.calib, thr);
+    // The baseline gets its own best thresholds: with tileloc's (tuned for edge pixels mapped one
+    // by one) the remapped, interpolated magnitude turns most of the far plan view into "edges"
+    // and the baseline rarely finds the grid. Tuning: most good answers on the first frames,
+    // then the fastest; candidates are listed in the output.
+    struct Tune {
+      double low, high;
+      long good;
+      double ms;
+    };
+    std::vector<Tune> tuning;
+    const Baseline same = base;
+    ErrStats e_same;
+    double same_ms = 0;
+    {
+      const size_t nt = std::min<size_t>(d.frames.size(), 12);
+      const double lows[] = {thr.low, 20, 30, 40, 60};
+      const double highs[] = {thr.high, 100, 250, 1e9};
+      BaselineWork w2;
+      for (double lo : lows)
+        for (double hi : highs) {
+          if (!(hi > lo)) continue;
+          Baseline b = base;
+          b.low = lo;
+          b.high = hi;
+          ErrStats es;
+          Stats st;
+          for (size_t i = 0; i < nt; ++i) {
+            const double t0 = thread_cpu_ms();
+            const BaselineResult br = baseline_frame(d.frames[i], b, cfg.match, w2, false);
+            st.add(thread_cpu_ms() - t0);
+            add_err(es, br.ok, br.pose, d.frames[i]);
+          }
+          tuning.push_back({lo, hi, es.good, st.median()});
+          if (lo == thr.low && hi == thr.high) {
+            e_same = es;
+            same_ms = st.median();
+          }
+        }
+      const Tune* best = &tuning.front();
+      for (const Tune& t : tuning)
+        if (t.good > best->good || (t.good == best->good && t.ms < best->ms)) best = &t;
+      base.low = best->low;
+      base.high = best->high;
+    }
+    if (std::isfinite(a.base_low)) base.low = a.base_low;
+    if (std::isfinite(a.base_high)) base.high = a.base_high;
 
     const unsigned hc = std::max(1u, std::thread::hardware_concurrency());
     const int nthreads = a.threads > 0 ? a.threads : static_cast<int>(hc);
@@ -525,8 +574,10 @@ int main(int argc, char** argv) {
               << fmt(rad2deg(cfg.match.theta_step), 2) << " deg; edges sobel [" << fmt(thr.low, 0) << ", "
               << fmt(thr.high, 0) << "]\n";
     std::cout << "- Baseline order: Sobel x+y and magnitude on the camera image, cv::remap of the magnitude over the "
-                 "full plan view (fixed-point maps prepared once), cv::inRange with the same thresholds, cv::HoughLines "
-                 "on the two heading windows (same angle step, rho = 1 cell, threshold "
+                 "full plan view (fixed-point maps prepared once), cv::inRange [" << fmt(base.low, 0) << ", "
+              << (base.high >= 1e8 ? std::string("inf") : fmt(base.high, 0))
+              << "] (the baseline's own best thresholds, see below), cv::HoughLines on the two heading windows (same "
+                 "angle step, rho = 1 cell, threshold "
               << base.hough_threshold << " votes), peak search folding the lines modulo the tile period.\n";
     std::cout << "- Times: CPU time of the measuring thread per frame (ms), median and p10–p90 over all "
                  "frames and passes; the split inside the matcher (Hough, mod space, pose) is match_frame's own "
@@ -611,6 +662,10 @@ int main(int argc, char** argv) {
         }
         n_lines.add(static_cast<double>(br.lines));
         if (pass == 0) add_err(e_base, br.ok, br.pose, f);
+        if (pass == 0 && a.verbose)
+          std::fprintf(stderr, "frame %ld: baseline ok %d dx %+.4f dy %+.4f dth %+.4f deg  lines %zu\n", f.id, br.ok ? 1 : 0,
+                       br.pose.x - f.truth.x, br.pose.y - f.truth.y, rad2deg(angle_diff(br.pose.theta, f.truth.theta)),
+                       br.lines);
       }
     }
 
@@ -655,6 +710,18 @@ int main(int argc, char** argv) {
     std::cout << "\nEdge points per frame (ours): median " << fmt(n_points.median(), 0) << "; baseline plan-view edge cells: median "
               << fmt(n_cells.median(), 0) << ", HoughLines lines returned (threshold " << base.hough_threshold
               << " votes): median " << fmt(n_lines.median(), 0) << ".\n";
+    std::cout << "\nBaseline threshold tuning on the first " << std::min<size_t>(nf, 12)
+              << " frames (good = within 1/2 in and 0.5 deg of the truth; the row marked * is used, the row marked = has "
+                 "tileloc's own thresholds):\n\n";
+    std::cout << "| low | high | good frames | baseline ms/frame |\n|---:|---:|---:|---:|\n";
+    for (const auto& t : tuning) {
+      const bool used = t.low == base.low && t.high == base.high;
+      const bool own = t.low == same.low && t.high == same.high;
+      std::cout << "| " << fmt(t.low, 0) << (used ? " *" : "") << (own ? " =" : "") << " | "
+                << (t.high >= 1e8 ? std::string("inf") : fmt(t.high, 0)) << " | " << t.good << " | " << ms(t.ms) << " |\n";
+    }
+    std::cout << "\nWith tileloc's own thresholds the baseline would cost " << ms(same_ms) << " ms per frame and find the grid in "
+              << e_same.good << " of " << e_same.n << " tuning frames.\n";
     auto acc = [](const char* name, const ErrStats& e) {
       std::cout << "| " << name << " | " << e.n << " | " << e.ok << " | " << e.good << " | " << fmt(e.pos.median() * 1000, 1)
                 << " | " << fmt(e.head.median(), 3) << " |\n";
@@ -767,13 +834,14 @@ int main(int argc, char** argv) {
       }
       std::cout << "\nEdge count (the lower Sobel threshold varied around the default " << fmt(thr.low, 0) << "; upper "
                 << fmt(thr.high, 0) << "):\n\n";
+      std::cout << "(the baseline's lower threshold scaled by the same factor from its own " << fmt(base.low, 0) << ")\n\n";
       std::cout << "| low threshold | tileloc edge points | tileloc ms | baseline ms | speedup |\n|---:|---:|---:|---:|---:|\n";
       for (double f : {2.0, 1.5, 1.25, 1.0, 0.8, 0.6}) {
         const double lo = std::min(thr.low * f, 0.9 * thr.high);
         OurConfig c = cfg;
         c.plan.edges.low = lo;
         Baseline b = base;
-        b.low = lo;
+        b.low = std::min(base.low * f, 0.9 * std::min(base.high, 1e6));
         Stats pts;
         const double to = time_ours(d.calib, c, pts), tb = time_base(b, c.match);
         std::cout << "| " << fmt(lo, 1) << " | " << fmt(pts.median(), 0) << " | " << ms(to) << " | " << ms(tb) << " | "
@@ -836,6 +904,10 @@ int main(int argc, char** argv) {
                 {"fps_n", fps_ours[tcounts.back()]},
                 {"threads_n", tcounts.back()},
                 {"baseline_fps_1", fps_base[1]},
+                {"baseline_low", base.low},
+                {"baseline_high", base.high},
+                {"baseline_same_thresholds_ms", same_ms},
+                {"baseline_same_thresholds_good", e_same.good},
                 {"cores_1", cores_used[1]},
                 {"cores_n", cores_used[tcounts.back()]},
                 {"edge_points_median", n_points.median()},
