@@ -386,8 +386,15 @@ int cmd_summary(const std::vector<std::string>& args) {
     o << "| whole path per frame, one core (median CPU time) | <= 2 ms | " << fmt(med, 2) << " ms (p10–p90 "
       << fmt(getd(*sp, {"ours_ms_p10"}), 2) << "–" << fmt(getd(*sp, {"ours_ms_p90"}), 2) << "); thesis 36 ms | "
       << verdict(med <= 2.0) << " |\n";
+    const double same = getd(*sp, {"baseline_same_thresholds_ms"});
     o << "| speed vs plain OpenCV baseline, same run | >= 10x | " << fmt(spd, 1) << "x (" << fmt(getd(*sp, {"baseline_ms_median"}), 1)
-      << " ms vs " << fmt(med, 2) << " ms) | " << verdict(spd >= 10) << " |\n";
+      << " ms vs " << fmt(med, 2) << " ms; baseline with its own best thresholds";
+    if (std::isfinite(same)) {
+      const double g = getd(*sp, {"baseline_same_thresholds_good"});
+      o << ", " << fmt(same, 1) << " ms with tileloc's thresholds"
+        << (g == 0 ? std::string(", where it finds no grid") : ", good on " + fmt(g, 0) + " tuning frames");
+    }
+    o << ") | " << verdict(spd >= 10) << " |\n";
     const int tn = (*sp).value("threads_n", 1);
     if (tn > 1) {
       const double cn = getd(*sp, {"cores_n"});
