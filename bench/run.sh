@@ -26,6 +26,10 @@ LONG=${BENCH_LONG:-}
 RESULTS=$SRC/bench/results
 log() { printf 'bench/run.sh: %s\n' "$*" >&2; }
 
+for c in cmake jq awk; do
+  command -v "$c" >/dev/null || { log "needs $c on PATH"; exit 1; }
+done
+
 # ------------------------------------------------------------------ build
 if [[ ! -f $BUILD/CMakeCache.txt ]]; then
   cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release >&2
@@ -220,7 +224,7 @@ for p in "${names[@]}"; do acc_files+=("$S/acc/$p.json"); done
   echo
   echo "## Summary"
   echo
-  cat "$S/block.md"
+  sed 's| Full tables: \[bench/results/results.md\](bench/results/results.md)\.||' "$S/block.md"
   echo
   cat "$S/speed.md"
   echo "## Accuracy and trust (per tilesim preset)"
