@@ -32,6 +32,10 @@ cv::Mat bayer_rggb_to_gray(const cv::Mat& raw, BayerMethod method = BayerMethod:
 // Same, writing into gray (reallocated only when the size changes).
 void bayer_rggb_to_gray(const cv::Mat& raw, cv::Mat& gray, BayerMethod method);
 
+// The direct method written out as two plain integer passes (horizontal then vertical [1 2 1],
+// (sum + 8) >> 4, reflect-101 borders): the clear reference the fast path is tested against.
+void bayer_direct_reference(const cv::Mat& raw, cv::Mat& gray);
+
 // Builds an RGGB mosaic from a BGR image (CV_8UC3): each pixel keeps the channel its filter
 // passes. For tilesim-style rendering and for tests.
 cv::Mat bgr_to_bayer_rggb(const cv::Mat& bgr);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include <opencv2/imgproc.hpp>
 
@@ -67,20 +68,26 @@ void sobel3(const cv::Mat& gray, cv::Mat& gx, cv::Mat& gy) {
 }
 
 // Sobel magnitude histogram over every fourth pixel of every second row (outside the mask).
+// Four interleaved sub-histograms: most samples fall into the few bins around the noise level,
+// and increments of one counter in a row would wait on each other.
 std::vector<long> sampled_histogram(const cv::Mat& g, const cv::Mat& mask) {
-  std::vector<long> hist(1450, 0);  // max magnitude sqrt(2) * 1020 < 1443
+  constexpr size_t kBins = 1450;  // max magnitude sqrt(2) * 1020 < 1443
+  std::vector<uint32_t> sub(4 * kBins, 0);
   for (int v = 1; v < g.rows - 1; v += 2) {
     const uchar* r0 = g.ptr<uchar>(v - 1);
     const uchar* r1 = g.ptr<uchar>(v);
     const uchar* r2 = g.ptr<uchar>(v + 1);
     const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(v);
+    size_t k = 0;
     for (int u = 1; u < g.cols - 1; u += 4) {
       if (m && m[u]) continue;
       const int gx = (r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]);
       const int gy = (r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]);
-      ++hist[static_cast<size_t>(std::sqrt(static_cast<float>(gx * gx + gy * gy)))];
+      ++sub[(k++ & 3) * kBins + static_cast<size_t>(std::sqrt(static_cast<float>(gx * gx + gy * gy)))];
     }
   }
+  std::vector<long> hist(kBins, 0);
+  for (size_t i = 0; i < kBins; ++i) hist[i] = long(sub[i]) + sub[kBins + i] + sub[2 * kBins + i] + sub[3 * kBins + i];
   return hist;
 }
 

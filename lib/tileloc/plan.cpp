@@ -1,12 +1,14 @@
 #include "tileloc/plan.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "tileloc/errors.hpp"
@@ -41,6 +43,10 @@ class PointSink {
       ++st_.off_floor;
       return;
     }
+    add_floor(u, v, f, gu, gv, strength);
+  }
+  // A pixel known to have a floor point f (the caller counted it in image_edges).
+  void add_floor(int u, int v, const cv::Vec2f f, int gu, int gv, double strength) {
     double w = 1.0;
     if (need_jacobian_) {
       double xu, yu, xv, yv;
@@ -57,6 +63,8 @@ class PointSink {
     if (opt_.weight_strength) w *= std::min(1.0, strength * inv_high_);
     out_.points.push_back({f[0], f[1], static_cast<float>(w)});
   }
+  // Whether add_floor() does more than append (f, weight 1).
+  bool plain() const { return !need_jacobian_ && !opt_.weight_strength; }
 
  private:
   // Central (or one-sided at a gap) difference of image_to_floor along (du, dv).
@@ -91,26 +99,144 @@ class PointSink {
   double inv_cell2_, inv_high_;
 };
 
-// GCC's -O2 does not vectorize this loop; -O3 does (about 3x faster).
-#if defined(__GNUC__) && !defined(__clang__)
-#define TILELOC_VECTORIZE __attribute__((optimize("O3")))
+// ---- the fused sobel pass ---------------------------------------------------------------------
+// Pixels are handled in blocks of 16 along a row, block k covering u = 1 + 16k .. 16 + 16k (the
+// one-pixel border is never an edge). A block's accepted pixels form a 16-bit mask, so the
+// (few) edge pixels are visited by counting trailing zeros instead of testing every flag.
+
+constexpr int kBlock = 16;
+inline int blocks_of(int w) { return w > 2 ? (w - 2 + kBlock - 1) / kBlock : 0; }
+
+// Which pixels of a calibration table have a floor point, as block masks (built once per table).
+struct FloorBits {
+  const uchar* data = nullptr;  // image_to_floor buffer this was built from
+  cv::Mat hold;                 // keeps that buffer alive, so its address cannot be reused
+  int w = 0, h = 0, nblk = 0;
+  std::vector<uint16_t> bits;   // h * nblk; bit i of block k of row v: pixel (1 + 16k + i, v)
+  std::vector<int> lo, hi;      // per row: first pixel with a floor point and one past the last (lo >= hi: none)
+};
+
+void build_floor_bits(const cv::Mat& F, FloorBits& fb) {
+  fb.w = F.cols;
+  fb.h = F.rows;
+  fb.nblk = blocks_of(F.cols);
+  fb.bits.assign(static_cast<size_t>(fb.h) * fb.nblk, 0);
+  fb.lo.assign(static_cast<size_t>(fb.h), 0);
+  fb.hi.assign(static_cast<size_t>(fb.h), 0);
+  for (int v = 0; v < fb.h; ++v) {
+    const cv::Vec2f* f = F.ptr<cv::Vec2f>(v);
+    uint16_t* b = &fb.bits[static_cast<size_t>(v) * fb.nblk];
+    int lo = fb.w, hi = 0;
+    for (int u = 1; u < fb.w - 1; ++u)
+      if (!std::isnan(f[u][0])) {
+        b[(u - 1) / kBlock] |= static_cast<uint16_t>(1u << ((u - 1) % kBlock));
+        lo = std::min(lo, u);
+        hi = u + 1;
+      }
+    fb.lo[static_cast<size_t>(v)] = lo;
+    fb.hi[static_cast<size_t>(v)] = hi;
+  }
+}
+
+// The floor bits of calib's table, cached per thread for the last table seen. The cache holds a
+// reference to the table's buffer: while it lives no other table can be allocated at the same
+// address, so "same data pointer" means "same table" (tables are not modified after loading).
+// Tables over foreign, non-reference-counted memory are scanned on every call.
+const FloorBits& floor_bits_of(const CalibTable& calib, FloorBits& scratch) {
+  thread_local FloorBits cache;
+  const cv::Mat& F = calib.image_to_floor;
+  if (F.u == nullptr) {
+    build_floor_bits(F, scratch);
+    return scratch;
+  }
+  if (cache.data != F.data || cache.w != F.cols || cache.h != F.rows) {
+    cache.hold = F;
+    cache.data = F.data;
+    build_floor_bits(F, cache);
+  }
+  return cache;
+}
+
+// Horizontal Sobel parts of one image row: d[u] = r[u+1] - r[u-1], s[u] = r[u-1] + 2 r[u] + r[u+1]
+// for u in [1, w-1); the 3x3 gradient is then gx = d(v-1) + 2 d(v) + d(v+1), gy = s(v+1) - s(v-1).
+void sobel_parts_row(const uchar* r, int w, int16_t* d, int16_t* s) {
+  int u = 1;
+#if CV_SIMD128
+  for (; u + 8 <= w - 1; u += 8) {
+    const cv::v_int16x8 a = cv::v_reinterpret_as_s16(cv::v_load_expand(r + u - 1));
+    const cv::v_int16x8 b = cv::v_reinterpret_as_s16(cv::v_load_expand(r + u));
+    const cv::v_int16x8 c = cv::v_reinterpret_as_s16(cv::v_load_expand(r + u + 1));
+    cv::v_store(d + u, c - a);
+    cv::v_store(s + u, a + c + (b + b));
+  }
+#endif
+  for (; u < w - 1; ++u) {
+    d[u] = static_cast<int16_t>(r[u + 1] - r[u - 1]);
+    s[u] = static_cast<int16_t>(r[u - 1] + 2 * r[u] + r[u + 1]);
+  }
+}
+
+// Acceptance mask of the 16 pixels u0 .. u0+15 of a row from the parts of rows v-1, v, v+1:
+// bit i set when lo2 <= gx^2 + gy^2 <= hi2. The part buffers are padded: lanes past the row's
+// end are computed on padding and must be cleared by the caller.
+#if CV_SIMD128
+struct BlockBounds {
+  cv::v_int32x4 lo, hi;  // lo2 - 1 and hi2 + 1 in every lane
+  BlockBounds(int32_t lo2, int32_t hi2) : lo(cv::v_setall_s32(lo2 - 1)), hi(cv::v_setall_s32(hi2 + 1)) {}
+};
+inline uint32_t sobel_block_mask(const int16_t* d0, const int16_t* d1, const int16_t* d2, const int16_t* s0,
+                                 const int16_t* s2, int u0, const BlockBounds& bb) {
+  using namespace cv;
+  const v_int16x8 da = v_load(d1 + u0), db = v_load(d1 + u0 + 8);
+  const v_int16x8 gxa = v_load(d0 + u0) + v_load(d2 + u0) + (da + da);
+  const v_int16x8 gxb = v_load(d0 + u0 + 8) + v_load(d2 + u0 + 8) + (db + db);
+  const v_int16x8 gya = v_load(s2 + u0) - v_load(s0 + u0);
+  const v_int16x8 gyb = v_load(s2 + u0 + 8) - v_load(s0 + u0 + 8);
+  v_int16x8 z0, z1, z2, z3;
+  v_zip(gxa, gya, z0, z1);
+  v_zip(gxb, gyb, z2, z3);
+  const v_int32x4 q0 = v_dotprod(z0, z0), q1 = v_dotprod(z1, z1);  // gx^2 + gy^2, pixels 0-3, 4-7
+  const v_int32x4 q2 = v_dotprod(z2, z2), q3 = v_dotprod(z3, z3);  // 8-11, 12-15
+  const v_int32x4 k0 = (q0 > bb.lo) & (bb.hi > q0), k1 = (q1 > bb.lo) & (bb.hi > q1);
+  const v_int32x4 k2 = (q2 > bb.lo) & (bb.hi > q2), k3 = (q3 > bb.lo) & (bb.hi > q3);
+  const v_int8x16 k = v_pack(v_pack(k0, k1), v_pack(k2, k3));  // saturating: -1 stays -1
+  return static_cast<uint32_t>(v_signmask(k)) & 0xffffu;
+}
 #else
-#define TILELOC_VECTORIZE
+struct BlockBounds {
+  int32_t lo2, hi2;
+  BlockBounds(int32_t lo, int32_t hi) : lo2(lo), hi2(hi) {}
+};
+inline uint32_t sobel_block_mask(const int16_t* d0, const int16_t* d1, const int16_t* d2, const int16_t* s0,
+                                 const int16_t* s2, int u0, const BlockBounds& bb) {
+  uint32_t m = 0;
+  for (int i = 0; i < kBlock; ++i) {
+    const int u = u0 + i;
+    const int32_t gx = d0[u] + 2 * d1[u] + d2[u], gy = s2[u] - s0[u];
+    const int32_t q2 = gx * gx + gy * gy;
+    m |= static_cast<uint32_t>(q2 >= bb.lo2 && q2 <= bb.hi2) << i;
+  }
+  return m;
+}
 #endif
 
-// One row of the fused pass: flags[u] = 1 when lo2 <= gx^2 + gy^2 <= hi2 and the mask is clear.
-// flags[0] and flags[w-1] stay 0 (image border).
-TILELOC_VECTORIZE void sobel_flags_row(const uchar* __restrict r0, const uchar* __restrict r1,
-                                       const uchar* __restrict r2, const uchar* __restrict mk,
-                                       uint8_t* __restrict flags, int w, int32_t lo2, int32_t hi2) {
-  for (int u = 1; u < w - 1; ++u) {
-    const int16_t gx = static_cast<int16_t>((r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]));
-    const int16_t gy = static_cast<int16_t>((r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]));
-    const int32_t q = int32_t(gx) * gx + int32_t(gy) * gy;
-    flags[u] = static_cast<uint8_t>((q >= lo2) & (q <= hi2) & (q > 0));
-  }
-  if (mk)
-    for (int u = 1; u < w - 1; ++u) flags[u] = static_cast<uint8_t>(flags[u] & (mk[u] == 0));
+// Number of set bits of a 16-bit mask (portable: no popcnt instruction in the x86-64 baseline).
+inline int bits16(uint32_t x) {
+  x = x - ((x >> 1) & 0x5555u);
+  x = (x & 0x3333u) + ((x >> 2) & 0x3333u);
+  x = (x + (x >> 4)) & 0x0f0fu;
+  return static_cast<int>((x + (x >> 8)) & 0x1fu);
+}
+
+// Bits of the 16 mask bytes at m that are zero (pixels not masked out); n <= 16 valid bytes.
+inline uint32_t clear_mask_bits(const uchar* m, int n) {
+#if CV_SIMD128
+  if (n == kBlock)
+    return static_cast<uint32_t>(cv::v_signmask(cv::v_reinterpret_as_s8(cv::v_load(m) == cv::v_setzero_u8()))) & 0xffffu;
+#endif
+  uint32_t b = 0;
+  for (int i = 0; i < n; ++i) b |= static_cast<uint32_t>(m[i] == 0) << i;
+  return b;
 }
 
 void check_sizes(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt) {
@@ -179,32 +305,64 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   out.points.reserve(32768);
   PointSink sink(calib, opt, thr, out, st);
   const int w = g.cols, h = g.rows;
-  std::vector<uint8_t> flagbuf(static_cast<size_t>(w) + 8, 0);
-  uint8_t* flags = flagbuf.data();
-  const bool masked = !opt.edges.mask.empty();
+  FloorBits scratch;
+  const FloorBits& fb = floor_bits_of(calib, scratch);
+  const int nblk = fb.nblk;
+  // Ring of the horizontal Sobel parts of three rows; padded so full blocks can be read past the
+  // row's end (those lanes are cleared by the block's valid-pixel mask).
+  const size_t pad = static_cast<size_t>(nblk) * kBlock + 2;
+  std::vector<int16_t> parts(6 * pad, 0);
+  int16_t* D[3] = {&parts[0], &parts[pad], &parts[2 * pad]};
+  int16_t* S[3] = {&parts[3 * pad], &parts[4 * pad], &parts[5 * pad]};
+  if (h >= 3) {
+    sobel_parts_row(g.ptr<uchar>(0), w, D[0], S[0]);
+    sobel_parts_row(g.ptr<uchar>(1), w, D[1], S[1]);
+  }
+  const cv::Mat& mask = opt.edges.mask;
+  const bool plain = sink.plain();
+  const int32_t lo2c = std::max<int32_t>(lo2, 1);  // strength 0 is never an edge
+  const bool any = lo2c <= hi2;
+  const BlockBounds bounds(lo2c, hi2);
+  long image_edges = 0, off_floor = 0;
   for (int v = 1; v < h - 1; ++v) {
-    const uchar* r0 = g.ptr<uchar>(v - 1);
-    const uchar* r1 = g.ptr<uchar>(v);
-    const uchar* r2 = g.ptr<uchar>(v + 1);
-    sobel_flags_row(r0, r1, r2, masked ? opt.edges.mask.ptr<uchar>(v) : nullptr, flags, w, lo2, hi2);
-    // The (few) accepted pixels: skip empty runs 8 flags at a time.
-    for (int u = 1; u < w - 1;) {
-      uint64_t word;
-      std::memcpy(&word, flags + u, sizeof word);  // flags has 8 bytes of zero padding
-      if (word == 0) {
-        u += 8;
-        continue;
-      }
-      const int end = std::min(u + 8, w - 1);
-      const cv::Vec2f* frow = calib.image_to_floor.ptr<cv::Vec2f>(v);
-      for (; u < end; ++u) {
-        if (!flags[u]) continue;
-        const int gx = (r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]);
-        const int gy = (r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]);
-        sink.add(u, v, frow[u], gx, gy, std::sqrt(static_cast<double>(gx * gx + gy * gy)));
+    int16_t* const d0 = D[(v - 1) % 3];
+    int16_t* const d1 = D[v % 3];
+    int16_t* const d2 = D[(v + 1) % 3];
+    int16_t* const s0 = S[(v - 1) % 3];
+    int16_t* const s2 = S[(v + 1) % 3];
+    sobel_parts_row(g.ptr<uchar>(v + 1), w, d2, s2);
+    const uchar* mk = mask.empty() ? nullptr : mask.ptr<uchar>(v);
+    const uint16_t* fbits = &fb.bits[static_cast<size_t>(v) * nblk];
+    const cv::Vec2f* frow = calib.image_to_floor.ptr<cv::Vec2f>(v);
+    if (v + 2 < h) {  // the floor points of the row after next, cache line by cache line
+      const cv::Vec2f* fnext = calib.image_to_floor.ptr<cv::Vec2f>(v + 2);
+      for (int u = fb.lo[static_cast<size_t>(v + 2)]; u < fb.hi[static_cast<size_t>(v + 2)]; u += 8)
+        __builtin_prefetch(fnext + u);
+    }
+    for (int k = 0; k < nblk; ++k) {
+      const int u0 = 1 + kBlock * k;
+      const int n = std::min(kBlock, w - 1 - u0);  // pixels of this block inside the border
+      uint32_t m = any ? sobel_block_mask(d0, d1, d2, s0, s2, u0, bounds) : 0u;
+      if (n < kBlock) m &= (1u << n) - 1u;
+      if (!m) continue;
+      if (mk) m &= clear_mask_bits(mk + u0, n);
+      const uint32_t on = m & fbits[k];
+      image_edges += bits16(m);
+      off_floor += bits16(m & ~on);
+      for (uint32_t b = on; b; b &= b - 1) {
+        const int u = u0 + std::countr_zero(b);
+        const cv::Vec2f f = frow[u];
+        if (plain) {
+          out.points.push_back({f[0], f[1], 1.0f});
+          continue;
+        }
+        const int gx = d0[u] + 2 * d1[u] + d2[u], gy = s2[u] - s0[u];
+        sink.add_floor(u, v, f, gx, gy, std::sqrt(static_cast<double>(gx * gx + gy * gy)));
       }
     }
   }
+  st.image_edges += image_edges;
+  st.off_floor += off_floor;
   st.plan_edges = static_cast<long>(out.points.size());
   st.edges_ms = ms_since(t0);
   st.plan_ms = 0;

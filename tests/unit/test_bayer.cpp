@@ -71,6 +71,32 @@ TEST_CASE("bayer: direct gray keeps full resolution and is centred on the pixel"
   }
 }
 
+TEST_CASE("bayer: the fast direct path equals the plain integer reference on every pixel") {
+  cv::RNG rng(7);
+  // odd and even sizes, the 2x2 minimum, a thin strip, and a camera-sized frame
+  for (const cv::Size sz : {cv::Size(2, 2), cv::Size(3, 2), cv::Size(2, 5), cv::Size(5, 3), cv::Size(17, 9),
+                            cv::Size(64, 1), cv::Size(1, 7), cv::Size(641, 481), cv::Size(640, 480)}) {
+    cv::Mat raw(sz, CV_8UC1);
+    rng.fill(raw, cv::RNG::UNIFORM, 0, 256);
+    cv::Mat fast, ref;
+    bayer_rggb_to_gray(raw, fast, BayerMethod::direct);
+    bayer_direct_reference(raw, ref);
+    REQUIRE(fast.size() == sz);
+    CHECK_MESSAGE(cv::countNonZero(fast != ref) == 0, "size " << sz.width << "x" << sz.height);
+  }
+  // extremes (all 255: the rounding must not overflow) and a region of a larger image: the
+  // pixels around the region must not leak into its borders
+  cv::Mat white(6, 8, CV_8UC1, cv::Scalar(255));
+  CHECK(cv::countNonZero(bayer_rggb_to_gray(white, BayerMethod::direct) != 255) == 0);
+  cv::Mat big(40, 50, CV_8UC1);
+  rng.fill(big, cv::RNG::UNIFORM, 0, 256);
+  const cv::Mat roi = big(cv::Rect(7, 5, 30, 20));
+  cv::Mat fast, ref;
+  bayer_rggb_to_gray(roi, fast, BayerMethod::direct);
+  bayer_direct_reference(roi.clone(), ref);
+  CHECK(cv::countNonZero(fast != ref) == 0);
+}
+
 TEST_CASE("bayer: bad inputs are input errors") {
   CHECK_THROWS_AS(bayer_rggb_to_gray(uniform_scene()), InputError);
   CHECK_THROWS_AS(bayer_rggb_to_gray(cv::Mat()), InputError);

@@ -10,6 +10,8 @@
 #include "tileloc/camera.hpp"
 #include "tileloc/errors.hpp"
 #include "tileloc/plan.hpp"
+#include "tileloc/sim_render.hpp"
+#include "tileloc/sim_run.hpp"
 
 using namespace tileloc;
 
@@ -159,6 +161,82 @@ TEST_CASE("plan: the fused sobel pass equals detect_edges + plan_edges_from_map"
   }
   CHECK(a.image_edges == b.image_edges);
   CHECK(a.off_floor == b.off_floor);
+}
+
+namespace {
+// The reference path: the plain detector (detect_edges) and the pixel-by-pixel mapping.
+void check_same_as_reference(const cv::Mat& gray, const CalibTable& table, const PlanOptions& o, const char* what) {
+  PlanStats a, b;
+  const PlanEdges fast = plan_edges(gray, table, o, &a);
+  const PlanEdges ref = plan_edges_from_map(detect_edges(gray, o.edges), table, o, &b);
+  INFO(what);
+  REQUIRE(fast.points.size() == ref.points.size());
+  size_t same_xy = 0, same_w = 0;
+  for (size_t i = 0; i < fast.points.size(); ++i) {
+    same_xy += fast.points[i].x == ref.points[i].x && fast.points[i].y == ref.points[i].y;
+    same_w += std::abs(fast.points[i].w - ref.points[i].w) <= 1e-5f * std::max(1.0f, ref.points[i].w);
+  }
+  CHECK(same_xy == ref.points.size());  // the same pixels, in the same order, to the bit
+  CHECK(same_w == ref.points.size());   // weights: float vs double square root only
+  CHECK(a.image_edges == b.image_edges);
+  CHECK(a.off_floor == b.off_floor);
+  CHECK(a.direction_rejected == b.direction_rejected);
+  CHECK(a.plan_edges == b.plan_edges);
+  CHECK(a.thresholds.low == b.thresholds.low);
+  CHECK(a.thresholds.high == b.thresholds.high);
+}
+}  // namespace
+
+TEST_CASE("plan: the fast fused pass gives exactly the reference's edge points on a tilesim frame") {
+  // A raw Bayer frame of the distracters preset (walls, tape, stains) at a pose of its run.
+  const SimScene sc = sim_preset_scene("distracters", 1);
+  SimRenderOptions ro;
+  ro.bayer = true;
+  ro.noise_seed = 17;
+  const Pose2 pose{5.34, 28.08, -1.587};
+  const cv::Mat gray = bayer_rggb_to_gray(render_frame(sc, pose, ro), BayerMethod::direct);
+  const CalibTable table = CalibTable::from_camera(sc.camera, PlanGeometry{});
+  PlanOptions o;
+  PlanStats st;
+  const PlanEdges def = plan_edges(gray, table, o, &st);
+  MESSAGE("tilesim frame: " << st.image_edges << " edge pixels, " << st.off_floor << " off the floor, "
+                            << def.points.size() << " points, thresholds " << st.thresholds.low << " "
+                            << st.thresholds.high);
+  CHECK(def.points.size() > 3000);
+  CHECK(st.off_floor > 1000);  // walls and the far floor: edge pixels outside the plan view
+  check_same_as_reference(gray, table, o, "defaults (automatic thresholds)");
+  o.edges.low = 12;
+  o.edges.high = 40;
+  check_same_as_reference(gray, table, o, "fixed thresholds");
+  o.edges.low = 0;
+  o.edges.high = 1e9;
+  check_same_as_reference(gray, table, o, "every nonzero gradient");
+  o = PlanOptions{};
+  o.edges.direction_tolerance = deg2rad(10);
+  o.edges.heading = pose.theta;
+  check_same_as_reference(gray, table, o, "direction filter");
+  o = PlanOptions{};
+  o.weight_area = true;
+  o.weight_strength = true;
+  o.edges.mask = cv::Mat::zeros(gray.size(), CV_8UC1);
+  o.edges.mask(cv::Rect(101, 300, 233, 180)).setTo(255);  // block edges not on 16-pixel bounds
+  check_same_as_reference(gray, table, o, "weights and a mask");
+  o = PlanOptions{};
+  o.edges.smooth = 0;
+  check_same_as_reference(gray, table, o, "no smoothing");
+
+  // A second table (its own buffer) with the left half and a hole off the floor: the per-table
+  // floor lookup follows the table handed in, also when switching back and forth.
+  CalibTable cut = table;
+  cut.image_to_floor = table.image_to_floor.clone();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  cut.image_to_floor.colRange(0, 321).setTo(cv::Scalar(nan, nan));
+  cut.image_to_floor(cv::Rect(400, 250, 37, 21)).setTo(cv::Scalar(nan, nan));
+  check_same_as_reference(gray, cut, PlanOptions{}, "cut table");
+  const PlanEdges cut_pts = plan_edges(gray, cut, PlanOptions{});
+  CHECK(cut_pts.points.size() < def.points.size());
+  CHECK(plan_edges(gray, table, PlanOptions{}).points.size() == def.points.size());
+  CHECK(plan_edges(gray, cut, PlanOptions{}).points.size() == cut_pts.points.size());
 }
 
 TEST_CASE("plan: area weights add up to the cells a full remap would fill") {
