@@ -157,6 +157,10 @@ EdgeMap detect_edges(const cv::Mat& gray_in, const EdgeOptions& o) {
           if (m2 >= lo2 && m2 <= hi2) s[u] = std::sqrt(static_cast<float>(m2));
         }
       }
+      if (o.guard.enabled()) {
+        const cv::Mat guard = strong_edge_mask(gray, t.high, o.guard);
+        if (!guard.empty()) e.strength.setTo(0, guard);
+      }
       break;
     }
     case EdgeDetector::canny: {

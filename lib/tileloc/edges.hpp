@@ -22,6 +22,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "tileloc/edge_guard.hpp"
+
 namespace tileloc {
 
 enum class EdgeDetector { sobel, canny, laplace, wlv };
@@ -60,6 +62,9 @@ struct EdgeOptions {
   std::optional<double> heading;
   // Static mask, CV_8UC1 of the image size: nonzero = never floor (robot parts, walls).
   cv::Mat mask;
+  // Strong-edge guard of the sobel detector (edge_guard.hpp): no edge within guard.radius pixels
+  // of a gradient above guard.factor * high. Other detectors ignore it.
+  EdgeGuardOptions guard;
 };
 
 struct EdgeMap {
