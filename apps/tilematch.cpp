@@ -22,6 +22,7 @@
 #include "tileloc/calib_table.hpp"
 #include "tileloc/cli.hpp"
 #include "tileloc/credibility.hpp"
+#include "tileloc/edge_cli.hpp"
 #include "tileloc/errors.hpp"
 #include "tileloc/image_io.hpp"
 #include "tileloc/match.hpp"
@@ -115,26 +116,16 @@ int main(int argc, char** argv) {
   MatchOptions opt;
   add_tile_options(app, opt.grid);
 
-  std::string input = "-", output = "-", calib_path, odom_path, start_text, cred_path, overlay, mask_path;
-  std::string detector = "sobel", bayer = "direct";
-  double low = std::numeric_limits<double>::quiet_NaN(), high = low;
-  bool auto_threshold = false, no_timing = false, no_refine = false;
+  std::string input = "-", output = "-", calib_path, odom_path, start_text, cred_path, overlay;
+  EdgeCliOptions edge_cli;
+  bool no_timing = false, no_refine = false;
   int threads = 1;
   app.add_option("input", input, "Records (JSON Lines) from tileplan, or frame records with --calib; - or absent = stdin")
       ->type_name("FILE");
   app.add_option("-o,--output", output, "Write the records to FILE (atomically) instead of stdout")->type_name("FILE");
   app.add_option("--calib", calib_path, "Find edges in each frame's image in-process through this calibration")
       ->type_name("FILE");
-  app.add_option("--detector", detector, "With --calib: edge detector sobel (default), canny, laplace, wlv")
-      ->type_name("NAME")
-      ->check(CLI::IsMember({"sobel", "canny", "laplace", "wlv"}));
-  app.add_option("--low", low, "With --calib: lower edge threshold (see tileplan(1))")->type_name("T")->check(CLI::NonNegativeNumber);
-  app.add_option("--high", high, "With --calib: upper edge threshold (see tileplan(1))")->type_name("T")->check(CLI::NonNegativeNumber);
-  app.add_flag("--auto-threshold", auto_threshold, "With --calib: thresholds from each frame's gradient histogram");
-  app.add_option("--bayer", bayer, "With --calib: Bayer RGGB to gray, direct (default) or demosaic")
-      ->type_name("METHOD")
-      ->check(CLI::IsMember({"direct", "demosaic"}));
-  app.add_option("--mask", mask_path, "With --calib: static mask image (nonzero = never floor)")->type_name("FILE");
+  add_edge_cli_options(app, edge_cli, "With --calib: ");
   app.add_option("--odom", odom_path, "Tracking mode: odometry records for frames without a prior")->type_name("FILE");
   app.add_option("--start", start_text, "Tracking mode: world pose X,Y,THETA at the first frame's time")
       ->type_name("X,Y,THETA");
@@ -172,17 +163,12 @@ int main(int argc, char** argv) {
     if (!calib_path.empty()) {
       calib = std::make_unique<CalibTable>(CalibTable::load(calib_path));
       PlanRunOptions ro;
-      ro.plan.edges.detector = parse_edge_detector(detector);
-      ro.plan.edges.low = low;
-      ro.plan.edges.high = high;
-      ro.plan.edges.auto_threshold = auto_threshold;
-      ro.bayer = parse_bayer_method(bayer);
+      apply_edge_cli_options(edge_cli, ro);
       ro.timing = !no_timing;
       ro.calib_name = calib_path;
-      if (!mask_path.empty()) ro.plan.edges.mask = load_mono8(mask_path, "--mask");
       m.runner = std::make_unique<PlanRunner>(*calib, ro);
-    } else if (!mask_path.empty() || !std::isnan(low) || !std::isnan(high) || auto_threshold) {
-      throw UsageError("--mask, --low, --high and --auto-threshold need --calib");
+    } else if (edge_cli_options_given(edge_cli)) {
+      throw UsageError("the edge options (--detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask) need --calib");
     }
     if (!overlay.empty()) {
       std::error_code ec;

@@ -15,7 +15,7 @@ namespace tileloc {
 
 struct EdgeGuardOptions {
   double factor = 1.5;  // a gradient above factor * high is "strong"; <= 0: guard off
-  int radius = 4;       // px: pixels within this (Chebyshev) distance of a strong one are dropped
+  int radius = 3;       // px: pixels within this (Chebyshev) distance of a strong one are dropped
   bool enabled() const { return factor > 0 && radius >= 0; }
 };
 

@@ -253,13 +253,17 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
   r.time.modspace = ms_since(tm);
 
   double theta = theta_c;
+  bool refine_failed = false;
   if (o.refine) {
     const auto tr = Clock::now();
     Refined f = refine_grid(*edges, o.weighted, theta_c, rx, ry, o, ws);
     r.inliers_x = f.nx;
     r.inliers_y = f.ny;
     r.residual_rms = f.rms;
-    // A refinement that leaves the Hough peak is not trusted: keep the coarse answer.
+    // The least-squares fit and the Hough peak are two readings of the same edges; when the fit
+    // runs away from the peak they disagree, and on the tilesim presets every such frame was off
+    // by 0.5 to 1 deg (the coarse heading alone is only good to a few tenths of a degree, its
+    // peak is flat). So that is no result rather than a fallback to the coarse answer.
     if (std::abs(f.theta - theta_c) <= 5 * step && std::abs(cyclic_diff(f.rx, rx, Px)) <= 2 * o.inlier_band &&
         std::abs(cyclic_diff(f.ry, ry, Py)) <= 2 * o.inlier_band) {
       theta = f.theta;
@@ -267,6 +271,7 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
       ry = f.ry;
     } else {
       r.flags.push_back("refine_rejected");
+      refine_failed = true;
     }
     r.time.refine = ms_since(tr);
   }
@@ -283,6 +288,10 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
   if (kbest == 0 || kbest + 1 == static_cast<size_t>(nk)) {
     r.ok = false;
     r.reason = "heading at the edge of the window (prior heading off by more than the window?)";
+  }
+  if (r.ok && refine_failed) {
+    r.ok = false;
+    r.reason = "the least-squares refinement left the Hough peak (inconsistent edges)";
   }
   if (std::abs(r.pose.x - prior.x) > 0.45 * Px) r.flags.push_back("x_alias_near_half_tile");
   if (std::abs(r.pose.y - prior.y) > 0.45 * Py) r.flags.push_back("y_alias_near_half_tile");

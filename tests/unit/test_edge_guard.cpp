@@ -33,7 +33,7 @@ TEST_CASE("edge_guard: the shoulders of a strong edge go, a faint line stays") {
   const long line_plain = edges_in_cols(plain, 44, 57), step_plain = edges_in_cols(plain, 128, 152);
   CHECK(line_plain > 100);   // both flanks of the faint line, every row
   CHECK(step_plain > 100);   // the strong step's shoulders pass the band
-  o.guard = EdgeGuardOptions{};  // default: factor 1.5, radius 4
+  o.guard = EdgeGuardOptions{};  // default: factor 1.5, radius 3
   const EdgeMap guarded = detect_edges(g, o);
   CHECK(edges_in_cols(guarded, 44, 57) == line_plain);  // the faint line is untouched
   CHECK(edges_in_cols(guarded, 128, 152) == 0);         // no shoulder survives

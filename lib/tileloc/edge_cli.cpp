@@ -1,0 +1,52 @@
+#include "tileloc/edge_cli.hpp"
+
+#include <cmath>
+
+#include "tileloc/image_io.hpp"
+
+namespace tileloc {
+
+void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& prefix) {
+  app.add_option("--detector", o.detector, prefix + "edge detector sobel (default), canny, laplace, wlv")
+      ->type_name("NAME")
+      ->check(CLI::IsMember({"sobel", "canny", "laplace", "wlv"}));
+  app.add_option("--low", o.low, prefix + "lower edge threshold, in the detector's strength units (see tileplan(1))")
+      ->type_name("T")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--high", o.high, prefix + "upper edge threshold (sobel: drop stronger gradients; canny: hysteresis)")
+      ->type_name("T")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--fixed-threshold", o.fixed_threshold,
+               prefix + "fixed thresholds instead of ones from each frame's gradient histogram (sobel, canny)");
+  app.add_option("--guard", o.guard,
+                 prefix + "sobel: no edge near a gradient above F times the upper threshold (default 1.5; 0 = off)")
+      ->type_name("F")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--guard-radius", o.guard_radius, prefix + "sobel: the guard's reach in pixels (default 3)")
+      ->type_name("PX")
+      ->check(CLI::Range(0, 50));
+  app.add_option("--bayer", o.bayer, prefix + "Bayer RGGB to gray: direct (default) or demosaic")
+      ->type_name("METHOD")
+      ->check(CLI::IsMember({"direct", "demosaic"}));
+  app.add_option("--mask", o.mask, prefix + "static mask image (calibration size; nonzero = never floor)")
+      ->type_name("FILE");
+}
+
+void apply_edge_cli_options(const EdgeCliOptions& o, PlanRunOptions& ro) {
+  ro.plan.edges.detector = parse_edge_detector(o.detector);
+  ro.plan.edges.low = o.low;
+  ro.plan.edges.high = o.high;
+  ro.plan.edges.auto_threshold = !o.fixed_threshold;
+  ro.plan.edges.guard.factor = o.guard;
+  ro.plan.edges.guard.radius = o.guard_radius;
+  ro.bayer = parse_bayer_method(o.bayer);
+  if (!o.mask.empty()) ro.plan.edges.mask = load_mono8(o.mask, "--mask");
+}
+
+bool edge_cli_options_given(const EdgeCliOptions& o) {
+  const EdgeCliOptions d;
+  return o.detector != d.detector || !std::isnan(o.low) || !std::isnan(o.high) || o.fixed_threshold != d.fixed_threshold ||
+         o.guard != d.guard || o.guard_radius != d.guard_radius || o.bayer != d.bayer || !o.mask.empty();
+}
+
+}  // namespace tileloc
