@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "tileloc/errors.hpp"
@@ -68,22 +69,58 @@ void sobel3(const cv::Mat& gray, cv::Mat& gx, cv::Mat& gy) {
 }
 
 // Sobel magnitude histogram over every fourth pixel of every second row (outside the mask).
-// Four interleaved sub-histograms: most samples fall into the few bins around the noise level,
-// and increments of one counter in a row would wait on each other.
+// Per row: the squared magnitudes of the samples, four samples at a time, then their square
+// roots four at a time (IEEE sqrt is correctly rounded in both the scalar and the vector form,
+// so the bins are those of the plain loop), then the counts into four interleaved
+// sub-histograms (most samples fall into the few bins around the noise level; increments of one
+// counter in a row would wait on each other). test_edges.cpp checks the thresholds against the
+// plain per-sample loop.
 std::vector<long> sampled_histogram(const cv::Mat& g, const cv::Mat& mask) {
   constexpr size_t kBins = 1450;  // max magnitude sqrt(2) * 1020 < 1443
   std::vector<uint32_t> sub(4 * kBins, 0);
+  std::vector<int32_t> q(static_cast<size_t>(g.cols) / 4 + 8, 0);
+  std::vector<int32_t> bin(q.size(), 0);
   for (int v = 1; v < g.rows - 1; v += 2) {
     const uchar* r0 = g.ptr<uchar>(v - 1);
     const uchar* r1 = g.ptr<uchar>(v);
     const uchar* r2 = g.ptr<uchar>(v + 1);
     const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(v);
-    size_t k = 0;
-    for (int u = 1; u < g.cols - 1; u += 4) {
-      if (m && m[u]) continue;
+    // squared magnitudes of the samples u = 1, 5, 9, ... (all of them; the mask is applied below)
+    int n = 0, u = 1;
+#if CV_SIMD128
+    // four samples at a time: the 32-bit lane j holds the bytes u-1, u, u+1 (and u+2) of sample j
+    for (; u + 14 < g.cols; u += 16, n += 4) {
+      using namespace cv;
+      const v_int32x4 lo8 = v_setall_s32(0xff);
+      const v_int32x4 x0 = v_reinterpret_as_s32(v_load(r0 + u - 1));
+      const v_int32x4 x1 = v_reinterpret_as_s32(v_load(r1 + u - 1));
+      const v_int32x4 x2 = v_reinterpret_as_s32(v_load(r2 + u - 1));
+      const v_int32x4 a0 = x0 & lo8, b0 = v_shr<8>(x0) & lo8, c0 = v_shr<16>(x0) & lo8;
+      const v_int32x4 a1 = x1 & lo8, c1 = v_shr<16>(x1) & lo8;
+      const v_int32x4 a2 = x2 & lo8, b2 = v_shr<8>(x2) & lo8, c2 = v_shr<16>(x2) & lo8;
+      const v_int32x4 gx = (c0 - a0) + v_shl<1>(c1 - a1) + (c2 - a2);
+      const v_int32x4 gy = (a2 + v_shl<1>(b2) + c2) - (a0 + v_shl<1>(b0) + c0);
+      // (gx, gy) as two int16 in each lane: one multiply-add gives gx^2 + gy^2
+      const v_int16x8 z = v_reinterpret_as_s16((gx & v_setall_s32(0xffff)) | v_shl<16>(gy));
+      v_store(&q[static_cast<size_t>(n)], v_dotprod(z, z));
+    }
+#endif
+    for (; u < g.cols - 1; u += 4) {
       const int gx = (r0[u + 1] - r0[u - 1]) + 2 * (r1[u + 1] - r1[u - 1]) + (r2[u + 1] - r2[u - 1]);
       const int gy = (r2[u - 1] + 2 * r2[u] + r2[u + 1]) - (r0[u - 1] + 2 * r0[u] + r0[u + 1]);
-      ++sub[(k++ & 3) * kBins + static_cast<size_t>(std::sqrt(static_cast<float>(gx * gx + gy * gy)))];
+      q[static_cast<size_t>(n++)] = gx * gx + gy * gy;
+    }
+    int i = 0;
+#if CV_SIMD128
+    for (; i + 4 <= n; i += 4)
+      cv::v_store(&bin[static_cast<size_t>(i)], cv::v_trunc(cv::v_sqrt(cv::v_cvt_f32(cv::v_load(&q[static_cast<size_t>(i)])))));
+#endif
+    for (; i < n; ++i) bin[static_cast<size_t>(i)] = static_cast<int32_t>(std::sqrt(static_cast<float>(q[static_cast<size_t>(i)])));
+    if (m) {
+      for (i = 0; i < n; ++i)
+        if (!m[1 + 4 * i]) ++sub[static_cast<size_t>(i & 3) * kBins + static_cast<size_t>(bin[static_cast<size_t>(i)])];
+    } else {
+      for (i = 0; i < n; ++i) ++sub[static_cast<size_t>(i & 3) * kBins + static_cast<size_t>(bin[static_cast<size_t>(i)])];
     }
   }
   std::vector<long> hist(kBins, 0);

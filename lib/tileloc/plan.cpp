@@ -105,31 +105,34 @@ class PointSink {
 // (few) edge pixels are visited by counting trailing zeros instead of testing every flag.
 
 constexpr int kBlock = 16;
-inline int blocks_of(int w) { return w > 2 ? (w - 2 + kBlock - 1) / kBlock : 0; }
 
-// Which pixels of a calibration table have a floor point, as block masks (built once per table).
+// Which pixels of a calibration table have a floor point, as bit rows (built once per table):
+// bit j of word i of row v is pixel u = 1 + 64 i + j (the one-pixel border is never an edge).
+constexpr int kWord = 64;
+inline int words_of(int w) { return w > 2 ? (w - 2 + kWord - 1) / kWord : 0; }
+
 struct FloorBits {
   const uchar* data = nullptr;  // image_to_floor buffer this was built from
   cv::Mat hold;                 // keeps that buffer alive, so its address cannot be reused
-  int w = 0, h = 0, nblk = 0;
-  std::vector<uint16_t> bits;   // h * nblk; bit i of block k of row v: pixel (1 + 16k + i, v)
+  int w = 0, h = 0, nw = 0;
+  std::vector<uint64_t> bits;   // h * nw
   std::vector<int> lo, hi;      // per row: first pixel with a floor point and one past the last (lo >= hi: none)
 };
 
 void build_floor_bits(const cv::Mat& F, FloorBits& fb) {
   fb.w = F.cols;
   fb.h = F.rows;
-  fb.nblk = blocks_of(F.cols);
-  fb.bits.assign(static_cast<size_t>(fb.h) * fb.nblk, 0);
+  fb.nw = words_of(F.cols);
+  fb.bits.assign(static_cast<size_t>(fb.h) * fb.nw, 0);
   fb.lo.assign(static_cast<size_t>(fb.h), 0);
   fb.hi.assign(static_cast<size_t>(fb.h), 0);
   for (int v = 0; v < fb.h; ++v) {
     const cv::Vec2f* f = F.ptr<cv::Vec2f>(v);
-    uint16_t* b = &fb.bits[static_cast<size_t>(v) * fb.nblk];
+    uint64_t* b = &fb.bits[static_cast<size_t>(v) * fb.nw];
     int lo = fb.w, hi = 0;
     for (int u = 1; u < fb.w - 1; ++u)
       if (!std::isnan(f[u][0])) {
-        b[(u - 1) / kBlock] |= static_cast<uint16_t>(1u << ((u - 1) % kBlock));
+        b[(u - 1) / kWord] |= uint64_t{1} << ((u - 1) % kWord);
         lo = std::min(lo, u);
         hi = u + 1;
       }
@@ -177,15 +180,18 @@ void sobel_parts_row(const uchar* r, int w, int16_t* d, int16_t* s) {
 }
 
 // Acceptance mask of the 16 pixels u0 .. u0+15 of a row from the parts of rows v-1, v, v+1:
-// bit i set when lo2 <= gx^2 + gy^2 <= hi2. The part buffers are padded: lanes past the row's
+// bit i set when lo2 <= gx^2 + gy^2 <= hi2; with Strong, *strong gets the bits of
+// gx^2 + gy^2 > t2 (the strong-edge guard). The part buffers are padded: lanes past the row's
 // end are computed on padding and must be cleared by the caller.
 #if CV_SIMD128
 struct BlockBounds {
-  cv::v_int32x4 lo, hi;  // lo2 - 1 and hi2 + 1 in every lane
-  BlockBounds(int32_t lo2, int32_t hi2) : lo(cv::v_setall_s32(lo2 - 1)), hi(cv::v_setall_s32(hi2 + 1)) {}
+  cv::v_int32x4 lo, hi, t;  // lo2 - 1, hi2 + 1 and t2 in every lane
+  BlockBounds(int32_t lo2, int32_t hi2, int32_t t2)
+      : lo(cv::v_setall_s32(lo2 - 1)), hi(cv::v_setall_s32(hi2 + 1)), t(cv::v_setall_s32(t2)) {}
 };
+template <bool Strong>
 inline uint32_t sobel_block_mask(const int16_t* d0, const int16_t* d1, const int16_t* d2, const int16_t* s0,
-                                 const int16_t* s2, int u0, const BlockBounds& bb) {
+                                 const int16_t* s2, int u0, const BlockBounds& bb, uint32_t* strong) {
   using namespace cv;
   const v_int16x8 da = v_load(d1 + u0), db = v_load(d1 + u0 + 8);
   const v_int16x8 gxa = v_load(d0 + u0) + v_load(d2 + u0) + (da + da);
@@ -200,32 +206,61 @@ inline uint32_t sobel_block_mask(const int16_t* d0, const int16_t* d1, const int
   const v_int32x4 k0 = (q0 > bb.lo) & (bb.hi > q0), k1 = (q1 > bb.lo) & (bb.hi > q1);
   const v_int32x4 k2 = (q2 > bb.lo) & (bb.hi > q2), k3 = (q3 > bb.lo) & (bb.hi > q3);
   const v_int8x16 k = v_pack(v_pack(k0, k1), v_pack(k2, k3));  // saturating: -1 stays -1
+  if constexpr (Strong) {
+    const v_int8x16 t = v_pack(v_pack(q0 > bb.t, q1 > bb.t), v_pack(q2 > bb.t, q3 > bb.t));
+    *strong = static_cast<uint32_t>(v_signmask(t)) & 0xffffu;
+  }
   return static_cast<uint32_t>(v_signmask(k)) & 0xffffu;
 }
 #else
 struct BlockBounds {
-  int32_t lo2, hi2;
-  BlockBounds(int32_t lo, int32_t hi) : lo2(lo), hi2(hi) {}
+  int32_t lo2, hi2, t2;
+  BlockBounds(int32_t lo, int32_t hi, int32_t t) : lo2(lo), hi2(hi), t2(t) {}
 };
+template <bool Strong>
 inline uint32_t sobel_block_mask(const int16_t* d0, const int16_t* d1, const int16_t* d2, const int16_t* s0,
-                                 const int16_t* s2, int u0, const BlockBounds& bb) {
-  uint32_t m = 0;
+                                 const int16_t* s2, int u0, const BlockBounds& bb, uint32_t* strong) {
+  uint32_t m = 0, t = 0;
   for (int i = 0; i < kBlock; ++i) {
     const int u = u0 + i;
     const int32_t gx = d0[u] + 2 * d1[u] + d2[u], gy = s2[u] - s0[u];
     const int32_t q2 = gx * gx + gy * gy;
     m |= static_cast<uint32_t>(q2 >= bb.lo2 && q2 <= bb.hi2) << i;
+    t |= static_cast<uint32_t>(q2 > bb.t2) << i;
   }
+  if constexpr (Strong) *strong = t;
   return m;
 }
 #endif
 
-// Number of set bits of a 16-bit mask (portable: no popcnt instruction in the x86-64 baseline).
-inline int bits16(uint32_t x) {
-  x = x - ((x >> 1) & 0x5555u);
-  x = (x & 0x3333u) + ((x >> 2) & 0x3333u);
-  x = (x + (x >> 4)) & 0x0f0fu;
-  return static_cast<int>((x + (x >> 8)) & 0x1fu);
+// Number of set bits of a 64-bit word (portable SWAR).
+inline int bits64(uint64_t x) {
+  x = x - ((x >> 1) & 0x5555555555555555ull);
+  x = (x & 0x3333333333333333ull) + ((x >> 2) & 0x3333333333333333ull);
+  x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0full;
+  return static_cast<int>((x * 0x0101010101010101ull) >> 56);
+}
+
+// Dilates a bit row (nw words, bit j of word i = pixel 1 + 64 i + j) by r pixels to each side.
+void dilate_bit_row(uint64_t* x, int nw, int r, uint64_t* tmp) {
+  for (int s = 0; s < r; ++s) {
+    for (int i = 0; i < nw; ++i) {
+      const uint64_t up = (x[i] << 1) | (i > 0 ? x[i - 1] >> 63 : 0);
+      const uint64_t down = (x[i] >> 1) | (i + 1 < nw ? x[i + 1] << 63 : 0);
+      tmp[i] = x[i] | up | down;
+    }
+    std::copy(tmp, tmp + nw, x);
+  }
+}
+
+// The guard's strong-gradient bound as strong_edge_mask() applies it: strong when
+// gx^2 + gy^2 > *t2. False when the guard drops nothing.
+bool guard_bound(double high, const EdgeGuardOptions& o, int32_t* t2) {
+  if (!o.enabled() || !(high > 0) || !std::isfinite(high)) return false;
+  const double t = o.factor * high;
+  if (t >= 1443.0) return false;  // above the largest 3x3 Sobel magnitude of 8-bit data
+  *t2 = static_cast<int32_t>(std::floor(t * t));
+  return true;
 }
 
 // Bits of the 16 mask bytes at m that are zero (pixels not masked out); n <= 16 valid bytes.
@@ -300,6 +335,11 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   const double hi2d = thr.high < 0 ? -1.0 : thr.high * thr.high;
   const int32_t lo2 = static_cast<int32_t>(std::min(std::ceil(lo2d), 4.0e6));
   const int32_t hi2 = static_cast<int32_t>(std::min(std::floor(hi2d), 4.0e6));
+  // The strong-edge guard (edge_guard.hpp), done here on bit rows: the same pixels as
+  // strong_edge_mask() + combine_masks(), without the full-image masks and the dilation.
+  int32_t t2 = 0;
+  const bool guard = guard_bound(thr.high, opt.edges.guard, &t2);
+  const int radius = guard ? opt.edges.guard.radius : 0;
   PlanEdges out;
   out.plan = calib.plan;
   out.points.reserve(32768);
@@ -307,7 +347,7 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   const int w = g.cols, h = g.rows;
   FloorBits scratch;
   const FloorBits& fb = floor_bits_of(calib, scratch);
-  const int nblk = fb.nblk;
+  const int nw = fb.nw, nblk = nw * (kWord / kBlock);
   // Ring of the horizontal Sobel parts of three rows; padded so full blocks can be read past the
   // row's end (those lanes are cleared by the block's valid-pixel mask).
   const size_t pad = static_cast<size_t>(nblk) * kBlock + 2;
@@ -319,11 +359,13 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
     sobel_parts_row(g.ptr<uchar>(1), w, D[1], S[1]);
   }
   const cv::Mat& mask = opt.edges.mask;
-  const bool plain = sink.plain();
   const int32_t lo2c = std::max<int32_t>(lo2, 1);  // strength 0 is never an edge
   const bool any = lo2c <= hi2;
-  const BlockBounds bounds(lo2c, hi2);
-  long image_edges = 0, off_floor = 0;
+  const BlockBounds bounds(lo2c, hi2, t2);
+  // Pass 1, every row: accepted pixels (band and static mask) and strong pixels (dilated along
+  // the row) as bit rows.
+  std::vector<uint64_t> acc(static_cast<size_t>(h) * nw, 0), strong(guard ? static_cast<size_t>(h) * nw : 0, 0);
+  std::vector<uint64_t> tmp(static_cast<size_t>(nw));
   for (int v = 1; v < h - 1; ++v) {
     int16_t* const d0 = D[(v - 1) % 3];
     int16_t* const d1 = D[v % 3];
@@ -332,31 +374,62 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
     int16_t* const s2 = S[(v + 1) % 3];
     sobel_parts_row(g.ptr<uchar>(v + 1), w, d2, s2);
     const uchar* mk = mask.empty() ? nullptr : mask.ptr<uchar>(v);
-    const uint16_t* fbits = &fb.bits[static_cast<size_t>(v) * nblk];
+    uint64_t* arow = &acc[static_cast<size_t>(v) * nw];
+    uint64_t* srow = guard ? &strong[static_cast<size_t>(v) * nw] : nullptr;
+    for (int k = 0; k < nblk; ++k) {
+      const int u0 = 1 + kBlock * k;
+      const int n = std::max(0, std::min(kBlock, w - 1 - u0));  // pixels of this block inside the border
+      const uint32_t valid = n < kBlock ? (1u << n) - 1u : 0xffffu;
+      uint32_t m = 0, t = 0;
+      if (guard) m = sobel_block_mask<true>(d0, d1, d2, s0, s2, u0, bounds, &t);
+      else if (any) m = sobel_block_mask<false>(d0, d1, d2, s0, s2, u0, bounds, nullptr);
+      if (!any) m = 0;
+      m &= valid;
+      if (mk && n > 0) m &= clear_mask_bits(mk + u0, n);
+      const int shift = kBlock * (k & 3);
+      arow[k >> 2] |= static_cast<uint64_t>(m) << shift;
+      if (guard) srow[k >> 2] |= static_cast<uint64_t>(t & valid) << shift;
+    }
+    if (guard && radius > 0) dilate_bit_row(srow, nw, radius, tmp.data());
+  }
+  // Pass 2, every row: drop the guarded pixels (strong bits of the rows within the radius),
+  // count, and map the accepted floor pixels in order.
+  const bool plain = sink.plain();
+  long image_edges = 0, off_floor = 0;
+  for (int v = 1; v < h - 1; ++v) {
+    const uint64_t* arow = &acc[static_cast<size_t>(v) * nw];
+    const uint64_t* frow_bits = &fb.bits[static_cast<size_t>(v) * nw];
     const cv::Vec2f* frow = calib.image_to_floor.ptr<cv::Vec2f>(v);
+#if defined(__GNUC__)
     if (v + 2 < h) {  // the floor points of the row after next, cache line by cache line
       const cv::Vec2f* fnext = calib.image_to_floor.ptr<cv::Vec2f>(v + 2);
       for (int u = fb.lo[static_cast<size_t>(v + 2)]; u < fb.hi[static_cast<size_t>(v + 2)]; u += 8)
         __builtin_prefetch(fnext + u);
     }
-    for (int k = 0; k < nblk; ++k) {
-      const int u0 = 1 + kBlock * k;
-      const int n = std::min(kBlock, w - 1 - u0);  // pixels of this block inside the border
-      uint32_t m = any ? sobel_block_mask(d0, d1, d2, s0, s2, u0, bounds) : 0u;
-      if (n < kBlock) m &= (1u << n) - 1u;
-      if (!m) continue;
-      if (mk) m &= clear_mask_bits(mk + u0, n);
-      const uint32_t on = m & fbits[k];
-      image_edges += bits16(m);
-      off_floor += bits16(m & ~on);
-      for (uint32_t b = on; b; b &= b - 1) {
-        const int u = u0 + std::countr_zero(b);
+#endif
+    const int r0 = std::max(1, v - radius), r1 = std::min(h - 2, v + radius);
+    for (int i = 0; i < nw; ++i) {
+      uint64_t e = arow[i];
+      if (guard && e) {
+        uint64_t gbits = 0;
+        for (int r = r0; r <= r1; ++r) gbits |= strong[static_cast<size_t>(r) * nw + i];
+        e &= ~gbits;
+      }
+      const uint64_t on = e & frow_bits[i];
+      image_edges += bits64(e);
+      off_floor += bits64(e & ~on);
+      for (uint64_t b = on; b; b &= b - 1) {
+        const int u = 1 + kWord * i + std::countr_zero(b);
         const cv::Vec2f f = frow[u];
         if (plain) {
           out.points.push_back({f[0], f[1], 1.0f});
           continue;
         }
-        const int gx = d0[u] + 2 * d1[u] + d2[u], gy = s2[u] - s0[u];
+        const uchar* p0 = g.ptr<uchar>(v - 1);
+        const uchar* p1 = g.ptr<uchar>(v);
+        const uchar* p2 = g.ptr<uchar>(v + 1);
+        const int gx = (p0[u + 1] - p0[u - 1]) + 2 * (p1[u + 1] - p1[u - 1]) + (p2[u + 1] - p2[u - 1]);
+        const int gy = (p2[u - 1] + 2 * p2[u] + p2[u + 1]) - (p0[u - 1] + 2 * p0[u] + p0[u + 1]);
         sink.add_floor(u, v, f, gx, gy, std::sqrt(static_cast<double>(gx * gx + gy * gy)));
       }
     }

@@ -137,6 +137,44 @@ TEST_CASE("edges: automatic thresholds follow the speckle level") {
   CHECK(resolve_thresholds(loud, o).low == 10);
 }
 
+TEST_CASE("edges: automatic thresholds equal those of the plain per-sample histogram") {
+  // The frame histogram written out as the clear loop: every fourth pixel of every second row,
+  // outside the mask, bin = floor(|Sobel|).
+  auto plain = [](const cv::Mat& g, const cv::Mat& mask) {
+    std::vector<long> hist(1450, 0);
+    for (int v = 1; v < g.rows - 1; v += 2)
+      for (int u = 1; u < g.cols - 1; u += 4) {
+        if (!mask.empty() && mask.at<uchar>(v, u)) continue;
+        auto p = [&](int dv, int du) { return int(g.at<uchar>(v + dv, u + du)); };
+        const int gx = (p(-1, 1) - p(-1, -1)) + 2 * (p(0, 1) - p(0, -1)) + (p(1, 1) - p(1, -1));
+        const int gy = (p(1, -1) + 2 * p(1, 0) + p(1, 1)) - (p(-1, -1) + 2 * p(-1, 0) + p(-1, 1));
+        ++hist[static_cast<size_t>(std::sqrt(double(gx * gx + gy * gy)))];
+      }
+    return hist;
+  };
+  cv::RNG rng(11);
+  for (const cv::Size sz : {cv::Size(640, 480), cv::Size(611, 37), cv::Size(18, 9), cv::Size(5, 5), cv::Size(33, 3)}) {
+    for (int k = 0; k < 3; ++k) {
+      cv::Mat g(sz, CV_8UC1);
+      // speckle of three levels, and a full-range image (the largest magnitudes and bins)
+      if (k < 2) rng.fill(g, cv::RNG::NORMAL, 128, k == 0 ? 3 : 20);
+      else rng.fill(g, cv::RNG::UNIFORM, 0, 256);
+      EdgeOptions o = raw();
+      o.auto_threshold = true;
+      o.low = o.high = std::numeric_limits<double>::quiet_NaN();
+      if (k == 1) {
+        o.mask = cv::Mat::zeros(sz, CV_8UC1);
+        o.mask.colRange(0, sz.width / 3).setTo(1);
+      }
+      const EdgeThresholds fast = resolve_thresholds_smoothed(g, o);
+      const EdgeThresholds ref = auto_thresholds(plain(g, o.mask), o);
+      INFO(sz.width << "x" << sz.height << " case " << k);
+      CHECK(fast.low == ref.low);
+      CHECK(fast.high == ref.high);
+    }
+  }
+}
+
 TEST_CASE("edges: direction filter keeps gradients near the grid normals") {
   const DirectionFilter off;
   CHECK(off.keep(1, 1));

@@ -224,6 +224,22 @@ TEST_CASE("plan: the fast fused pass gives exactly the reference's edge points o
   o = PlanOptions{};
   o.edges.smooth = 0;
   check_same_as_reference(gray, table, o, "no smoothing");
+  // the strong-edge guard: off, wider, on the strong pixels only, and a low factor
+  o = PlanOptions{};
+  o.edges.guard.factor = 0;
+  check_same_as_reference(gray, table, o, "guard off");
+  o.edges.guard.factor = 1.2;
+  o.edges.guard.radius = 9;
+  check_same_as_reference(gray, table, o, "guard radius 9");
+  o.edges.guard.radius = 0;
+  o.edges.guard.factor = 0.9;
+  check_same_as_reference(gray, table, o, "guard radius 0, factor below 1");
+  o = PlanOptions{};
+  o.edges.direction_tolerance = deg2rad(15);
+  o.edges.heading = pose.theta;
+  o.edges.guard.radius = 2;
+  o.weight_strength = true;
+  check_same_as_reference(gray, table, o, "guard with the direction filter and strength weights");
 
   // A second table (its own buffer) with the left half and a hole off the floor: the per-table
   // floor lookup follows the table handed in, also when switching back and forth.
