@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Regenerates share/tileloc/credibility.json, the shipped credibility thresholds and variances:
+# tilesim runs of every preset with seeds 2 and 3 (the benchmark's own runs use seed 1, so its
+# numbers are never measured on the data the shipped file was learned from), matched with
+# tilematch's defaults, labelled by their world error, then `tilecred learn`. Good = within 1/2 in
+# and 0.5 deg; bad = beyond 1 in or 1 deg; in between is the marginal zone, which the thresholds
+# need not separate. With bad = beyond 1/2 in / 0.5 deg the four frames of these 520 whose heading
+# is 0.55-0.86 deg off have theta credibilities in the middle of the good ones, and the only
+# threshold that excludes them trusts 19 of 514 good frames: useless to a filter, which has its own
+# gate for the rare marginal measurement. Takes a few minutes on two cores.
+#   bash bench/learn_shipped_credibility.sh [BUILD_DIR]      (default <src>/build-bench)
+# Environment: LEARN_SCRATCH=DIR keeps the runs there (default a temporary directory).
+set -euo pipefail
+SRC=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD=${1:-$SRC/build-bench}
+[[ -f $BUILD/CMakeCache.txt ]] || cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release >&2
+cmake --build "$BUILD" -j2 --target tilesim tilematch tilecred bench_accuracy >&2
+export PATH=$BUILD/bin:$PATH TILELOC_SHARE=$SRC/share/tileloc
+for c in jq; do command -v "$c" >/dev/null || { echo "learn_shipped_credibility.sh: needs $c" >&2; exit 1; }; done
+if [[ -n ${LEARN_SCRATCH:-} ]]; then S=$LEARN_SCRATCH; mkdir -p "$S"; else S=$(mktemp -d); trap 'rm -rf "$S"' EXIT; fi
+start_of() { jq -rn 'first(inputs | select(.kind=="frame")) | "\(.x)m,\(.y)m,\(.theta)rad"' "$1/truth.jsonl"; }
+tile_args() { jq -r '.grid | "--tile-x=\(.period_x)m --tile-y=\(.period_y)m"' "$1/run.json"; }
+has_prior() { jq -en 'first(inputs) | has("prior")' "$1/frames.jsonl" >/dev/null; }
+pairs=()
+for seed in 2 3; do
+  for pf in loop:-1 straight:-1 static:20 noise:20 distracters:24 blur:10 metric:20; do
+    p=${pf%%:*} n=${pf##*:} r=$S/s$seed/$p
+    args=(--preset "$p" --bayer --seed "$seed" --out "$r" -q)
+    [[ $n != -1 ]] && args+=(--frames "$n")
+    [[ $p == loop ]] && args+=(--rate 1)
+    [[ -f $r/truth.jsonl ]] || tilesim "${args[@]}"
+    # shellcheck disable=SC2207
+    margs=(--calib "$r/calib-exact.json" $(tile_args "$r"))
+    has_prior "$r" || margs+=(--odom "$r/odom.jsonl" --start "$(start_of "$r")")
+    tilematch "${margs[@]}" --no-timing -q -o "$r/match.jsonl" "$r/frames.jsonl"
+    pairs+=("$r/match.jsonl" "$r/truth.jsonl")
+  done
+done
+"$BUILD/bench/bench_accuracy" merge "$S/train.jsonl" "$S/truth.jsonl" "${pairs[@]}"
+tilecred learn --world-error --bad-position 1in --bad-heading 1deg --truth "$S/truth.jsonl" -o "$SRC/share/tileloc/credibility.json" \
+  --report "$S/report.json" "$S/train.jsonl"
+jq -c '.axes | to_entries[] | {axis: .key, good: .value.good, bad: .value.bad, confusion: .value.confusion, notes: .value.notes}' "$S/report.json" >&2
