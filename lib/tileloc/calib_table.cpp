@@ -123,6 +123,16 @@ CalibTable CalibTable::load(const fs::path& json_path) {
   if (int(h.plan_cols) != t.plan.cols() || int(h.plan_rows) != t.plan.rows() ||
       int(h.image_width) != t.image_width || int(h.image_height) != t.image_height)
     throw InputError(bin.string() + ": table dimensions do not match " + json_path.string());
+  // Check the sidecar's size before allocating the tables (a corrupt JSON must not make us
+  // allocate gigabytes); a FIFO or other file without a size is just read.
+  const std::uintmax_t need =
+      sizeof h + (std::uintmax_t(t.plan.rows()) * std::uintmax_t(t.plan.cols()) +
+                  std::uintmax_t(t.image_width) * std::uintmax_t(t.image_height)) * sizeof(cv::Vec2f);
+  std::error_code size_ec;
+  const std::uintmax_t have = fs::file_size(bin, size_ec);
+  if (!size_ec && have < need)
+    throw InputError(bin.string() + ": truncated calibration table (" + std::to_string(have) + " bytes, expected " +
+                     std::to_string(need) + ")");
   t.plan_to_image.create(t.plan.rows(), t.plan.cols(), CV_32FC2);
   t.image_to_floor.create(t.image_height, t.image_width, CV_32FC2);
   for (cv::Mat* m : {&t.plan_to_image, &t.image_to_floor}) {

@@ -189,7 +189,12 @@ void copy_file_atomic(const fs::path& from, const fs::path& to) {
 }
 
 cv::Mat read_frame_file(const fs::path& file) {
-  cv::Mat img = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
+  cv::Mat img;
+  try {
+    img = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {  // e.g. a header claiming more pixels than OpenCV allows
+    throw InputError(file.string() + ": unreadable or corrupt image (" + e.err + ")");
+  }
   if (img.empty()) throw InputError(file.string() + ": unreadable or corrupt image");
   if (img.depth() != CV_8U) throw InputError(file.string() + ": image is not 8-bit");
   if (img.channels() != 1)

@@ -32,7 +32,12 @@ FrameImage load_frame_gray(const Json& rec, const Where& w, const fs::path& base
   const std::string name = f.path.string();
   std::error_code ec;
   if (!fs::is_regular_file(f.path, ec)) throw_field_error(w, "image", name + ": image not found");
-  cv::Mat img = cv::imread(name, cv::IMREAD_UNCHANGED);
+  cv::Mat img;
+  try {
+    img = cv::imread(name, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {  // e.g. a header claiming more pixels than OpenCV allows
+    throw_field_error(w, "image", name + ": unreadable or corrupt image (" + e.err + ")");
+  }
   if (img.empty()) throw_field_error(w, "image", name + ": unreadable or corrupt image");
   if (img.depth() != CV_8U) throw_field_error(w, "image", name + ": image is not 8-bit");
   if (img.channels() != 1) {

@@ -14,7 +14,12 @@ cv::Mat load_mono8(const fs::path& path, const std::string& what) {
   const std::string pre = what.empty() ? "" : what + ": ";
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError(pre + path.string() + ": image not found");
-  cv::Mat img = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  cv::Mat img;
+  try {
+    img = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {  // e.g. a header claiming more pixels than OpenCV allows
+    throw InputError(pre + path.string() + ": unreadable or corrupt image (" + e.err + ")");
+  }
   if (img.empty()) throw InputError(pre + path.string() + ": unreadable or corrupt image");
   if (img.depth() != CV_8U) throw InputError(pre + path.string() + ": image is not 8-bit");
   if (img.channels() != 1)

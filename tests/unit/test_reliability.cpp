@@ -1,0 +1,206 @@
+// Reliability (issue 11): output files under faults (devices, FIFOs, a full disk, an unwritable
+// final name) and regression tests of inputs the fuzz targets (tests/fuzz) turned up.
+#include <doctest/doctest.h>
+
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "tileloc/calib_table.hpp"
+#include "tileloc/errors.hpp"
+#include "tileloc/records.hpp"
+
+using namespace tileloc;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("tileloc_reliability_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+long entries(const fs::path& dir) {
+  return static_cast<long>(std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// Restores RLIMIT_FSIZE and SIGXFSZ on scope exit.
+struct FileSizeLimit {
+  rlimit old{};
+  void (*old_handler)(int) = SIG_DFL;
+  explicit FileSizeLimit(rlim_t bytes) {
+    getrlimit(RLIMIT_FSIZE, &old);
+    old_handler = std::signal(SIGXFSZ, SIG_IGN);  // write() fails with EFBIG instead of killing us
+    rlimit lim = old;
+    lim.rlim_cur = bytes;
+    REQUIRE(setrlimit(RLIMIT_FSIZE, &lim) == 0);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &old);
+    std::signal(SIGXFSZ, old_handler);
+  }
+};
+
+}  // namespace
+
+TEST_CASE("reliability: AtomicFile writes a FIFO in place and keeps it a FIFO") {
+  const fs::path dir = fresh_dir("fifo");
+  const fs::path fifo = dir / "pipe";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  std::string got, want;
+  for (int i = 0; i < 1000; ++i) want += "{\"frame\":" + std::to_string(i) + "}\n";
+  std::thread reader([&] { got = slurp(fifo); });
+  {
+    AtomicFile f(fifo);
+    f.stream() << want;  // more than a pipe buffer: the reader must be draining the FIFO itself
+    f.commit();
+  }
+  reader.join();
+  CHECK(fs::is_fifo(fifo));
+  CHECK(entries(dir) == 1);  // no temporary next to it
+  CHECK(got == want);
+
+  // The same through RecordOutput (what -o FILE of every tool uses), record by record.
+  std::string got2;
+  std::thread reader2([&] { got2 = slurp(fifo); });
+  {
+    RecordOutput out(fifo.string());
+    for (int i = 0; i < 3; ++i) out.write(Json{{"version", 1}, {"frame", i}});
+    out.commit();
+  }
+  reader2.join();
+  CHECK(got2 == "{\"version\":1,\"frame\":0}\n{\"version\":1,\"frame\":1}\n{\"version\":1,\"frame\":2}\n");
+  CHECK(fs::is_fifo(fifo));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("reliability: a full disk is reported and the device stays a device") {
+  // /dev/full: every write fails with ENOSPC. Only run when the FIFO case above holds (an
+  // AtomicFile that renamed over device nodes would replace it), and when /dev/full exists.
+  const fs::path dev("/dev/full");
+  if (!fs::is_character_file(dev) || ::access(dev.c_str(), W_OK) != 0) return;
+  {
+    const fs::path dir = fresh_dir("fullguard");
+    const fs::path fifo = dir / "pipe";
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    std::thread reader([&] { (void)slurp(fifo); });
+    {
+      AtomicFile f(fifo);
+      f.stream() << "x\n";
+      f.commit();
+    }
+    reader.join();
+    REQUIRE(fs::is_fifo(fifo));
+    fs::remove_all(dir);
+  }
+  {
+    AtomicFile f(dev);
+    f.stream() << std::string(1 << 16, 'x');
+    CHECK_THROWS_AS(f.commit(), IoError);
+  }
+  CHECK(fs::is_character_file(dev));
+  {
+    RecordOutput out(dev.string());
+    CHECK_THROWS_AS(out.write(Json{{"version", 1}, {"frame", 0}}), IoError);  // flushed per record
+  }
+  CHECK(fs::is_character_file(dev));
+  CHECK_THROWS_AS(write_text_file(dev, "hello\n"), IoError);
+  CHECK(fs::is_character_file(dev));
+}
+
+TEST_CASE("reliability: a write that runs out of space leaves the old file and no temporary") {
+  const fs::path dir = fresh_dir("efbig");
+  const fs::path p = dir / "out.jsonl";
+  { std::ofstream(p) << "old\n"; }
+  {
+    FileSizeLimit limit(4096);  // any file larger than 4 KiB fails like a full disk
+    {
+      AtomicFile f(p);
+      for (int i = 0; i < 2000; ++i) f.stream() << "{\"version\":1,\"frame\":" << i << "}\n";
+      CHECK_THROWS_AS(f.commit(), IoError);
+    }
+    {
+      RecordOutput out(p.string());
+      bool threw = false;
+      try {
+        for (int i = 0; i < 2000; ++i) out.write(Json{{"version", 1}, {"frame", i}});
+        out.commit();
+      } catch (const IoError&) {
+        threw = true;
+      }
+      CHECK(threw);
+    }
+    CHECK_THROWS_AS(write_text_file(p, std::string(10000, 'x')), IoError);
+  }
+  CHECK(slurp(p) == "old\n");
+  CHECK(entries(dir) == 1);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("reliability: an unwritable final name is reported and leaves no file behind") {
+  const fs::path dir = fresh_dir("unwritable");
+  // The final name is a directory: the rename fails, the temporary goes.
+  const fs::path sub = dir / "out.jsonl";
+  fs::create_directories(sub);
+  {
+    AtomicFile f(sub);
+    f.stream() << "data\n";
+    CHECK_THROWS_AS(f.commit(), IoError);
+  }
+  CHECK(fs::is_directory(sub));
+  CHECK(entries(dir) == 1);
+  CHECK(fs::is_empty(sub));
+  // A missing directory: nothing is created at all.
+  CHECK_THROWS_AS(RecordOutput((dir / "missing" / "out.jsonl").string()), IoError);
+  CHECK_THROWS_AS(write_json_file(dir / "missing" / "x.json", Json::object()), IoError);
+  CHECK(!fs::exists(dir / "missing"));
+  // A file where a directory should be.
+  { std::ofstream(dir / "plain") << "x\n"; }
+  CHECK_THROWS_AS(AtomicFile(dir / "plain" / "out.jsonl"), IoError);
+  CHECK(slurp(dir / "plain") == "x\n");
+  CHECK(entries(dir) == 2);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("reliability: a calibration whose sidecar is shorter than its JSON claims is rejected") {
+  // Regression (fuzz_calib_table): the JSON's plan and image sizes were trusted before the
+  // sidecar's size was known, so a corrupt calib.json made the loader allocate gigabytes.
+  const fs::path dir = fresh_dir("calib");
+  const fs::path json = dir / "calib.json";
+  {
+    std::ofstream(json) << R"({"format":"tileloc-calib","version":1,"image":{"width":20000,"height":20000},)"
+                        << R"("plan":{"x_min":0,"x_max":200,"y_min":0,"y_max":200,"cell":0.01},"table":"calib.bin"})";
+    std::ofstream bin(dir / "calib.bin", std::ios::binary);
+    const char magic[8] = {'T', 'L', 'C', 'A', 'L', 'I', 'B', '1'};
+    const uint32_t dims[4] = {20000, 20000, 20000, 20000};
+    bin.write(magic, 8);
+    bin.write(reinterpret_cast<const char*>(dims), sizeof dims);
+    bin << "short";
+  }
+  try {
+    (void)CalibTable::load(json);
+    FAIL("expected an InputError");
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    CHECK(msg.find("truncated") != std::string::npos);
+    CHECK(msg.find("bytes") != std::string::npos);  // found from the file size, before allocating
+  }
+  fs::remove_all(dir);
+}
