@@ -1,21 +1,27 @@
 #!/usr/bin/env bash
 # A short, bounded libFuzzer run of every target (clang from Debian) on the fixed seed corpus in
 # tests/fuzz/corpus/<target>; new inputs go to a scratch directory, the committed corpus stays as
-# it is. Longer runs: FUZZ_SECONDS=3600 bash .ci/fuzz.sh
+# it is. Uses the sanitizer build of .ci/sanitize.sh (built here if missing).
+#   FUZZ_SECONDS   seconds per target (default 10: about a minute for all six)
+#   Longer runs:   FUZZ_SECONDS=3600 bash .ci/fuzz.sh   (or one target by hand:
+#                  build-asan/fuzz/fuzz_picks -max_total_time=3600 tests/fuzz/corpus/picks)
 set -euo pipefail
 src=$(cd "$(dirname "$0")/.." && pwd)
-build=${TILELOC_FUZZ_BUILD:-$src/build-fuzz}
+build=${TILELOC_ASAN_BUILD:-$src/build-asan}
 seconds=${FUZZ_SECONDS:-10}
-command -v clang++ >/dev/null || { echo "fuzz: clang++ missing (Debian package clang)" >&2; exit 5; }
-CXX=clang++ cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTILELOC_FUZZ=ON \
-  -DTILELOC_SANITIZE=ON -DTILELOC_BUILD_TESTS=OFF -DTILELOC_BUILD_BENCH=OFF >&2
-cmake --build "$build" -j"$(nproc 2>/dev/null || echo 2)" >&2
-for exe in "$build"/fuzz/fuzz_*; do
+command -v clang++ >/dev/null || { echo "fuzz: clang++ missing (Debian packages clang, libclang-rt-14-dev)" >&2; exit 5; }
+TILELOC_SANITIZE_BUILD_ONLY=1 bash "$src/.ci/sanitize.sh"
+shopt -s nullglob
+targets=("$build"/fuzz/fuzz_*)
+[ ${#targets[@]} -gt 0 ] || { echo "fuzz: no targets built in $build/fuzz" >&2; exit 1; }
+for exe in "${targets[@]}"; do
   name=$(basename "$exe"); corpus=$src/tests/fuzz/corpus/${name#fuzz_}
-  scratch=$(mktemp -d); mkdir -p "$corpus"
+  [ -d "$corpus" ] || { echo "fuzz: no seed corpus $corpus" >&2; exit 1; }
+  scratch=$(mktemp -d)
   echo "fuzz: $name for ${seconds}s" >&2
-  "$exe" -seed=1 -max_total_time="$seconds" -rss_limit_mb=2048 -artifact_prefix="$scratch/" \
-    "$scratch" "$corpus" >"$scratch/log" 2>&1 || { tail -40 "$scratch/log" >&2; echo "fuzz: $name FAILED; crash input in $scratch" >&2; exit 1; }
-  tail -1 "$scratch/log" >&2
+  ASAN_OPTIONS=detect_leaks=1 "$exe" -seed=1 -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+    -malloc_limit_mb=1024 -artifact_prefix="$scratch/" "$scratch" "$corpus" >"$scratch/log" 2>&1 \
+    || { tail -40 "$scratch/log" >&2; echo "fuzz: $name FAILED; crash input in $scratch" >&2; exit 1; }
+  grep -E "^#[0-9]+.*(DONE|pulse|NEW|REDUCE)" "$scratch/log" | tail -1 >&2 || true
   rm -rf "$scratch"
 done
