@@ -165,11 +165,6 @@ MatchResult no_result(const Pose2& prior, const std::string& reason) {
   return r;
 }
 
-PlanEdges wall_cut(const PlanEdges& edges, const Pose2& /*prior*/, const MatchOptions& /*opt*/, size_t* dropped) {
-  if (dropped) *dropped = 0;
-  return edges;
-}
-
 MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const MatchOptions& o, MatchWorkspace* ws_in) {
   const auto t0 = Clock::now();
   MatchWorkspace local;
@@ -179,12 +174,6 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
   r.pose = prior;
 
   const PlanEdges* edges = &edges_in;
-  if (o.wall.enabled) {
-    size_t dropped = 0;
-    ws.cut = wall_cut(edges_in, prior, o, &dropped);
-    r.wall_cut_points = static_cast<double>(dropped);
-    edges = &ws.cut;
-  }
   const PlanGeometry& plan = edges->plan;
   ws.pts = quantize_points(*edges, o.weighted);
   r.points = ws.pts.size();
@@ -321,7 +310,6 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
   if (r.has_conf && o.refine)
     j["refine"] = Json{{"inliers_x", r.inliers_x}, {"inliers_y", r.inliers_y}, {"residual_rms", r.residual_rms},
                        {"theta_coarse", r.theta_coarse}};
-  if (o.wall.enabled) j["wall_cut"] = r.wall_cut_points;
   j["flags"] = r.flags;
   if (o.timing)
     j["time_ms"] = Json{{"hough", r.time.hough}, {"modspace", r.time.modspace}, {"refine", r.time.refine},

@@ -11,8 +11,9 @@
 //  4. refinement: weighted least squares of the rigid grid (heading + two offsets) on the edge
 //     points within `inlier_band` of the grid lines, a few iterations;
 //  5. the pose alias nearest the prior (pose.hpp).
-// Optional distracter handling: the wall cut drops plan-view points beyond a hallway wall's foot
-// line (see WallCutOptions).
+// Distracter lines are handled before matching: the band normalization of the mod space
+// (modspace.hpp) and the strong-edge guard of the edge stage (edge_guard.hpp), which removes the
+// shoulder bands of wall feet, baseboards, tape and strips.
 #include <memory>
 #include <string>
 #include <vector>
@@ -25,16 +26,6 @@
 #include "tileloc/records.hpp"
 
 namespace tileloc {
-
-// Hallway walls: everything the camera sees on a wall lands in the plan view beyond the wall's
-// foot, as lines parallel to one grid axis. The cut looks, on each side of the robot and along
-// each grid family, for the nearest strong line that is followed (farther out) by a dense band of
-// parallel structure that does not repeat at the tile period, and drops the points beyond it.
-struct WallCutOptions {
-  bool enabled = false;
-  double min_gap = 0.3;        // m: the foot must be at least this far from the robot's axis
-  double density_ratio = 2.5;  // beyond-the-foot edge density / floor edge density that marks a wall
-};
 
 struct MatchOptions {
   TileGrid grid;
@@ -52,7 +43,6 @@ struct MatchOptions {
   double inlier_band = 0.025;         // m: points within this of a grid line are inliers
   int refine_iterations = 10;
   size_t min_points = 20;             // fewer edge points: no result
-  WallCutOptions wall;
   bool keep_modspace = false;         // keep the mod spaces in the result (for pictures)
   bool timing = true;                 // put "time_ms" in the JSON
 };
@@ -77,7 +67,6 @@ struct MatchResult {
   double theta_coarse = 0;             // heading before refinement
   MatchTimes time;
   std::shared_ptr<ModSpace> modspace_x, modspace_y;  // when keep_modspace
-  double wall_cut_points = 0;          // points dropped by the wall cut
 };
 
 // Reusable buffers (one per thread) so that a frame allocates nothing in steady state.
@@ -85,7 +74,6 @@ struct MatchWorkspace {
   HoughPoints pts, sub;
   HoughWindow hx, hy, hx1, hy1;
   ModSpace mx, my, mx1, my1;
-  PlanEdges cut;
   std::vector<float> in_x, in_y, in_w;  // refinement inliers
 };
 
@@ -100,7 +88,5 @@ Json to_json(const MatchResult& r, const MatchOptions& opt);
 // A "no result" match object for a frame that could not be matched.
 MatchResult no_result(const Pose2& prior, const std::string& reason);
 
-// The wall cut alone (exposed for tests and pictures): returns the kept points.
-PlanEdges wall_cut(const PlanEdges& edges, const Pose2& prior, const MatchOptions& opt, size_t* dropped = nullptr);
 
 }  // namespace tileloc
