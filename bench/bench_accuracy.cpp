@@ -201,6 +201,19 @@ struct Acc {
   }
 };
 
+// The variance tilecred assigned to trusted measurements against their mean squared error (the
+// issue's target: within a factor of 2).
+struct VarCheck {
+  double assigned = 0, sq = 0;
+  long n = 0;
+  void add(double err, double var) { assigned += var, sq += err * err, ++n; }
+  Json to_json(double scale2) const {
+    if (n == 0) return Json{{"n", 0}, {"assigned", nullptr}, {"measured", nullptr}, {"ratio", nullptr}};
+    const double a = assigned / n, m = sq / n;
+    return Json{{"n", n}, {"assigned", a * scale2}, {"measured", m * scale2}, {"ratio", m > 0 ? Json(a / m) : Json(nullptr)}};
+  }
+};
+
 int cmd_stats(const std::vector<std::string>& args) {
   std::string name, recs, truth_path, out;
   for (size_t i = 0; i < args.size(); ++i) {
@@ -220,6 +233,7 @@ int cmd_stats(const std::vector<std::string>& args) {
   long frames = 0, ok = 0, tx = 0, ty = 0, tth = 0, tall = 0;
   long false_x = 0, false_y = 0, false_th = 0, bad_unx = 0, bad_uny = 0, bad_unth = 0;
   Acc t_x, t_y, t_pos, t_th, u_x, u_y, u_pos, u_th;
+  VarCheck vx, vy, vth;
   auto rr = RecordReader::open(recs);
   Json r;
   while (rr->next(r)) {
@@ -238,6 +252,10 @@ int cmd_stats(const std::vector<std::string>& args) {
     ++ok;
     const Pose2 e = pose_of(m.at("pose")), g = it->second;
     const double dx = e.x - g.x, dy = e.y - g.y, dth = angle_diff(e.theta, g.theta);
+    auto var_of = [&](const char* k) { const Json& v = c.at(k).at("variance"); return v.is_number() ? v.get<double>() : 0.0; };
+    if (trx) vx.add(dx, var_of("x"));
+    if (trY) vy.add(dy, var_of("y"));
+    if (trth) vth.add(dth, var_of("theta"));
     (trx ? t_x : u_x).add(dx);
     (trY ? t_y : u_y).add(dy);
     (trth ? t_th : u_th).add(dth);
@@ -260,7 +278,8 @@ int cmd_stats(const std::vector<std::string>& args) {
             {"untrusted_err",
              {{"x_mm", u_x.to_json(mm)}, {"y_mm", u_y.to_json(mm)}, {"pos_mm", u_pos.to_json(mm)}, {"theta_deg", u_th.to_json(deg)}}},
             {"false_trusts", {{"x", false_x}, {"y", false_y}, {"theta", false_th}, {"total", false_x + false_y + false_th}}},
-            {"rejected_bad", {{"x", bad_unx}, {"y", bad_uny}, {"theta", bad_unth}}}};
+            {"rejected_bad", {{"x", bad_unx}, {"y", bad_uny}, {"theta", bad_unth}}},
+            {"variance", {{"x_mm2", vx.to_json(mm * mm)}, {"y_mm2", vy.to_json(mm * mm)}, {"theta_deg2", vth.to_json(deg * deg)}}}};
   write_json_file(out, j);
   return 0;
 }
@@ -272,13 +291,19 @@ std::string num(const Json& j, const char* k, int prec) {
   return fmt(j[k].get<double>(), prec);
 }
 
+std::string ratio(const Json& s, const char* k) {
+  if (!s.contains("variance")) return "–";
+  return num(s["variance"][k], "ratio", 2);
+}
+
 int cmd_table(const std::vector<std::string>& args) {
   std::vector<Json> st;
   for (const auto& a : args) st.push_back(read_json_file(a));
   std::cout << "| preset | frames | results | trusted x / y / θ | trusted position error mm (RMS / p95 / max) | "
                "trusted heading error deg (RMS / p95 / max) | false trusts x / y / θ | untrusted position error mm "
-               "(RMS / p95 / max) | untrusted heading error deg (RMS / p95 / max) | bad frames rejected x / y / θ |\n";
-  std::cout << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+               "(RMS / p95 / max) | untrusted heading error deg (RMS / p95 / max) | bad frames rejected x / y / θ | "
+               "assigned variance / trusted mean squared error x / y / θ |\n";
+  std::cout << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const Json& s : st) {
     const double n = std::max<double>(1, s["frames"].get<double>());
     auto pct = [&](const char* k) { return fmt(100.0 * s["trusted"][k].get<double>() / n, 0) + "%"; };
@@ -288,7 +313,8 @@ int cmd_table(const std::vector<std::string>& args) {
               << e3(s["trusted_err"]["theta_deg"], 3) << " | " << s["false_trusts"]["x"] << " / " << s["false_trusts"]["y"]
               << " / " << s["false_trusts"]["theta"] << " | " << e3(s["untrusted_err"]["pos_mm"], 1) << " | "
               << e3(s["untrusted_err"]["theta_deg"], 2) << " | " << s["rejected_bad"]["x"] << " / " << s["rejected_bad"]["y"]
-              << " / " << s["rejected_bad"]["theta"] << " |\n";
+              << " / " << s["rejected_bad"]["theta"] << " | " << ratio(s, "x_mm2") << " / " << ratio(s, "y_mm2") << " / "
+              << ratio(s, "theta_deg2") << " |\n";
   }
   return 0;
 }
