@@ -10,6 +10,7 @@
 
 #include "tileloc/calib_table.hpp"
 #include "tileloc/cli.hpp"
+#include "tileloc/edge_cli.hpp"
 #include "tileloc/errors.hpp"
 #include "tileloc/frame_image.hpp"
 #include "tileloc/image_io.hpp"
@@ -24,36 +25,22 @@ int main(int argc, char** argv) {
   CommonOptions common;
   add_common_options(app, common);
 
-  std::string input = "-", output = "-", calib_path, mask_path, save_plan, preview;
-  std::string detector = "sobel", bayer = "direct", weight = "none";
-  double low = std::numeric_limits<double>::quiet_NaN(), high = low, direction = 0, smooth = EdgeOptions{}.smooth;
-  bool fixed_threshold = false, no_timing = false;
+  std::string input = "-", output = "-", calib_path, save_plan, preview, weight = "none";
+  double direction = 0, smooth = EdgeOptions{}.smooth;
+  bool no_timing = false;
+  EdgeCliOptions edge;  // --detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask
   app.add_option("input", input, "Frame records (JSON Lines); - or absent = stdin")->type_name("FILE");
   app.add_option("-o,--output", output, "Write the records to FILE (atomically) instead of stdout")->type_name("FILE");
   app.add_option("--calib", calib_path, "Calibration (tilecalib build, or a tilesim run's calib-exact.json)")
       ->type_name("FILE")
       ->required();
-  app.add_option("--detector", detector, "Edge detector: sobel (default), canny, laplace, wlv")
-      ->type_name("NAME")
-      ->check(CLI::IsMember({"sobel", "canny", "laplace", "wlv"}));
-  app.add_option("--low", low, "Lower edge threshold, in the detector's strength units (see tileplan(1))")
-      ->type_name("T")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--high", high, "Upper edge threshold (sobel: drop stronger gradients; canny: hysteresis)")
-      ->type_name("T")
-      ->check(CLI::NonNegativeNumber);
-  app.add_flag("--fixed-threshold", fixed_threshold,
-               "Fixed thresholds instead of ones from each frame's gradient histogram (sobel, canny)");
+  add_edge_cli_options(app, edge);
   app.add_option("--smooth", smooth, "Gaussian pre-smoothing sigma in pixels (default 2; 0 = none)")
       ->type_name("SIGMA")
       ->check(CLI::Range(0.0, 20.0));
-  app.add_option("--bayer", bayer, "Bayer RGGB to gray: direct (default) or demosaic")
-      ->type_name("METHOD")
-      ->check(CLI::IsMember({"direct", "demosaic"}));
   app.add_option("--weight", weight, "Vote weight of an edge point: none (default), strength, area, strength+area")
       ->type_name("W")
       ->check(CLI::IsMember({"none", "strength", "area", "strength+area"}));
-  app.add_option("--mask", mask_path, "Static mask image (calibration size; nonzero = never floor)")->type_name("FILE");
   add_angle_option(app, "--direction-filter", direction,
                    "Keep edges whose floor gradient is within ANGLE of a grid normal (uses prior.theta)");
   app.add_option("--save-plan", save_plan, "Write each frame's plan-view edge image (PGM) into DIR")->type_name("DIR");
@@ -65,26 +52,20 @@ int main(int argc, char** argv) {
     if (!(direction >= 0) || direction >= deg2rad(45)) throw UsageError("--direction-filter: must be in [0, 45deg)");
     const CalibTable calib = CalibTable::load(calib_path);
     PlanRunOptions ro;
-    ro.plan.edges.detector = parse_edge_detector(detector);
-    ro.plan.edges.low = low;
-    ro.plan.edges.high = high;
-    ro.plan.edges.auto_threshold = !fixed_threshold;
+    apply_edge_cli_options(edge, ro);
     ro.plan.edges.smooth = smooth;
     ro.plan.edges.direction_tolerance = direction;
     ro.plan.weight_strength = weight == "strength" || weight == "strength+area";
     ro.plan.weight_area = weight == "area" || weight == "strength+area";
-    ro.bayer = parse_bayer_method(bayer);
     ro.save_plan_dir = save_plan;
     ro.preview_dir = preview;
     ro.timing = !no_timing;
     ro.calib_name = calib_path;
-    if (!mask_path.empty()) {
-      ro.plan.edges.mask = load_mono8(mask_path, "--mask");
-      if (ro.plan.edges.mask.cols != calib.image_width || ro.plan.edges.mask.rows != calib.image_height)
-        throw InputError(mask_path + ": mask is " + std::to_string(ro.plan.edges.mask.cols) + "x" +
-                         std::to_string(ro.plan.edges.mask.rows) + " but " + calib_path + " is for " +
-                         std::to_string(calib.image_width) + "x" + std::to_string(calib.image_height) + " images");
-    }
+    const cv::Mat& mask = ro.plan.edges.mask;
+    if (!mask.empty() && (mask.cols != calib.image_width || mask.rows != calib.image_height))
+      throw InputError(edge.mask + ": mask is " + std::to_string(mask.cols) + "x" + std::to_string(mask.rows) + " but " +
+                       calib_path + " is for " + std::to_string(calib.image_width) + "x" +
+                       std::to_string(calib.image_height) + " images");
     PlanRunner runner(calib, ro);
     auto reader = RecordReader::open(input, common.root);
     RecordOutput out(output);
