@@ -100,9 +100,12 @@ class PointSink {
 };
 
 // ---- the fused sobel pass ---------------------------------------------------------------------
-// Pixels are handled in blocks of 16 along a row, block k covering u = 1 + 16k .. 16 + 16k (the
-// one-pixel border is never an edge). A block's accepted pixels form a 16-bit mask, so the
-// (few) edge pixels are visited by counting trailing zeros instead of testing every flag.
+// Pass 1 tests pixels in SIMD blocks of 16 along a row (block k: u = 1 + 16k .. 16 + 16k; the
+// one-pixel border is never an edge) from the rows' horizontal Sobel parts, squared magnitudes
+// against squared thresholds, and stores the accepted and the strong (guard) pixels as bit rows.
+// Pass 2 removes the guarded pixels (the strong bit rows, dilated), counts, and visits only the
+// accepted floor pixels by counting trailing zeros. plan_edges_from_map(detect_edges()) is the
+// plain reference; test_plan.cpp checks that both give the same points.
 
 constexpr int kBlock = 16;
 
