@@ -584,7 +584,9 @@ int main(int argc, char** argv) {
                  "wall-clock timing; throughput in frames/s of wall-clock time.\n\n";
 
     // ---------------------------------------------------------------- per-stage
-    Stats s_bayer, s_edges, s_map, s_fused, s_quant, s_hough, s_mod, s_refine, s_cred, s_match, s_total;
+    Stats s_bayer, s_edges, s_map, s_fused, s_fused_noguard, s_quant, s_hough, s_mod, s_refine, s_cred, s_match, s_total;
+    PlanOptions plan_noguard = cfg.plan;
+    plan_noguard.edges.guard.factor = 0;
     Stats b_bayer, b_sobel, b_remap, b_hough, b_peak, b_total;
     Stats n_points, n_cells, n_lines;
     ErrStats e_ours, e_base;
@@ -613,6 +615,11 @@ int main(int argc, char** argv) {
         t1 = thread_cpu_ms();
         s_fused.add(t1 - t0);
         n_points.add(static_cast<double>(pe.points.size()));
+        t0 = thread_cpu_ms();
+        const PlanEdges pe_ng = plan_edges(f.gray, d.calib, plan_noguard);
+        t1 = thread_cpu_ms();
+        s_fused_noguard.add(t1 - t0);
+        (void)pe_ng;
         (void)pe_sep;
         // the matcher as a whole (its own split gives the refinement = pose stage)
         MatchOptions mo = cfg.match;
@@ -682,7 +689,7 @@ int main(int argc, char** argv) {
     std::cout << "### Per stage, one thread\n\n";
     std::cout << "| stage (tileloc) | median ms | p10–p90 | OpenCV baseline | median ms | p10–p90 | ours/baseline | speedup |\n";
     std::cout << "|---|---:|---:|---|---:|---:|---:|---:|\n";
-    row("Bayer -> gray (direct 3x3)", s_bayer, &b_bayer, "cvtColor BayerBG2GRAY");
+    row("Bayer -> gray (direct, 3x3 binomial)", s_bayer, &b_bayer, "cvtColor BayerBG2GRAY");
     row("edges (detect_edges sobel)", s_edges, &b_sobel, "Sobel x+y + magnitude");
     row("plan view (edge pixels -> floor)", s_map, &b_remap, "remap full plan view + inRange");
     {
@@ -691,6 +698,7 @@ int main(int argc, char** argv) {
       for (size_t i = 0; i < b_sobel.v.size(); ++i) bsum.add(b_sobel.v[i] + b_remap.v[i]);
       row("edges + plan view, fused (plan_edges)", sum_e, &bsum, "Sobel + magnitude + remap + inRange");
     }
+    row("  the same without the strong-edge guard", s_fused_noguard, nullptr, "");
     row("Hough windows x+y", s_hough, &b_hough, "HoughLines x2, min/max_theta");
     {
       Stats mp;
