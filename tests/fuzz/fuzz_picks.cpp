@@ -7,7 +7,13 @@
 
 #include "fuzz_common.hpp"
 #include "tileloc/calib.hpp"
+#include "tileloc/cli.hpp"
 #include "tileloc/errors.hpp"
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  tileloc::set_log_level(tileloc::LogLevel::quiet);  // --skip-invalid warnings on every input
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size > (1 << 14)) return 0;  // a few hundred picks at most: grouping is quadratic
