@@ -41,7 +41,8 @@ struct MatchOptions {
                                       // functions (about the grout line width; 0 = none)
   bool refine = true;                 // least-squares refinement on the inlier points
   double inlier_band = 0.025;         // m: points within this of a grid line are inliers
-  int refine_iterations = 10;
+  int refine_iterations = 10;         // per pass
+  int refine_passes = 2;              // inlier selections (each around the previous estimate)
   size_t min_points = 20;             // fewer edge points: no result
   bool keep_modspace = false;         // keep the mod spaces in the result (for pictures)
   bool timing = true;                 // put "time_ms" in the JSON

@@ -134,6 +134,8 @@ TEST_CASE("match: empty edge maps and headings outside the window give a documen
   CHECK_FALSE(off.ok);
   CHECK(off.reason.find("edge of the window") != std::string::npos);
   CHECK_THROWS_AS([&] { MatchOptions b; b.alpha = 2; validate(b); }(), UsageError);
+  CHECK_THROWS_AS([&] { MatchOptions b; b.refine_passes = 0; validate(b); }(), UsageError);
+  CHECK_THROWS_AS([&] { MatchOptions b; b.refine_passes = 11; validate(b); }(), UsageError);
 }
 
 TEST_CASE("match: the JSON object follows the record schema") {
