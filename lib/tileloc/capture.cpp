@@ -183,7 +183,8 @@ void copy_file_atomic(const fs::path& from, const fs::path& to) {
   std::ifstream in(from, std::ios::binary);
   if (!in) throw IoError(from.string() + ": cannot open for reading");
   AtomicFile out(to, std::ios::binary);
-  out.stream() << in.rdbuf();
+  // (<< of an empty streambuf sets failbit: an empty source must not look like a full disk)
+  if (in.peek() != std::ifstream::traits_type::eof()) out.stream() << in.rdbuf();
   if (in.bad()) throw IoError(from.string() + ": read error");
   out.commit();
 }

@@ -10,7 +10,7 @@ limit=${TILELOC_BADINPUT_TIMEOUT:-120}  # seconds; generous for the sanitizer bu
 # The malformed-JSON lines go to every tool; under the sanitizers (a tool start costs a second or
 # two there, and every tool parses with the same reader) to two of them unless told otherwise.
 if [ "${TILELOC_SANITIZED:-0}" = 1 ]; then json_tools=${TILELOC_BADINPUT_JSON_TOOLS:-plan cred}
-else json_tools=${TILELOC_BADINPUT_JSON_TOOLS:-plan matchc match cred fuse calib fuse_odom}; fi
+else json_tools=${TILELOC_BADINPUT_JSON_TOOLS:-plan matchc match cred fuse calib fuse_odom cap}; fi
 
 tilesim --preset static --frames 3 --threads 1 -q -o st
 tilesim --preset calib --snapshots 2 --threads 1 -q -o cal
@@ -86,7 +86,7 @@ sys.stdout.buffer.write(("\n".join(out) + "\n").encode("utf-8", "surrogateescape
 PY
   local n_good n_bad
   n_good=$(grep -c . "${good[$tool]}"); n_bad=$(printf '%s' "${badlines[$tool]}" | grep -c '')
-  expect_exit 0 timeout "$limit" "$@" --skip-invalid mixed.jsonl -o mixed-out.jsonl
+  expect_exit 0 timeout "$limit" "$@" mixed.jsonl --skip-invalid -o mixed-out.jsonl
   expect_err "skipped $n_bad invalid"
   local n_out
   n_out=$(grep -c . mixed-out.jsonl || true)
@@ -147,6 +147,7 @@ good[match]=planned.jsonl
 good[cred]=matched.jsonl
 good[fuse]=credited.jsonl
 good[calib]=../cal/picks.jsonl
+good[cap]=frames.jsonl
 
 plan=(tileplan -q --calib calib-exact.json --no-timing)
 matchc=(tilematch -q --calib calib-exact.json --no-timing)
@@ -155,6 +156,7 @@ cred=(tilecred -q)
 fuse=(tilefuse -q --odom odom.jsonl --start 3.21,2.13,11deg)
 calib=(tilecalib build --no-check-snapshots --image-size 640x480 --out c.json --picks @)
 fuse_odom=(tilefuse -q --start 3.21,2.13,11deg credited.jsonl --odom @)
+cap=(tilecap -q --replay @)
 
 for tool in $json_tools; do
   [ "$tool" = fuse_odom ] && continue  # below, once its good input is set
@@ -253,8 +255,28 @@ done
 one calib 3 "does not exist" '{"version":1,"snapshot":"frames/nowhere.pgm","u":1,"v":2,"x":0.6,"y":0}' -- \
   tilecalib build --out c.json --picks @
 
+# tilecap replays: a frame record with a bad version or pixel format stops the replay at its line.
+for e in \
+  'version|{"version":3,"frame":0,"t":0,"image":"frames/000000.pgm"}' \
+  'pixel|{"version":1,"frame":0,"t":0,"image":"frames/000000.pgm","pixel":"yuv"}' \
+  't|{"version":1,"frame":0,"t":"0","image":"frames/000000.pgm"}'; do
+  rec cap "${e%%|*}" "${e#*|}" -- "${cap[@]}"
+done
+# tilecap replays of bad images pass them on without decoding (or copy them with --out-dir);
+# it never reports them as an I/O error (an empty image was "write failed (disk full?)", exit 4),
+# and the next stage names each bad image at its record's line.
+for f in empty text trunc header huge negative deep16 small; do
+  rm -rf copies
+  expect_exit 0 timeout "$limit" tilecap -q --replay "bad/$f.pgm" --out-dir copies -o cap-$f.jsonl
+  [ "$(grep -c . cap-$f.jsonl)" -eq 1 ] || fail "tilecap: one record for bad/$f.pgm"
+  cmp -s "bad/$f.pgm" copies/000000.pgm || fail "tilecap: bad/$f.pgm copied changed"
+  expect_exit 3 timeout "$limit" "${plan[@]}" cap-$f.jsonl
+  expect_err "cap-$f.jsonl:1: image"
+  tried[cap]=$(( ${tried[cap]:-0} + 1 )); total=$(( total + 1 ))
+done
+
 # --skip-invalid: every good record comes through.
-for tool in plan matchc match cred fuse calib fuse_odom; do
+for tool in plan matchc match cred fuse calib fuse_odom cap; do
   eval "cmd=(\"\${${tool}[@]}\")"
   args=()
   for a in "${cmd[@]}"; do [ "$a" = @ ] || [ "$a" = -q ] || args+=("$a"); done  # -q would hide the count
@@ -313,6 +335,6 @@ for c in wrongsize.json nobin.json notcalib.json v9.json short.json magic.json c
   done
 done
 
-for t in plan matchc match cred fuse fuse_odom calib; do echo "bad inputs tried: $t ${tried[$t]}"; done
+for t in plan matchc match cred fuse fuse_odom calib cap; do echo "bad inputs tried: $t ${tried[$t]}"; done
 echo "bad inputs tried: total $total"
 echo ok

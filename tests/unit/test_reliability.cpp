@@ -18,6 +18,8 @@
 
 #include "tileloc/calib_table.hpp"
 #include "tileloc/errors.hpp"
+#include "tileloc/frame_image.hpp"
+#include "tileloc/image_io.hpp"
 #include "tileloc/records.hpp"
 
 using namespace tileloc;
@@ -201,6 +203,23 @@ TEST_CASE("reliability: a calibration whose sidecar is shorter than its JSON cla
     const std::string msg = e.what();
     CHECK(msg.find("truncated") != std::string::npos);
     CHECK(msg.find("bytes") != std::string::npos);  // found from the file size, before allocating
+  }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("reliability: an image header past OpenCV's pixel limit is bad input, not an internal error") {
+  // Regression (tests/cli/test_reliability_badinput.sh): cv::imread throws cv::Exception for a
+  // header of more than 2^30 pixels; it escaped the loaders and tileplan/tilematch exited 6.
+  const fs::path dir = fresh_dir("hugeimg");
+  const fs::path p = dir / "huge.pgm";
+  { std::ofstream(p, std::ios::binary) << "P5\n100000 100000\n255\n" << std::string(64, '\0'); }
+  CHECK_THROWS_AS(load_mono8(p, "mask"), InputError);
+  const Json rec = {{"version", 1}, {"frame", 0}, {"image", "huge.pgm"}, {"pixel", "gray8"}};
+  try {
+    (void)load_frame_gray(rec, Where{"frames.jsonl", 3}, dir);
+    FAIL("expected an InputError");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("frames.jsonl:3: image:") != std::string::npos);
   }
   fs::remove_all(dir);
 }
