@@ -40,7 +40,7 @@ struct PlanStats {
 // (gradient, dual threshold, mask, strong-edge guard, table lookup) whose points, weights and
 // counts equal those of detect_edges() + plan_edges_from_map() bit for bit; other detectors go
 // through detect_edges(). The pass keeps, per thread, which pixels of the last table it saw have
-// a floor point (built on first use, ~1 ms, recognised by the table's buffer, which the cache
+// a floor point (built on first use, a few ms, recognised by the table's buffer, which the cache
 // holds on to): do not modify a table's image_to_floor in place after using it here (clone it).
 // Throws InputError when the image size does not match the table (or the mask).
 PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt,
