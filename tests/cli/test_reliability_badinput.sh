@@ -11,6 +11,9 @@ limit=${TILELOC_BADINPUT_TIMEOUT:-120}  # seconds; generous for the sanitizer bu
 # two there, and every tool parses with the same reader) to two of them unless told otherwise.
 if [ "${TILELOC_SANITIZED:-0}" = 1 ]; then json_tools=${TILELOC_BADINPUT_JSON_TOOLS:-plan cred}
 else json_tools=${TILELOC_BADINPUT_JSON_TOOLS:-plan matchc match cred fuse calib fuse_odom cap}; fi
+# Likewise the bad images and calibrations (tileplan and tilematch --calib load them alike).
+if [ "${TILELOC_SANITIZED:-0}" = 1 ]; then frame_tools=${TILELOC_BADINPUT_FRAME_TOOLS:-plan}
+else frame_tools=${TILELOC_BADINPUT_FRAME_TOOLS:-plan matchc}; fi
 
 tilesim --preset static --frames 3 --threads 1 -q -o st
 tilesim --preset calib --snapshots 2 --threads 1 -q -o cal
@@ -163,7 +166,7 @@ for tool in $json_tools; do
   eval "cmd=(\"\${${tool}[@]}\")"
   for l in "${json_bad[@]}"; do rec "$tool" "" "$l" -- "${cmd[@]}"; done
 done
-for tool in plan matchc; do
+for tool in $frame_tools; do
   eval "cmd=(\"\${${tool}[@]}\")"
   # with a prior, so that tilematch gets as far as the image
   withprior='{"version":1,"prior":{"x":3.2,"y":2.15,"theta":0.2},'
@@ -277,6 +280,7 @@ done
 
 # --skip-invalid: every good record comes through.
 for tool in plan matchc match cred fuse calib fuse_odom cap; do
+  [ -n "${badlines[$tool]:-}" ] || continue  # (a tool left out under the sanitizers)
   eval "cmd=(\"\${${tool}[@]}\")"
   args=()
   for a in "${cmd[@]}"; do [ "$a" = @ ] || [ "$a" = -q ] || args+=("$a"); done  # -q would hide the count
@@ -321,7 +325,7 @@ open('garbage.json','w').write('{\"format\": \"tileloc-calib\", ')
 "
 for c in wrongsize.json nobin.json notcalib.json v9.json short.json magic.json cell0.json hugeimg.json garbage.json \
   missing.json bad/adir; do
-  for t in plan matchc; do
+  for t in $frame_tools; do
     set +e
     if [ $t = plan ]; then timeout "$limit" tileplan -q --calib "$c" frames.jsonl > /dev/null 2> last.err
     else timeout "$limit" tilematch -q --calib "$c" frames.jsonl > /dev/null 2> last.err; fi
@@ -335,6 +339,6 @@ for c in wrongsize.json nobin.json notcalib.json v9.json short.json magic.json c
   done
 done
 
-for t in plan matchc match cred fuse fuse_odom calib cap; do echo "bad inputs tried: $t ${tried[$t]}"; done
+for t in plan matchc match cred fuse fuse_odom calib cap; do echo "bad inputs tried: $t ${tried[$t]:-0}"; done
 echo "bad inputs tried: total $total"
 echo ok
