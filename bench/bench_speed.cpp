@@ -707,7 +707,7 @@ int main(int argc, char** argv) {
     }
     row("  mod space (fold, confidence functions, peaks)", s_mod, nullptr, "");
     row("  pose (LS refinement + alias)", s_refine, nullptr, "");
-    row("  point quantization, wall cut, setup", s_quant, nullptr, "");
+    row("  point quantization and setup", s_quant, nullptr, "");
     row("matcher as a whole (match_frame)", s_match, nullptr, "");
     row("credibility (assess_credibility)", s_cred, nullptr, "");
     row("**whole path per frame**", s_total, &b_total, "**whole baseline per frame**");
