@@ -18,9 +18,8 @@ cmake --build "$BUILD" -j2 --target tilesim tilematch tilecred bench_accuracy >&
 export PATH=$BUILD/bin:$PATH TILELOC_SHARE=$SRC/share/tileloc
 for c in jq; do command -v "$c" >/dev/null || { echo "learn_shipped_credibility.sh: needs $c" >&2; exit 1; }; done
 if [[ -n ${LEARN_SCRATCH:-} ]]; then S=$LEARN_SCRATCH; mkdir -p "$S"; else S=$(mktemp -d); trap 'rm -rf "$S"' EXIT; fi
-start_of() { jq -rn 'first(inputs | select(.kind=="frame")) | "\(.x)m,\(.y)m,\(.theta)rad"' "$1/truth.jsonl"; }
-tile_args() { jq -r '.grid | "--tile-x=\(.period_x)m --tile-y=\(.period_y)m"' "$1/run.json"; }
-has_prior() { jq -en 'first(inputs) | has("prior")' "$1/frames.jsonl" >/dev/null; }
+# shellcheck source=bench/lib.sh
+source "$SRC/bench/lib.sh"
 pairs=()
 for seed in 2 3; do
   for pf in loop:-1 straight:-1 static:20 noise:20 distracters:24 blur:10 metric:20; do
@@ -29,10 +28,7 @@ for seed in 2 3; do
     [[ $n != -1 ]] && args+=(--frames "$n")
     [[ $p == loop ]] && args+=(--rate 1)
     [[ -f $r/truth.jsonl ]] || tilesim "${args[@]}"
-    # shellcheck disable=SC2207
-    margs=(--calib "$r/calib-exact.json" $(tile_args "$r"))
-    has_prior "$r" || margs+=(--odom "$r/odom.jsonl" --start "$(start_of "$r")")
-    tilematch "${margs[@]}" --no-timing -q -o "$r/match.jsonl" "$r/frames.jsonl"
+    tilematch_run "$r" "$r/match.jsonl" -q
     pairs+=("$r/match.jsonl" "$r/truth.jsonl")
   done
 done

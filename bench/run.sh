@@ -25,6 +25,8 @@ QUICK=${BENCH_QUICK:-0}
 LONG=${BENCH_LONG:-}
 RESULTS=$SRC/bench/results
 log() { printf 'bench/run.sh: %s\n' "$*" >&2; }
+# shellcheck source=bench/lib.sh
+source "$SRC/bench/lib.sh"
 
 for c in cmake jq awk; do
   command -v "$c" >/dev/null || { log "needs $c on PATH"; exit 1; }
@@ -101,23 +103,10 @@ else
 fi
 
 # ------------------------------------------------------------------ matching every preset
-# The start pose of tracking presets (no per-frame prior): the first true frame pose.
-start_of() {
-  jq -rn 'first(inputs | select(.kind=="frame")) | "\(.x)m,\(.y)m,\(.theta)rad"' "$1/truth.jsonl"
-}
-tile_args() {
-  jq -r '.grid | "--tile-x=\(.period_x)m --tile-y=\(.period_y)m"' "$1/run.json"
-}
-has_prior() { jq -en 'first(inputs) | has("prior")' "$1/frames.jsonl" >/dev/null; }
-
 match_run() {  # $1 = run dir -> $1/match.jsonl
   local r=$1
   if [[ $HAVE_TILEMATCH == 1 ]]; then
-    local margs=(--calib "$r/calib-exact.json")
-    # shellcheck disable=SC2207
-    margs+=($(tile_args "$r"))
-    if ! has_prior "$r"; then margs+=(--odom "$r/odom.jsonl" --start "$(start_of "$r")"); fi
-    tilematch "${margs[@]}" --no-timing -o "$r/match.jsonl" "$r/frames.jsonl"
+    tilematch_run "$r" "$r/match.jsonl"
   else
     "$BB/bench_accuracy" match --run "$r" -o "$r/match.jsonl"
   fi

@@ -1,0 +1,24 @@
+# Shell helpers shared by the bench scripts (sourced, not run). They need jq and tilematch on PATH.
+
+# The start pose of a tracking run (no per-frame prior): its first true frame pose.
+start_of() {
+  jq -rn 'first(inputs | select(.kind=="frame")) | "\(.x)m,\(.y)m,\(.theta)rad"' "$1/truth.jsonl"
+}
+# The run's tile periods as tilematch options.
+tile_args() {
+  jq -r '.grid | "--tile-x=\(.period_x)m --tile-y=\(.period_y)m"' "$1/run.json"
+}
+has_prior() { jq -en 'first(inputs) | has("prior")' "$1/frames.jsonl" >/dev/null; }
+
+# tilematch_run RUN_DIR OUT [tilematch options...]: match a tilesim run through its exact
+# calibration, with its tile periods; runs without priors are tracked on their odometry from the
+# first true pose.
+tilematch_run() {
+  local r=$1 out=$2
+  shift 2
+  local margs=(--calib "$r/calib-exact.json")
+  # shellcheck disable=SC2207
+  margs+=($(tile_args "$r"))
+  if ! has_prior "$r"; then margs+=(--odom "$r/odom.jsonl" --start "$(start_of "$r")"); fi
+  tilematch "${margs[@]}" --no-timing "$@" -o "$out" "$r/frames.jsonl"
+}
