@@ -25,13 +25,19 @@ TILELOC_GUARD_VECTORIZE void strong_row(const uchar* __restrict r0, const uchar*
 }
 }  // namespace
 
-cv::Mat strong_edge_mask(const cv::Mat& g, double high, const EdgeGuardOptions& o) {
-  if (!o.enabled() || !(high > 0) || !std::isfinite(high) || g.empty() || g.type() != CV_8UC1) return {};
+bool strong_edge_bound(double high, const EdgeGuardOptions& o, int32_t* t2) {
+  if (!o.enabled() || !(high > 0) || !std::isfinite(high)) return false;
   const double t = o.factor * high;
   // The largest 3x3 Sobel magnitude on 8-bit data is 4 * 255 * sqrt(2) (< 1443): above it nothing
   // is strong.
-  if (t >= 1443.0) return {};
-  const int32_t t2 = static_cast<int32_t>(std::floor(t * t));
+  if (t >= 1443.0) return false;
+  *t2 = static_cast<int32_t>(std::floor(t * t));
+  return true;
+}
+
+cv::Mat strong_edge_mask(const cv::Mat& g, double high, const EdgeGuardOptions& o) {
+  int32_t t2 = 0;
+  if (g.empty() || g.type() != CV_8UC1 || !strong_edge_bound(high, o, &t2)) return {};
   cv::Mat strong = cv::Mat::zeros(g.size(), CV_8UC1);
   for (int v = 1; v < g.rows - 1; ++v)
     strong_row(g.ptr<uchar>(v - 1), g.ptr<uchar>(v), g.ptr<uchar>(v + 1), strong.ptr<uchar>(v), g.cols, t2);

@@ -9,6 +9,8 @@
 // guard removes them: a pixel within `radius` pixels of a gradient stronger than factor * high
 // is never an edge. On the tilesim presets it cut the heading error RMS of the hallway loop from
 // 0.25 to 0.13 deg (see tileplan(1)).
+#include <cstdint>
+
 #include <opencv2/core.hpp>
 
 namespace tileloc {
@@ -18,6 +20,11 @@ struct EdgeGuardOptions {
   int radius = 3;       // px: pixels within this (Chebyshev) distance of a strong one are dropped
   bool enabled() const { return factor > 0 && radius >= 0; }
 };
+
+// The guard's bound on the squared 3x3 Sobel magnitude: a pixel is strong when
+// gx^2 + gy^2 > *t2. False when the guard drops nothing (off, high not finite/positive, or the
+// bound above any 8-bit Sobel magnitude). The one definition of "strong" for every guard path.
+bool strong_edge_bound(double high, const EdgeGuardOptions& o, int32_t* t2);
 
 // CV_8UC1 mask of the image size, 255 where the guard drops pixels. `smoothed` is the 8-bit image
 // the detector works on; `high` the upper threshold in 3x3-Sobel L2 magnitude units. An empty

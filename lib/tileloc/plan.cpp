@@ -256,16 +256,6 @@ void dilate_bit_row(uint64_t* x, int nw, int r, uint64_t* tmp) {
   }
 }
 
-// The guard's strong-gradient bound as strong_edge_mask() applies it: strong when
-// gx^2 + gy^2 > *t2. False when the guard drops nothing.
-bool guard_bound(double high, const EdgeGuardOptions& o, int32_t* t2) {
-  if (!o.enabled() || !(high > 0) || !std::isfinite(high)) return false;
-  const double t = o.factor * high;
-  if (t >= 1443.0) return false;  // above the largest 3x3 Sobel magnitude of 8-bit data
-  *t2 = static_cast<int32_t>(std::floor(t * t));
-  return true;
-}
-
 // Bits of the 16 mask bytes at m that are zero (pixels not masked out); n <= 16 valid bytes.
 inline uint32_t clear_mask_bits(const uchar* m, int n) {
 #if CV_SIMD128
@@ -341,7 +331,7 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   // The strong-edge guard (edge_guard.hpp), done here on bit rows: the same pixels as
   // strong_edge_mask() + combine_masks(), without the full-image masks and the dilation.
   int32_t t2 = 0;
-  const bool guard = guard_bound(thr.high, opt.edges.guard, &t2);
+  const bool guard = strong_edge_bound(thr.high, opt.edges.guard, &t2);
   const int radius = guard ? opt.edges.guard.radius : 0;
   PlanEdges out;
   out.plan = calib.plan;
