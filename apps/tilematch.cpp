@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
       ->type_name("N");
   app.add_flag("--no-refine", no_refine, "Skip the least-squares refinement (Hough peaks only)");
   add_length_option(app, "--inlier-band", opt.inlier_band, "Refinement: Tukey band, points this close to a grid line (default 25mm)");
-  app.add_option("--refine-iterations", opt.refine_iterations, "Refinement iterations per pass (default 10)")->type_name("N");
+  app.add_option("--refine-iterations", opt.refine_iterations, "Most refinement steps per pass (default 10)")->type_name("N");
   app.add_option("--refine-passes", opt.refine_passes,
                  "Refinement passes, each selecting the inliers around the previous one's grid (default 2)")
       ->type_name("N");

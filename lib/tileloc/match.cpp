@@ -71,22 +71,36 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     std::copy(W.begin() + (n - n_y), W.end(), W.begin() + n_x);
   }
   const size_t n_all = n_x + n_y;
+  // Newton steps on the Tukey objective sum W rho(d), with rho' = d (1 - u^2)^2 and
+  // rho'' = (1 - u^2)(1 - 5 u^2), u = d / band. The plain reweighted least-squares step (rho''
+  // replaced by the weight (1 - u^2)^2) is safe but converges only linearly: on the tilesim
+  // frames each step shrank by about 0.8 only, and ten of them left the heading 0.01 deg short.
+  // Newton converges in a few steps; where its curvature is not positive (few points near the
+  // lines, many near the band's edge) the reweighted step is taken instead.
+  const double ib = 1.0 / band;
   for (int it = 0; it < o.refine_iterations; ++it) {
     const double c = std::cos(res.theta), s = std::sin(res.theta);
-    const double ib = 1.0 / band;  // Tukey biweight: w (1 - (d/band)^2)^2 inside the band
-    // Normal equations for (dtheta, drx, dry): J_x = (-uy, -1, 0), J_y = (ux, 0, -1).
-    double A00 = 0, A01 = 0, A02 = 0, A11 = 0, A22 = 0, b0 = 0, b1 = 0, b2 = 0, ss = 0, sw = 0;
+    // Normal equations for (dtheta, drx, dry): J_x = (-uy, -1, 0), J_y = (ux, 0, -1); A with the
+    // reweighting weights, H with the Newton curvatures.
+    double A00 = 0, A01 = 0, A02 = 0, A11 = 0, A22 = 0, b0 = 0, b1 = 0, b2 = 0, ss = 0;
+    double H00 = 0, H01 = 0, H02 = 0, H11 = 0, H22 = 0;
     size_t nx = 0, ny = 0;
     for (size_t i = 0; i < n_x; ++i) {
       const double x = X[i], y = Y[i];
       const double ux = x * c - y * s, uy = x * s + y * c;
       double d = ux - res.rx;
       d -= Px * round_fast(d * ipx);
-      const double u = d * ib, w = std::abs(d) < band ? static_cast<double>(W[i]) * (1 - u * u) * (1 - u * u) : 0.0;
-      nx += w > 0;
+      const double u2 = d * ib * d * ib, q = 1 - u2;
+      const bool in = std::abs(d) < band;
+      const double w = in ? static_cast<double>(W[i]) * q * q : 0.0;
+      const double h = in ? static_cast<double>(W[i]) * q * (1 - 5 * u2) : 0.0;
+      nx += in && W[i] > 0;
       A00 += w * uy * uy;
       A01 += w * uy;
       A11 += w;
+      H00 += h * uy * uy;
+      H01 += h * uy;
+      H11 += h;
       b0 += w * uy * d;
       b1 += w * d;
       ss += w * d * d;
@@ -96,16 +110,22 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
       const double ux = x * c - y * s, uy = x * s + y * c;
       double d = uy - res.ry;
       d -= Py * round_fast(d * ipy);
-      const double u = d * ib, w = std::abs(d) < band ? static_cast<double>(W[i]) * (1 - u * u) * (1 - u * u) : 0.0;
-      ny += w > 0;
+      const double u2 = d * ib * d * ib, q = 1 - u2;
+      const bool in = std::abs(d) < band;
+      const double w = in ? static_cast<double>(W[i]) * q * q : 0.0;
+      const double h = in ? static_cast<double>(W[i]) * q * (1 - 5 * u2) : 0.0;
+      ny += in && W[i] > 0;
       A00 += w * ux * ux;
       A02 -= w * ux;
       A22 += w;
+      H00 += h * ux * ux;
+      H02 -= h * ux;
+      H22 += h;
       b0 -= w * ux * d;
       b2 += w * d;
       ss += w * d * d;
     }
-    sw = A11 + A22;
+    const double sw = A11 + A22;
     res.nx = nx;
     res.ny = ny;
     res.rms = sw > 0 ? std::sqrt(ss / sw) : 0;
@@ -115,13 +135,32 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
       if (ny >= 10) res.ry = pos_mod(res.ry + b2 / A22, Py);
       return res;
     }
-    // Solve [A00 A01 A02; A01 A11 0; A02 0 A22] d = b by eliminating d1, d2.
-    const double a00 = A00 - A01 * A01 / A11 - A02 * A02 / A22;
-    const double bb = b0 - A01 * b1 / A11 - A02 * b2 / A22;
-    if (!(std::abs(a00) > 1e-12)) return res;
-    const double dt = bb / a00;
-    const double d1 = (b1 - A01 * dt) / A11;
-    const double d2 = (b2 - A02 * dt) / A22;
+    // Solve [M00 M01 M02; M01 M11 0; M02 0 M22] d = b by eliminating d1, d2.
+    auto solve = [&](double M00, double M01, double M02, double M11, double M22, double& dt, double& d1,
+                     double& d2) {
+      if (!(M11 > 0) || !(M22 > 0)) return false;
+      const double m00 = M00 - M01 * M01 / M11 - M02 * M02 / M22;
+      if (!(m00 > 1e-12)) return false;
+      dt = (b0 - M01 * b1 / M11 - M02 * b2 / M22) / m00;
+      d1 = (b1 - M01 * dt) / M11;
+      d2 = (b2 - M02 * dt) / M22;
+      return true;
+    };
+    double dt = 0, d1 = 0, d2 = 0;
+    if (!solve(A00, A01, A02, A11, A22, dt, d1, d2)) return res;
+    // Newton only where its curvature is a sizeable part of the reweighting one (a well-posed
+    // minimum) and its step goes the reweighting step's way, at most a few times as far: the
+    // reweighting steps shrink by about 0.8 each, so their sum is about five steps. A longer
+    // jump heads for another minimum (on the tilesim loop: 0.3 deg, then a runaway).
+    double nt, n1, n2;
+    const double kReach = 8, eps = 1e-6;
+    if (H11 > 0.05 * A11 && H22 > 0.05 * A22 && solve(H00, H01, H02, H11, H22, nt, n1, n2) &&
+        std::abs(nt) <= kReach * std::abs(dt) + eps && std::abs(n1) <= kReach * std::abs(d1) + eps &&
+        std::abs(n2) <= kReach * std::abs(d2) + eps) {
+      dt = nt;
+      d1 = n1;
+      d2 = n2;
+    }
     res.theta += dt;
     res.rx = pos_mod(res.rx + d1, Px);
     res.ry = pos_mod(res.ry + d2, Py);
@@ -246,20 +285,26 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
   bool refine_failed = false;
   if (o.refine) {
     const auto tr = Clock::now();
-    Refined f = refine_grid(*edges, o.weighted, theta_c, rx, ry, o, ws);
     // The inliers of a pass are the points near the previous estimate's lines; a second pass
-    // re-selects them around the first fit, which the coarse Hough estimate had biased (on the
-    // tilesim presets: trusted heading error RMS 0.18 -> 0.14 deg on the loop, no false trust).
-    for (int pass = 1; pass < o.refine_passes; ++pass) f = refine_grid(*edges, o.weighted, f.theta, f.rx, f.ry, o, ws);
+    // re-selects them around the first fit, which the coarse Hough estimate had biased.
+    auto run_passes = [&] {
+      Refined f = refine_grid(*edges, o.weighted, theta_c, rx, ry, o, ws);
+      for (int pass = 1; pass < o.refine_passes; ++pass)
+        f = refine_grid(*edges, o.weighted, f.theta, f.rx, f.ry, o, ws);
+      return f;
+    };
+    // The least-squares fit and the Hough peak are two readings of the same edges; when the fit
+    // runs away from the peak they disagree (the coarse heading alone is only good to a few
+    // tenths of a degree, its peak is flat).
+    auto near_peak = [&](const Refined& f) {
+      return std::abs(f.theta - theta_c) <= 5 * step && std::abs(cyclic_diff(f.rx, rx, Px)) <= 2 * o.inlier_band &&
+             std::abs(cyclic_diff(f.ry, ry, Py)) <= 2 * o.inlier_band;
+    };
+    const Refined f = run_passes();
     r.inliers_x = f.nx;
     r.inliers_y = f.ny;
     r.residual_rms = f.rms;
-    // The least-squares fit and the Hough peak are two readings of the same edges; when the fit
-    // runs away from the peak they disagree, and on the tilesim presets every such frame was off
-    // by 0.5 to 1 deg (the coarse heading alone is only good to a few tenths of a degree, its
-    // peak is flat). So that is no result rather than a fallback to the coarse answer.
-    if (std::abs(f.theta - theta_c) <= 5 * step && std::abs(cyclic_diff(f.rx, rx, Px)) <= 2 * o.inlier_band &&
-        std::abs(cyclic_diff(f.ry, ry, Py)) <= 2 * o.inlier_band) {
+    if (near_peak(f)) {
       theta = f.theta;
       rx = f.rx;
       ry = f.ry;

@@ -8,8 +8,8 @@
 //  2. mod space with the band normalization (modspace.hpp);
 //  3. heading = argmax of C_x(theta) + C_y(theta), parabolic sub-bin; offsets = argmax of the
 //     cyclically smoothed M(r, theta*) of each family, parabolic sub-cell;
-//  4. refinement: weighted least squares of the rigid grid (heading + two offsets) on the edge
-//     points within `inlier_band` of the grid lines, a few iterations;
+//  4. refinement: robust (Tukey) least squares of the rigid grid (heading + two offsets) on the
+//     edge points within `inlier_band` of the grid lines, Newton steps;
 //  5. the pose alias nearest the prior (pose.hpp).
 // Distracter lines are handled before matching: the band normalization of the mod space
 // (modspace.hpp) and the strong-edge guard of the edge stage (edge_guard.hpp), which removes the
@@ -41,7 +41,7 @@ struct MatchOptions {
                                       // functions (about the grout line width; 0 = none)
   bool refine = true;                 // least-squares refinement on the inlier points
   double inlier_band = 0.025;         // m: points within this of a grid line are inliers
-  int refine_iterations = 10;         // per pass
+  int refine_iterations = 10;         // most steps per pass (Newton: usually 2-3)
   int refine_passes = 2;              // inlier selections (each around the previous estimate)
   size_t min_points = 20;             // fewer edge points: no result
   bool keep_modspace = false;         // keep the mod spaces in the result (for pictures)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "tileloc/errors.hpp"
 #include "tileloc/match.hpp"
@@ -51,6 +52,48 @@ TEST_CASE("match: an exact grid at a known offset and heading gives that pose to
     CHECK(m.conf_theta.values.size() == 41);
     CHECK(m.flags.empty());
   }
+}
+
+TEST_CASE("match: the refinement converges within a few steps on blurred edges over a textured floor") {
+  // Edge points as tilesim frames give them: each grout line shows as two broad humps of points
+  // (one per edge, 8 mm either side of the line, spread 4 mm) over texture edges scattered
+  // uniformly, about as many of them as line points within the refinement's band. Reweighted least squares converges only linearly on such points (each
+  // step about 0.8 of the last); the Newton steps must reach the converged fit within 4.
+  MatchOptions o;
+  const PlanGeometry plan;
+  const Pose2 truth{2.37, -1.11, deg2rad(23.4)};
+  const Pose2 to_plan = truth.inverse();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(plan.x_min, plan.x_max), uy(plan.y_min, plan.y_max), coin(0, 1);
+  std::normal_distribution<double> spread(0.0, 0.004);
+  PlanEdges e;
+  e.plan = plan;
+  auto inside = [&](Vec2 p) { return p.x > plan.x_min && p.x < plan.x_max && p.y > plan.y_min && p.y < plan.y_max; };
+  for (int i = 0; i < 18000; ++i) {
+    Vec2 p{ux(rng), uy(rng)};
+    if (i < 6000) {
+      Vec2 w = truth.apply(p);
+      const double side = coin(rng) < 0.5 ? -0.008 : 0.008;
+      if (i % 2 == 0)
+        w.x = o.grid.period_x * std::round(w.x / o.grid.period_x) + side + spread(rng);
+      else
+        w.y = o.grid.period_y * std::round(w.y / o.grid.period_y) + side + spread(rng);
+      p = to_plan.apply(w);
+      if (!inside(p)) continue;
+    }
+    e.points.push_back({static_cast<float>(p.x), static_cast<float>(p.y), 1.0f});
+  }
+  const Pose2 prior{truth.x + 0.03, truth.y + 0.04, truth.theta - deg2rad(0.8)};
+  MatchOptions converged = o;
+  converged.refine_iterations = 50;
+  MatchOptions few = o;
+  few.refine_iterations = 4;
+  const MatchResult a = match_frame(e, prior, converged), b = match_frame(e, prior, few);
+  check_pose(a, truth, 0.002, deg2rad(0.05));  // the statistical error of these points
+  REQUIRE(b.ok);
+  CHECK(std::abs(angle_diff(a.pose.theta, b.pose.theta)) < 2e-6);
+  CHECK(std::abs(a.pose.x - b.pose.x) < 2e-6);
+  CHECK(std::abs(a.pose.y - b.pose.y) < 2e-6);
 }
 
 TEST_CASE("match: rectangular tiles and a grid origin") {
