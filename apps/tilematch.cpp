@@ -146,6 +146,9 @@ int main(int argc, char** argv) {
   app.add_option("--refine-passes", opt.refine_passes,
                  "Refinement passes, each selecting the inliers around the previous one's grid (default 2)")
       ->type_name("N");
+  bool no_side_balance = false;
+  app.add_flag("--no-side-balance", no_side_balance,
+               "Refinement: offsets from all points, without weighing the two edges of the lines alike");
   app.add_option("--threads", threads, "Worker threads when priors come from the records (default 1)")
       ->type_name("N")
       ->check(CLI::Range(1, 64));
@@ -155,6 +158,7 @@ int main(int argc, char** argv) {
   return run_tool(app, argc, argv, common, [&] {
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
     opt.refine = !no_refine;
+    opt.balance_sides = !no_side_balance;
     opt.timing = !no_timing;
     opt.keep_modspace = !overlay.empty();
     validate(opt);

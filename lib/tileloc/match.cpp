@@ -28,6 +28,52 @@ struct Refined {
   double rms = 0;
 };
 
+// Each grout line shows as two edges, one on each side of it, and the edges on one side pass the
+// thresholds more often than on the other: lens vignetting brightens the side facing the image
+// centre, and the plan-view footprint grows with range, so that the far edge's points spread
+// wider and more of them fall outside the band. A fit over all points then leans to the
+// stronger side: on every tilesim preset the robot came out about 2 mm behind its true position.
+// The offset of a family is therefore taken where its two sides carry the same Tukey weight:
+// the weights of each side are scaled to their mean, a step behind (so at least two steps).
+// Only the offsets: the heading keeps the plain fit, since balancing it as well made it worse on
+// the presets (loop: trusted heading error RMS 0.144 -> 0.170 deg). Per line instead of per
+// family amplified the weak side of far lines and did worse too. A family whose weaker side has
+// under a quarter of the other's weight (one edge hidden) keeps the plain offset.
+double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
+                       size_t begin, size_t end, bool x_family, double theta, double r, double P, double band,
+                       int max_steps) {
+  const double c = std::cos(theta), s = std::sin(theta), ip = 1.0 / P, ib = 1.0 / band;
+  double factor[2] = {1, 1};
+  for (int it = 0; it < max_steps; ++it) {
+    double side_sum[2] = {0, 0}, A = 0, H = 0, B = 0;
+    for (size_t i = begin; i < end; ++i) {
+      const double u = x_family ? X[i] * c - Y[i] * s : X[i] * s + Y[i] * c;
+      double d = u - r;
+      d -= P * round_fast(d * ip);
+      const double u2 = d * ib * d * ib, q = 1 - u2;
+      const bool in = std::abs(d) < band;
+      const int side = d >= 0;
+      const double w = in ? static_cast<double>(W[i]) * q * q : 0.0;
+      side_sum[side] += w;
+      const double f = factor[side];
+      A += w * f;
+      H += in ? static_cast<double>(W[i]) * f * q * (1 - 5 * u2) : 0.0;
+      B += w * f * d;
+    }
+    if (!(A > 0)) break;
+    // Newton where its curvature is sound (as in refine_grid), else the reweighted step.
+    double step = B / A;
+    if (H > 0.05 * A && std::abs(B / H) <= 8 * std::abs(step) + 1e-6) step = B / H;
+    r = pos_mod(r + step, P);
+    const double a = side_sum[0], b = side_sum[1];
+    const bool ok = a > 0 && b > 0 && std::min(a, b) >= 0.25 * std::max(a, b);
+    factor[0] = ok ? 0.5 * (a + b) / a : 1.0;
+    factor[1] = ok ? 0.5 * (a + b) / b : 1.0;
+    if (it > 0 && std::abs(step) < 1e-6) break;  // 1 um
+  }
+  return r;
+}
+
 // Least-squares fit of the rigid grid (heading + offsets) to the points near its lines.
 // Residual of an x-line inlier: d = (x cos t - y sin t) - rx - k Px; d/dt = -(x sin t + y cos t).
 // Residual of a y-line inlier: d = (x sin t + y cos t) - ry - k Py; d/dt = (x cos t - y sin t).
@@ -165,6 +211,10 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     res.rx = pos_mod(res.rx + d1, Px);
     res.ry = pos_mod(res.ry + d2, Py);
     if (std::abs(dt) < 1e-6 && std::abs(d1) < 1e-6 && std::abs(d2) < 1e-6) break;  // 0.00006 deg, 1 um
+  }
+  if (o.balance_sides) {
+    if (res.nx >= 10) res.rx = balanced_offset(X, Y, W, 0, n_x, true, res.theta, res.rx, Px, band, o.refine_iterations);
+    if (res.ny >= 10) res.ry = balanced_offset(X, Y, W, n_x, n_all, false, res.theta, res.ry, Py, band, o.refine_iterations);
   }
   return res;
 }

@@ -43,6 +43,7 @@ struct MatchOptions {
   double inlier_band = 0.025;         // m: points within this of a grid line are inliers
   int refine_iterations = 10;         // most steps per pass (Newton: usually 2-3)
   int refine_passes = 2;              // inlier selections (each around the previous estimate)
+  bool balance_sides = true;          // refinement: offsets where both edges of the lines weigh alike
   size_t min_points = 20;             // fewer edge points: no result
   bool keep_modspace = false;         // keep the mod spaces in the result (for pictures)
   bool timing = true;                 // put "time_ms" in the JSON

@@ -4,18 +4,7 @@
 # the shoulders of the wall lines pull the heading (measured 0.39 deg RMS); with it 0.19 deg.
 source "$TILELOC_SRC/tests/cli/lib.sh"
 tilesim --preset loop --frames 8 --threads 1 -o run -q
-python3 - <<'PY'
-import json
-truth = {t["frame"]: t for t in map(json.loads, open("run/truth.jsonl")) if t["kind"] == "frame"}
-with open("run/hall.jsonl", "w") as f:
-    for line in open("run/frames.jsonl"):
-        r = json.loads(line)
-        if r["frame"] < 3:
-            continue
-        t = truth[r["frame"]]
-        r["prior"] = {"x": t["x"], "y": t["y"], "theta": t["theta"]}
-        f.write(json.dumps(r) + "\n")
-PY
+with_truth_priors run run/hall.jsonl 3
 expect_exit 0 tilematch --calib run/calib-exact.json --guard 0 --no-timing -o off.jsonl run/hall.jsonl
 expect_exit 0 tilematch --calib run/calib-exact.json --no-timing -o on.jsonl run/hall.jsonl
 expect_exit 0 tilematch --calib run/calib-exact.json --guard 1.5 --guard-radius 3 --no-timing -o on2.jsonl run/hall.jsonl

@@ -36,6 +36,36 @@ void check_pose(const MatchResult& m, const Pose2& truth, double pos_tol, double
   CHECK(std::abs(angle_diff(m.pose.theta, truth.theta)) < ang_tol);
 }
 
+// Edge points as tilesim frames give them: each grout line shows as two broad humps of points
+// (one per edge, 8 mm either side of the line, spread 4 mm) over texture edges scattered
+// uniformly, about as many of them as line points within the refinement's band. `far_share` is
+// the share of a line's points on its side away from the grid origin (0.5: balanced).
+PlanEdges textured_plan(const Pose2& truth, const TileGrid& g, double far_share = 0.5) {
+  const PlanGeometry plan;
+  const Pose2 to_plan = truth.inverse();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(plan.x_min, plan.x_max), uy(plan.y_min, plan.y_max), coin(0, 1);
+  std::normal_distribution<double> spread(0.0, 0.004);
+  PlanEdges e;
+  e.plan = plan;
+  auto inside = [&](Vec2 p) { return p.x > plan.x_min && p.x < plan.x_max && p.y > plan.y_min && p.y < plan.y_max; };
+  for (int i = 0; i < 18000; ++i) {
+    Vec2 p{ux(rng), uy(rng)};
+    if (i < 6000) {
+      Vec2 w = truth.apply(p);
+      const double side = coin(rng) < far_share ? 0.008 : -0.008;
+      if (i % 2 == 0)
+        w.x = g.period_x * std::round(w.x / g.period_x) + side + spread(rng);
+      else
+        w.y = g.period_y * std::round(w.y / g.period_y) + side + spread(rng);
+      p = to_plan.apply(w);
+      if (!inside(p)) continue;
+    }
+    e.points.push_back({static_cast<float>(p.x), static_cast<float>(p.y), 1.0f});
+  }
+  return e;
+}
+
 }  // namespace
 
 TEST_CASE("match: an exact grid at a known offset and heading gives that pose to sub-millimetre") {
@@ -55,34 +85,11 @@ TEST_CASE("match: an exact grid at a known offset and heading gives that pose to
 }
 
 TEST_CASE("match: the refinement converges within a few steps on blurred edges over a textured floor") {
-  // Edge points as tilesim frames give them: each grout line shows as two broad humps of points
-  // (one per edge, 8 mm either side of the line, spread 4 mm) over texture edges scattered
-  // uniformly, about as many of them as line points within the refinement's band. Reweighted least squares converges only linearly on such points (each
-  // step about 0.8 of the last); the Newton steps must reach the converged fit within 4.
+  // Reweighted least squares converges only linearly on such points (each step about 0.8 of the
+  // last); the Newton steps must reach the converged fit within 4.
   MatchOptions o;
-  const PlanGeometry plan;
   const Pose2 truth{2.37, -1.11, deg2rad(23.4)};
-  const Pose2 to_plan = truth.inverse();
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> ux(plan.x_min, plan.x_max), uy(plan.y_min, plan.y_max), coin(0, 1);
-  std::normal_distribution<double> spread(0.0, 0.004);
-  PlanEdges e;
-  e.plan = plan;
-  auto inside = [&](Vec2 p) { return p.x > plan.x_min && p.x < plan.x_max && p.y > plan.y_min && p.y < plan.y_max; };
-  for (int i = 0; i < 18000; ++i) {
-    Vec2 p{ux(rng), uy(rng)};
-    if (i < 6000) {
-      Vec2 w = truth.apply(p);
-      const double side = coin(rng) < 0.5 ? -0.008 : 0.008;
-      if (i % 2 == 0)
-        w.x = o.grid.period_x * std::round(w.x / o.grid.period_x) + side + spread(rng);
-      else
-        w.y = o.grid.period_y * std::round(w.y / o.grid.period_y) + side + spread(rng);
-      p = to_plan.apply(w);
-      if (!inside(p)) continue;
-    }
-    e.points.push_back({static_cast<float>(p.x), static_cast<float>(p.y), 1.0f});
-  }
+  const PlanEdges e = textured_plan(truth, o.grid);
   const Pose2 prior{truth.x + 0.03, truth.y + 0.04, truth.theta - deg2rad(0.8)};
   MatchOptions converged = o;
   converged.refine_iterations = 50;
@@ -94,6 +101,27 @@ TEST_CASE("match: the refinement converges within a few steps on blurred edges o
   CHECK(std::abs(angle_diff(a.pose.theta, b.pose.theta)) < 2e-6);
   CHECK(std::abs(a.pose.x - b.pose.x) < 2e-6);
   CHECK(std::abs(a.pose.y - b.pose.y) < 2e-6);
+}
+
+TEST_CASE("match: the offsets sit midway between the two edges when one edge passes more points") {
+  // 62% of every line's points on its far side (from the grid origin): a fit over all points
+  // leans that way by about 2 mm; the side balance takes the offsets where both edges weigh alike.
+  MatchOptions o;
+  const Pose2 truth{2.37, -1.11, deg2rad(3.4)};
+  const PlanEdges e = textured_plan(truth, o.grid, 0.62);
+  const Pose2 prior{truth.x + 0.03, truth.y + 0.04, truth.theta - deg2rad(0.8)};
+  MatchOptions plain = o;
+  plain.balance_sides = false;
+  const MatchResult bal = match_frame(e, prior, o), all = match_frame(e, prior, plain);
+  REQUIRE(bal.ok);
+  REQUIRE(all.ok);
+  // The offsets are grid offsets: a line shifted by +d moves the pose by -d.
+  CHECK(all.pose.x < truth.x - 0.0012);
+  CHECK(all.pose.y < truth.y - 0.0012);
+  CHECK(std::abs(bal.pose.x - truth.x) < 0.0006);
+  CHECK(std::abs(bal.pose.y - truth.y) < 0.0006);
+  // The heading keeps the plain fit (the second pass selects around slightly other offsets).
+  CHECK(std::abs(angle_diff(bal.pose.theta, all.pose.theta)) < 5e-5);
 }
 
 TEST_CASE("match: rectangular tiles and a grid origin") {
