@@ -33,45 +33,60 @@ struct Refined {
 // centre, and the plan-view footprint grows with range, so that the far edge's points spread
 // wider and more of them fall outside the band. A fit over all points then leans to the
 // stronger side: on every tilesim preset the robot came out about 2 mm behind its true position.
-// The offset of a family is therefore taken where its two sides carry the same Tukey weight:
-// the weights of each side are scaled to their mean, a step behind (so at least two steps).
+// The offset of a family is therefore taken where its two sides carry the same Tukey weight,
+// i.e. midway between the weighted centroids of the residuals on either side of the lines: the
+// root of g(r) = (mean residual below + mean residual above) / 2.
 // Only the offsets: the heading keeps the plain fit, since balancing it as well made it worse on
 // the presets (loop: trusted heading error RMS 0.144 -> 0.170 deg). Per line instead of per
 // family amplified the weak side of far lines and did worse too. A family whose weaker side has
-// under a quarter of the other's weight (one edge hidden) keeps the plain offset.
+// under a quarter of the other's weight (one edge hidden) gets the plain Tukey step.
 double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
-                       size_t begin, size_t end, bool x_family, double theta, double r, double P, double band,
-                       int max_steps) {
+                       size_t begin, size_t end, bool x_family, double theta, double r, double P, double band) {
+  // With the heading fixed a change of offset shifts every residual alike, so the residuals are
+  // binned once (0.1 mm bins, out to 5 mm past the band: the reach of the search) and the
+  // search runs on the bins.
+  constexpr double kBin = 1e-4, kReach = 0.005;
+  const double R = band + kReach;
+  const int nb = static_cast<int>(std::ceil(2 * R / kBin));
+  std::vector<double> hist(static_cast<size_t>(nb), 0.0);
   const double c = std::cos(theta), s = std::sin(theta), ip = 1.0 / P, ib = 1.0 / band;
-  double factor[2] = {1, 1};
-  for (int it = 0; it < max_steps; ++it) {
-    double side_sum[2] = {0, 0}, A = 0, H = 0, B = 0;
-    for (size_t i = begin; i < end; ++i) {
-      const double u = x_family ? X[i] * c - Y[i] * s : X[i] * s + Y[i] * c;
-      double d = u - r;
-      d -= P * round_fast(d * ip);
-      const double u2 = d * ib * d * ib, q = 1 - u2;
-      const bool in = std::abs(d) < band;
-      const int side = d >= 0;
-      const double w = in ? static_cast<double>(W[i]) * q * q : 0.0;
-      side_sum[side] += w;
-      const double f = factor[side];
-      A += w * f;
-      H += in ? static_cast<double>(W[i]) * f * q * (1 - 5 * u2) : 0.0;
-      B += w * f * d;
-    }
-    if (!(A > 0)) break;
-    // Newton where its curvature is sound (as in refine_grid), else the reweighted step.
-    double step = B / A;
-    if (H > 0.05 * A && std::abs(B / H) <= 8 * std::abs(step) + 1e-6) step = B / H;
-    r = pos_mod(r + step, P);
-    const double a = side_sum[0], b = side_sum[1];
-    const bool ok = a > 0 && b > 0 && std::min(a, b) >= 0.25 * std::max(a, b);
-    factor[0] = ok ? 0.5 * (a + b) / a : 1.0;
-    factor[1] = ok ? 0.5 * (a + b) / b : 1.0;
-    if (it > 0 && std::abs(step) < 1e-6) break;  // 1 um
+  for (size_t i = begin; i < end; ++i) {
+    const double u = x_family ? X[i] * c - Y[i] * s : X[i] * s + Y[i] * c;
+    double d = u - r;
+    d -= P * round_fast(d * ip);
+    const int j = static_cast<int>(std::floor((d + R) / kBin));
+    if (j >= 0 && j < nb) hist[static_cast<size_t>(j)] += W[i];
   }
-  return r;
+  auto g = [&](double delta) {
+    double sw[2] = {0, 0}, swd[2] = {0, 0};
+    for (int j = 0; j < nb; ++j) {
+      const double h = hist[static_cast<size_t>(j)];
+      if (h == 0) continue;
+      const double d = (j + 0.5) * kBin - R - delta;
+      if (!(std::abs(d) < band)) continue;
+      const double q = 1 - d * ib * d * ib, w = h * q * q;
+      const int side = d >= 0;
+      sw[side] += w;
+      swd[side] += w * d;
+    }
+    const double a = sw[0], b = sw[1];
+    if (a > 0 && b > 0 && std::min(a, b) >= 0.25 * std::max(a, b)) return 0.5 * (swd[0] / a + swd[1] / b);
+    return a + b > 0 ? (swd[0] + swd[1]) / (a + b) : 0.0;
+  };
+  // Secant steps on g(delta) = 0 from the plain fit (delta = 0), unless a step goes against g
+  // or much farther than g's own step; within the search's reach.
+  double x0 = 0, g0 = g(x0);
+  double x1 = std::clamp(g0, -kReach, kReach), g1 = g(x1);
+  for (int it = 0; it < 12 && std::abs(g1) >= 1e-6; ++it) {  // 1 um
+    const double den = g1 - g0;
+    double step = den != 0 ? -g1 * (x1 - x0) / den : g1;
+    if (!(step * g1 > 0) || std::abs(step) > 8 * std::abs(g1)) step = g1;
+    x0 = x1;
+    g0 = g1;
+    x1 = std::clamp(x1 + step, -kReach, kReach);
+    g1 = g(x1);
+  }
+  return pos_mod(r + x1, P);
 }
 
 // Least-squares fit of the rigid grid (heading + offsets) to the points near its lines.
@@ -80,7 +95,7 @@ double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y,
 // The inliers (points within the band of exactly one family) are selected once from the Hough
 // estimate; the iterations re-apply the band to them with the current estimate.
 Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, double ry, const MatchOptions& o,
-                    MatchWorkspace& ws) {
+                    MatchWorkspace& ws, bool final_pass) {
   const double Px = o.grid.period_x, Py = o.grid.period_y;
   const double ipx = 1.0 / Px, ipy = 1.0 / Py;
   const double band = o.inlier_band;
@@ -195,14 +210,16 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     double dt = 0, d1 = 0, d2 = 0;
     if (!solve(A00, A01, A02, A11, A22, dt, d1, d2)) return res;
     // Newton only where its curvature is a sizeable part of the reweighting one (a well-posed
-    // minimum) and its step goes the reweighting step's way, at most a few times as far: the
-    // reweighting steps shrink by about 0.8 each, so their sum is about five steps. A longer
-    // jump heads for another minimum (on the tilesim loop: 0.3 deg, then a runaway).
+    // minimum) and its step is at most a few times as long as the reweighting step: those shrink
+    // by about 0.8 each, so their sum is about five steps; a much longer jump would leave the
+    // basin the reweighting steps are in. (Comparing the three components one by one rejected
+    // sound Newton steps on 10% of the passes, through the coupling of heading and offsets.)
     double nt, n1, n2;
     const double kReach = 8, eps = 1e-6;
+    // Step lengths, the heading weighed over a 1 m lever arm.
+    auto length = [](double t, double a, double b) { return std::abs(t) + std::abs(a) + std::abs(b); };
     if (H11 > 0.05 * A11 && H22 > 0.05 * A22 && solve(H00, H01, H02, H11, H22, nt, n1, n2) &&
-        std::abs(nt) <= kReach * std::abs(dt) + eps && std::abs(n1) <= kReach * std::abs(d1) + eps &&
-        std::abs(n2) <= kReach * std::abs(d2) + eps) {
+        length(nt, n1, n2) <= kReach * length(dt, d1, d2) + eps) {
       dt = nt;
       d1 = n1;
       d2 = n2;
@@ -212,9 +229,9 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     res.ry = pos_mod(res.ry + d2, Py);
     if (std::abs(dt) < 1e-6 && std::abs(d1) < 1e-6 && std::abs(d2) < 1e-6) break;  // 0.00006 deg, 1 um
   }
-  if (o.balance_sides) {
-    if (res.nx >= 10) res.rx = balanced_offset(X, Y, W, 0, n_x, true, res.theta, res.rx, Px, band, o.refine_iterations);
-    if (res.ny >= 10) res.ry = balanced_offset(X, Y, W, n_x, n_all, false, res.theta, res.ry, Py, band, o.refine_iterations);
+  if (o.balance_sides && final_pass) {
+    if (res.nx >= 10) res.rx = balanced_offset(X, Y, W, 0, n_x, true, res.theta, res.rx, Px, band);
+    if (res.ny >= 10) res.ry = balanced_offset(X, Y, W, n_x, n_all, false, res.theta, res.ry, Py, band);
   }
   return res;
 }
@@ -338,9 +355,9 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
     // The inliers of a pass are the points near the previous estimate's lines; a second pass
     // re-selects them around the first fit, which the coarse Hough estimate had biased.
     auto run_passes = [&] {
-      Refined f = refine_grid(*edges, o.weighted, theta_c, rx, ry, o, ws);
+      Refined f = refine_grid(*edges, o.weighted, theta_c, rx, ry, o, ws, o.refine_passes == 1);
       for (int pass = 1; pass < o.refine_passes; ++pass)
-        f = refine_grid(*edges, o.weighted, f.theta, f.rx, f.ry, o, ws);
+        f = refine_grid(*edges, o.weighted, f.theta, f.rx, f.ry, o, ws, pass + 1 == o.refine_passes);
       return f;
     };
     // The least-squares fit and the Hough peak are two readings of the same edges; when the fit
