@@ -201,7 +201,7 @@ void run_learn(LearnCli& c, const CommonOptions& common) {
     write_json_file(c.report, report);
   } else {
     std::cout << report.dump(2) << '\n' << std::flush;
-    if (!std::cout) throw IoError("<stdout>: write failed");
+    if (!std::cout) throw IoError("standard output: write failed");
   }
   print_summary(r);
 }

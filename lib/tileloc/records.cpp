@@ -166,7 +166,7 @@ std::vector<double> require_number_array(const Json& rec, std::string_view path,
 void RecordWriter::write(const Json& rec) {
   (*out_) << rec.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
   out_->flush();
-  if (!*out_) throw IoError("write failed (closed pipe or full disk?)");
+  if (!*out_) throw IoError(name_ + ": write failed (closed pipe or full disk?)");
   ++count_;
 }
 
@@ -216,7 +216,7 @@ RecordOutput::RecordOutput(const std::string& path) {
     writer_ = std::make_unique<RecordWriter>(std::cout);
   } else {
     file_ = std::make_unique<AtomicFile>(path);
-    writer_ = std::make_unique<RecordWriter>(file_->stream());
+    writer_ = std::make_unique<RecordWriter>(file_->stream(), path);
   }
 }
 

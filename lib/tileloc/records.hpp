@@ -75,12 +75,15 @@ std::vector<double> require_number_array(const Json& rec, std::string_view path,
 // A failed write (closed pipe, full disk) throws IoError.
 class RecordWriter {
  public:
-  explicit RecordWriter(std::ostream& out) : out_(&out) {}
-  void write(const Json& rec);
+  // name: what a write error calls the output (a file name, or "standard output").
+  explicit RecordWriter(std::ostream& out, std::string name = "standard output")
+      : out_(&out), name_(std::move(name)) {}
+  void write(const Json& rec);  // throws IoError "NAME: write failed ..."
   long count() const { return count_; }
 
  private:
   std::ostream* out_;
+  std::string name_;
   long count_ = 0;
 };
 

@@ -12,7 +12,7 @@ tilematch -q --no-timing planned.jsonl > matched.jsonl
 tilecred -q matched.jsonl > credited.jsonl
 
 # full TOOL ARGS...: with a 1 KiB file-size limit, -o out.jsonl fails with exit 4, naming the
-# file; out.jsonl keeps its old content and no temporary is left in the directory.
+# file in the message; out.jsonl keeps its old content and no temporary is left in the directory.
 full() {
   echo old > out.jsonl; : > last.err
   local before
@@ -22,8 +22,7 @@ full() {
   local got=$?
   set -e
   [ "$got" -eq 4 ] || { cat last.err >&2; fail "$1 under a full disk exited $got, expected 4"; }
-  # (RecordWriter's message does not name the file: "write failed (closed pipe or full disk?)")
-  grep -Eq "out.jsonl|write failed" last.err || { cat last.err >&2; fail "$1: no write error reported"; }
+  grep -Eq "out.jsonl: write failed" last.err || { cat last.err >&2; fail "$1: the write error does not name out.jsonl"; }
   [ "$(cat out.jsonl)" = old ] || fail "$1: out.jsonl was replaced by a truncated file"
   [ "$(ls -A | sort)" = "$before" ] || fail "$1: left files behind: $(ls -A)"
 }
@@ -50,7 +49,9 @@ if [ -c /dev/full ] && [ -w /dev/full ]; then
   for cmd in "tilecred -q matched.jsonl" "tilematch -q --no-timing planned.jsonl" \
     "tilefuse -q --odom odom.jsonl --start 3.21,2.13,11deg credited.jsonl"; do
     expect_exit 4 $cmd -o /dev/full
+    expect_err "/dev/full: write failed"
     expect_exit 4 sh -c "exec $cmd > /dev/full"
+    expect_err "standard output: write failed"
   done
   [ -c /dev/full ] || fail "/dev/full is no longer a device"
 fi
