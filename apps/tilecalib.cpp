@@ -75,6 +75,8 @@ int main(int argc, char** argv) {
   build->add_flag("--k3", bopt.build.fit.k3, "model: also fit the sixth-order radial term");
   build->add_flag("--no-check-snapshots", [&](std::int64_t) { bopt.read.check_snapshots = false; },
                   "Do not require the snapshot files to exist (image size then from --image-size)");
+  build->add_flag("--no-timing", [&](std::int64_t) { bopt.timing = false; },
+                  "Leave build_ms out of the report (byte-identical reruns)");
   tileloc::add_plan_options(*build, bopt.build.plan);
   tileloc::add_tile_options(*build, bopt.build.grid);
 

@@ -91,7 +91,8 @@ CalibBuildSummary run_calib_build(const CalibBuildOptions& opt) {
     log_info("bilinear: " + std::to_string(res.quads) + " quads" +
              (res.off_grid_points ? ", " + std::to_string(res.off_grid_points) + " points off the corner grid ignored" : ""));
   Json report = {{"version", kRecordVersion}, {"method", method_name(bo.method)}, {"calibration", opt.out},
-                 {"image", {{"width", bo.image_width}, {"height", bo.image_height}}}, {"build_ms", build_ms}};
+                 {"image", {{"width", bo.image_width}, {"height", bo.image_height}}}};
+  if (opt.timing) report["build_ms"] = build_ms;
   if (res.model)
     report["fit"] = {{"rms_px", res.fit.rms_px}, {"max_px", res.fit.max_px}, {"converged", res.fit.converged},
                      {"model", res.model->to_json()}};

@@ -20,6 +20,7 @@ struct CalibBuildOptions {
   std::string error_map;    // heat map of the table error vs --truth (PNG); empty = none
   std::string truth;        // true camera JSON (camera.json) or exact calibration (.json with format)
   bool image_size_given = false;
+  bool timing = true;       // put "build_ms" in the report
   ReadPicksOptions read;
   GroupOptions group;
   BuildOptions build;

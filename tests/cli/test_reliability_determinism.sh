@@ -109,16 +109,12 @@ tilecalib build --picks cal/picks.jsonl --out cal2.json --report rep2.json -q
 same cal1.bin cal2.bin "tilecalib build reruns (table)"
 sed 's/cal2\.bin/cal1.bin/' cal2.json > cal2n.json
 same cal1.json cal2n.json "tilecalib build reruns (metadata)"
-# The report has the build time (build_ms; tilecalib has no --no-timing) and the output's name.
-python3 - <<'PY' || fail "tilecalib build reruns: the reports differ beyond build_ms"
-import json
-def strip(o):
-    if isinstance(o, dict):
-        return {k: strip(v) for k, v in o.items() if not k.endswith("_ms") and k != "calibration"}
-    if isinstance(o, list):
-        return [strip(v) for v in o]
-    return o
-a, b = (strip(json.load(open(p))) for p in ("rep1.json", "rep2.json"))
-assert json.dumps(a) == json.dumps(b)
-PY
+# The reports name their own output; with --no-timing nothing else differs.
+tilecalib build --picks cal/picks.jsonl --out cal1.json --report rep1.json --no-timing -q
+tilecalib build --picks cal/picks.jsonl --out cal2.json --report rep2.json --no-timing -q
+sed 's/cal2\.json/cal1.json/' rep2.json > rep2n.json
+same rep1.json rep2n.json "tilecalib build --no-timing reruns (report)"
+grep -q build_ms rep1.json && fail "tilecalib build --no-timing: the report has build_ms"
+tilecalib build --picks cal/picks.jsonl --out cal3.json --report rep3.json -q
+grep -q build_ms rep3.json || fail "tilecalib build: the report lacks build_ms"
 echo ok
