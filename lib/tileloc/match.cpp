@@ -354,24 +354,17 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
     const auto tr = Clock::now();
     // The inliers of a pass are the points near the previous estimate's lines; a second pass
     // re-selects them around the first fit, which the coarse Hough estimate had biased.
-    auto run_passes = [&] {
-      Refined f = refine_grid(*edges, o.weighted, theta_c, rx, ry, o, ws, o.refine_passes == 1);
-      for (int pass = 1; pass < o.refine_passes; ++pass)
-        f = refine_grid(*edges, o.weighted, f.theta, f.rx, f.ry, o, ws, pass + 1 == o.refine_passes);
-      return f;
-    };
-    // The least-squares fit and the Hough peak are two readings of the same edges; when the fit
-    // runs away from the peak they disagree (the coarse heading alone is only good to a few
-    // tenths of a degree, its peak is flat).
-    auto near_peak = [&](const Refined& f) {
-      return std::abs(f.theta - theta_c) <= 5 * step && std::abs(cyclic_diff(f.rx, rx, Px)) <= 2 * o.inlier_band &&
-             std::abs(cyclic_diff(f.ry, ry, Py)) <= 2 * o.inlier_band;
-    };
-    const Refined f = run_passes();
+    Refined f = refine_grid(*edges, o.weighted, theta_c, rx, ry, o, ws, o.refine_passes == 1);
+    for (int pass = 1; pass < o.refine_passes; ++pass)
+      f = refine_grid(*edges, o.weighted, f.theta, f.rx, f.ry, o, ws, pass + 1 == o.refine_passes);
     r.inliers_x = f.nx;
     r.inliers_y = f.ny;
     r.residual_rms = f.rms;
-    if (near_peak(f)) {
+    // The least-squares fit and the Hough peak are two readings of the same edges; when the fit
+    // runs away from the peak they disagree (the coarse heading alone is only good to a few
+    // tenths of a degree, its peak is flat).
+    if (std::abs(f.theta - theta_c) <= 5 * step && std::abs(cyclic_diff(f.rx, rx, Px)) <= 2 * o.inlier_band &&
+        std::abs(cyclic_diff(f.ry, ry, Py)) <= 2 * o.inlier_band) {
       theta = f.theta;
       rx = f.rx;
       ry = f.ry;
