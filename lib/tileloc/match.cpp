@@ -41,14 +41,15 @@ struct Refined {
 // family amplified the weak side of far lines and did worse too. A family whose weaker side has
 // under a quarter of the other's weight (one edge hidden) gets the plain Tukey step.
 double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
-                       size_t begin, size_t end, bool x_family, double theta, double r, double P, double band) {
+                       size_t begin, size_t end, bool x_family, double theta, double r, double P, double band,
+                       std::vector<double>& hist) {
   // With the heading fixed a change of offset shifts every residual alike, so the residuals are
   // binned once (0.1 mm bins, out to 5 mm past the band: the reach of the search) and the
   // search runs on the bins.
   constexpr double kBin = 1e-4, kReach = 0.005;
   const double R = band + kReach;
   const int nb = static_cast<int>(std::ceil(2 * R / kBin));
-  std::vector<double> hist(static_cast<size_t>(nb), 0.0);
+  hist.assign(static_cast<size_t>(nb), 0.0);
   const double c = std::cos(theta), s = std::sin(theta), ip = 1.0 / P, ib = 1.0 / band;
   for (size_t i = begin; i < end; ++i) {
     const double u = x_family ? X[i] * c - Y[i] * s : X[i] * s + Y[i] * c;
@@ -230,8 +231,8 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     if (std::abs(dt) < 1e-6 && std::abs(d1) < 1e-6 && std::abs(d2) < 1e-6) break;  // 0.00006 deg, 1 um
   }
   if (o.balance_sides && final_pass) {
-    if (res.nx >= 10) res.rx = balanced_offset(X, Y, W, 0, n_x, true, res.theta, res.rx, Px, band);
-    if (res.ny >= 10) res.ry = balanced_offset(X, Y, W, n_x, n_all, false, res.theta, res.ry, Py, band);
+    if (res.nx >= 10) res.rx = balanced_offset(X, Y, W, 0, n_x, true, res.theta, res.rx, Px, band, ws.side_hist);
+    if (res.ny >= 10) res.ry = balanced_offset(X, Y, W, n_x, n_all, false, res.theta, res.ry, Py, band, ws.side_hist);
   }
   return res;
 }

@@ -77,6 +77,7 @@ struct MatchWorkspace {
   HoughWindow hx, hy, hx1, hy1;
   ModSpace mx, my, mx1, my1;
   std::vector<float> in_x, in_y, in_w;  // refinement inliers
+  std::vector<double> side_hist;        // side balance: binned residuals of one family
 };
 
 // Checks the options (throws UsageError naming the option).
