@@ -146,9 +146,15 @@ int main(int argc, char** argv) {
   app.add_option("--refine-passes", opt.refine_passes,
                  "Refinement passes, each selecting the inliers around the previous one's grid (default 2)")
       ->type_name("N");
+  std::string line_model = "pair";
+  app.add_option("--line-model", line_model,
+                 "Refinement: a grout line's points as two edges at a fitted distance (pair, default) or one line (single)")
+      ->type_name("NAME")
+      ->check(CLI::IsMember({"pair", "single"}));
+  add_length_option(app, "--pair-band", opt.pair_band, "Refinement, pair model: Tukey band around each edge (default 15mm)");
   bool no_side_balance = false;
   app.add_flag("--no-side-balance", no_side_balance,
-               "Refinement: offsets from all points, without weighing the two edges of the lines alike");
+               "Refinement, single model: offsets from all points, without weighing the two edges of the lines alike");
   app.add_option("--threads", threads, "Worker threads when priors come from the records (default 1)")
       ->type_name("N")
       ->check(CLI::Range(1, 64));
@@ -159,6 +165,7 @@ int main(int argc, char** argv) {
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
     opt.refine = !no_refine;
     opt.balance_sides = !no_side_balance;
+    opt.line_model = line_model == "single" ? LineModel::single : LineModel::edge_pair;
     opt.timing = !no_timing;
     opt.keep_modspace = !overlay.empty();
     validate(opt);

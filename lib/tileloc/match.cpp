@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 
+#include <Eigen/Dense>
+
 #include "tileloc/errors.hpp"
 #include "tileloc/pose.hpp"
 
@@ -26,7 +28,25 @@ struct Refined {
   double theta, rx, ry;
   size_t nx = 0, ny = 0;
   double rms = 0;
+  double hx = 0, hy = 0;  // edge-pair model: half-separation of each family's two edges
 };
+
+// The edge-pair model of a grout line. The edge stage keeps the pixels whose smoothed gradient
+// lies between the two thresholds, so each grout line leaves two bands of points, one on each
+// side of it, about 8 mm from its centre on the tilesim floors; and often only one of the two
+// passes the thresholds along a stretch of the line (the tiles on its two sides differ in
+// brightness, vignetting brightens one side). Fitting one line through such points puts the
+// line at the middle of whatever is there: a one-sided stretch pulls it by the band's offset.
+// Measured on the loop run: the stretches' mean residuals scatter by +-5 to 9 mm, and the
+// least-squares heading, iterated from the true pose, converged 0.13 deg away from it.
+// The pair model instead scores e = |d| - h for a point at signed distance d from the line,
+// h being the family's edge half-separation, fitted along with the grid (five unknowns:
+// heading, two offsets, hx, hy). A one-sided stretch then sits at its own edge and pulls
+// nothing. On the tilesim presets (all frames within 1/2 in and 0.5 deg of the truth) the
+// heading error RMS fell from 0.14 to 0.07 deg on the loop and the straight run, 0.09 to 0.05
+// on the static one, and the loop's position error RMS from 3.2 to 2.3 mm.
+// A family whose points lie almost all on one side cannot tell its offset from its h; its h is
+// then kept at the start value.
 
 // Each grout line shows as two edges, one on each side of it, and the edges on one side pass the
 // thresholds more often than on the other: lens vignetting brightens the side facing the image
@@ -90,6 +110,157 @@ double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y,
   return pos_mod(r + x1, P);
 }
 
+// Sums of one family's points for the edge-pair normal equations. With sg = sign(d) and
+// e = sg d - h, de/d(heading, offset, h) = (-sg uy, -sg, -1) for an x line point and
+// (sg ux, -sg, -1) for a y line point (uy, ux the along-line coordinate's lever); sg^2 = 1
+// collapses the products to these sums, each with the reweighting weight w and the Newton
+// curvature c: Σ v², Σ v, Σ sg v, Σ 1, Σ sg, and the gradient Σ sg v e, Σ sg e, Σ e.
+struct PairFamilySums {
+  double w_vv = 0, w_v = 0, w_sv = 0, w = 0, w_s = 0;
+  double c_vv = 0, c_v = 0, c_sv = 0, c = 0, c_s = 0;
+  double g_sve = 0, g_se = 0, g_e = 0, we2 = 0;
+  size_t n = 0;
+};
+
+// x_family: d = ux - r (lever uy); else d = uy - r (lever ux).
+template <bool x_family>
+PairFamilySums pair_sums(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
+                         size_t begin, size_t end, double cs, double sn, double r, double h, double P, double band,
+                         double tb) {
+  PairFamilySums S;
+  const double ip = 1.0 / P, itb = 1.0 / tb;
+  for (size_t i = begin; i < end; ++i) {
+    const double x = X[i], y = Y[i];
+    const double ux = x * cs - y * sn, uy = x * sn + y * cs;
+    double d = (x_family ? ux : uy) - r;
+    d -= P * round_fast(d * ip);
+    const double v = x_family ? uy : ux;  // the along-line coordinate (the heading's lever)
+    const double sg = d < 0 ? -1.0 : 1.0;
+    const double e = sg * d - h;
+    const double u2 = e * itb * e * itb, q = 1 - u2;
+    const bool in = std::abs(d) < band && u2 < 1;
+    const double w = in ? static_cast<double>(W[i]) * q * q : 0.0;
+    const double c = in ? static_cast<double>(W[i]) * q * (1 - 5 * u2) : 0.0;
+    S.n += in && W[i] > 0;
+    S.w_vv += w * v * v;
+    S.w_v += w * v;
+    S.w_sv += w * sg * v;
+    S.w += w;
+    S.w_s += w * sg;
+    S.c_vv += c * v * v;
+    S.c_v += c * v;
+    S.c_sv += c * sg * v;
+    S.c += c;
+    S.c_s += c * sg;
+    S.g_sve += w * sg * v * e;
+    S.g_se += w * sg * e;
+    S.g_e += w * e;
+    S.we2 += w * e * e;
+  }
+  return S;
+}
+
+// The edge-pair iterations on the inliers selected by refine_grid (x family [0, n_x), y family
+// [n_x, n_all)). Returns false when the system is degenerate (the caller then keeps the
+// single-line fit). The steps converge only linearly, about 0.6 per step on the tilesim frames
+// (points near a line's centre change sides as the line moves, a kink the Newton curvature
+// does not see), so most passes use all refine_iterations steps. Tried: holding each point's
+// side after a few steps (then Newton converges in a step or two, but to a worse fit: loop
+// heading 0.086-0.126 deg against 0.073), tapering the weight of the points near the centre,
+// a curvature term for the kink, and over-relaxed steps; none converged faster to the same fit.
+// With 6 steps instead of 10 a frame whose coarse heading was 1.2 deg off ended 0.58 deg off.
+bool refine_pair(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W, size_t n_x,
+                 size_t n_all, const MatchOptions& o, Refined& res) {
+  const double Px = o.grid.period_x, Py = o.grid.period_y;
+  const double band = o.inlier_band, tb = o.pair_band;
+  // Start value of h: the Tukey-weighted mean distance from the line.
+  {
+    double sw[2] = {0, 0}, swa[2] = {0, 0};
+    const double c = std::cos(res.theta), s = std::sin(res.theta), ib = 1.0 / band;
+    for (size_t i = 0; i < n_all; ++i) {
+      const bool xf = i < n_x;
+      const double P = xf ? Px : Py;
+      double d = xf ? X[i] * c - Y[i] * s - res.rx : X[i] * s + Y[i] * c - res.ry;
+      d -= P * round_fast(d / P);
+      if (!(std::abs(d) < band)) continue;
+      const double q = 1 - d * ib * d * ib, w = W[i] * q * q;
+      sw[!xf] += w;
+      swa[!xf] += w * std::abs(d);
+    }
+    if (!(sw[0] > 0) || !(sw[1] > 0)) return false;
+    res.hx = swa[0] / sw[0];
+    res.hy = swa[1] / sw[1];
+  }
+  using Mat5 = Eigen::Matrix<double, 5, 5>;
+  using Vec5 = Eigen::Matrix<double, 5, 1>;
+  for (int it = 0; it < o.refine_iterations; ++it) {
+    const double cs = std::cos(res.theta), sn = std::sin(res.theta);
+    const PairFamilySums A = pair_sums<true>(X, Y, W, 0, n_x, cs, sn, res.rx, res.hx, Px, band, tb);
+    const PairFamilySums B = pair_sums<false>(X, Y, W, n_x, n_all, cs, sn, res.ry, res.hy, Py, band, tb);
+    res.nx = A.n;
+    res.ny = B.n;
+    res.rms = A.w + B.w > 0 ? std::sqrt((A.we2 + B.we2) / (A.w + B.w)) : 0;
+    if (A.n < 10 || B.n < 10) return false;
+    // Unknowns (heading, rx, ry, hx, hy). x family: J = (-sg uy, -sg, -1) on (0, 1, 3);
+    // y family: J = (sg ux, -sg, -1) on (0, 2, 4).
+    Vec5 b;
+    b << -(-A.g_sve + B.g_sve), A.g_se, B.g_se, A.g_e, B.g_e;
+    // A one-sided family (more than 90% of its weight on one side) cannot tell its offset from
+    // its h: hold its h (identity row, no step).
+    const bool hold[2] = {std::abs(A.w_s) > 0.8 * A.w, std::abs(B.w_s) > 0.8 * B.w};
+    auto normal = [&](bool curv) {
+      Mat5 m = Mat5::Zero();
+      const double vvA = curv ? A.c_vv : A.w_vv, vA = curv ? A.c_v : A.w_v, svA = curv ? A.c_sv : A.w_sv;
+      const double nA = curv ? A.c : A.w, sA = curv ? A.c_s : A.w_s;
+      const double vvB = curv ? B.c_vv : B.w_vv, vB = curv ? B.c_v : B.w_v, svB = curv ? B.c_sv : B.w_sv;
+      const double nB = curv ? B.c : B.w, sB = curv ? B.c_s : B.w_s;
+      m(0, 0) = vvA + vvB;
+      m(0, 1) = vA;    // (-sg uy)(-sg) = uy
+      m(0, 3) = svA;   // (-sg uy)(-1) = sg uy
+      m(0, 2) = -vB;   // (sg ux)(-sg) = -ux
+      m(0, 4) = -svB;  // (sg ux)(-1) = -sg ux
+      m(1, 1) = nA;
+      m(1, 3) = sA;
+      m(3, 3) = nA;
+      m(2, 2) = nB;
+      m(2, 4) = sB;
+      m(4, 4) = nB;
+      m = m.selfadjointView<Eigen::Upper>();
+      for (int f = 0; f < 2; ++f)
+        if (hold[f]) {
+          m.row(3 + f).setZero();
+          m.col(3 + f).setZero();
+          m(3 + f, 3 + f) = 1;
+        }
+      return m;
+    };
+    Vec5 rhs = b;
+    for (int f = 0; f < 2; ++f)
+      if (hold[f]) rhs(3 + f) = 0;
+    auto solve = [&](const Mat5& m, Vec5& step) {
+      const Eigen::LDLT<Mat5> ldlt(m);
+      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
+      const auto D = ldlt.vectorD();
+      if (!(D.minCoeff() > 1e-12 * D.maxCoeff())) return false;
+      step = ldlt.solve(rhs);
+      return step.allFinite();
+    };
+    Vec5 step, newton;
+    if (!solve(normal(false), step)) return false;
+    // Newton where its system is positive definite and its step at most 8 times the reweighting
+    // step (as in refine_grid; the heading weighed over a 1 m lever arm).
+    if (solve(normal(true), newton) && newton.cwiseAbs().sum() <= 8 * step.cwiseAbs().sum() + 1e-6) step = newton;
+    res.theta += step(0);
+    res.rx = pos_mod(res.rx + step(1), Px);
+    res.ry = pos_mod(res.ry + step(2), Py);
+    res.hx += step(3);
+    res.hy += step(4);
+    if (!(res.hx >= 0) || !(res.hy >= 0) || res.hx > band || res.hy > band) return false;
+    if (step.cwiseAbs().maxCoeff() < 1e-6) break;  // 0.00006 deg, 1 um
+  }
+  return true;
+}
+
 // Least-squares fit of the rigid grid (heading + offsets) to the points near its lines.
 // Residual of an x-line inlier: d = (x cos t - y sin t) - rx - k Px; d/dt = -(x sin t + y cos t).
 // Residual of a y-line inlier: d = (x sin t + y cos t) - ry - k Py; d/dt = (x cos t - y sin t).
@@ -133,6 +304,10 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     std::copy(W.begin() + (n - n_y), W.end(), W.begin() + n_x);
   }
   const size_t n_all = n_x + n_y;
+  if (final_pass && o.line_model == LineModel::edge_pair) {
+    Refined pr = res;
+    if (refine_pair(X, Y, W, n_x, n_all, o, pr)) return pr;
+  }
   // Newton steps on the Tukey objective sum W rho(d), with rho' = d (1 - u^2)^2 and
   // rho'' = (1 - u^2)(1 - 5 u^2), u = d / band. The plain reweighted least-squares step (rho''
   // replaced by the weight (1 - u^2)^2) is safe but converges only linearly: on the tilesim
@@ -230,7 +405,7 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     res.ry = pos_mod(res.ry + d2, Py);
     if (std::abs(dt) < 1e-6 && std::abs(d1) < 1e-6 && std::abs(d2) < 1e-6) break;  // 0.00006 deg, 1 um
   }
-  if (o.balance_sides && final_pass) {
+  if (o.balance_sides && final_pass) {  // single-line model, or the pair model failed
     if (res.nx >= 10) res.rx = balanced_offset(X, Y, W, 0, n_x, true, res.theta, res.rx, Px, band, ws.side_hist);
     if (res.ny >= 10) res.ry = balanced_offset(X, Y, W, n_x, n_all, false, res.theta, res.ry, Py, band, ws.side_hist);
   }
@@ -259,6 +434,7 @@ void validate(const MatchOptions& o) {
   if (!(o.alpha >= 0 && o.alpha <= 1)) bad("--alpha: must be in [0, 1]");
   if (o.smooth < 0) bad("--smooth: must not be negative");
   if (!(o.inlier_band > 0)) bad("--inlier-band: must be positive");
+  if (!(o.pair_band > 0)) bad("--pair-band: must be positive");
   if (o.refine_iterations < 1) bad("--refine-iterations: must be at least 1");
   if (o.refine_passes < 1 || o.refine_passes > 10) bad("--refine-passes: must be in [1, 10]");
   if (o.hough_stride < 1 || o.hough_stride > 64) bad("--hough-stride: must be in [1, 64]");
@@ -361,10 +537,15 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
     r.inliers_x = f.nx;
     r.inliers_y = f.ny;
     r.residual_rms = f.rms;
+    r.edge_offset_x = f.hx;
+    r.edge_offset_y = f.hy;
     // The least-squares fit and the Hough peak are two readings of the same edges; when the fit
-    // runs away from the peak they disagree (the coarse heading alone is only good to a few
-    // tenths of a degree, its peak is flat).
-    if (std::abs(f.theta - theta_c) <= 5 * step && std::abs(cyclic_diff(f.rx, rx, Px)) <= 2 * o.inlier_band &&
+    // runs away from the peak they disagree. The coarse heading alone is only good to about a
+    // degree (its peak is flat): on the loop run 7 of 100 coarse headings were 0.4-1.2 deg off
+    // and the edge-pair fit brought all of them to within 0.13 deg, so the fit may move up to 15
+    // heading bins (5 rejected 6 of those frames).
+    constexpr double kMaxHeadingShift = 15;  // heading bins
+    if (std::abs(f.theta - theta_c) <= kMaxHeadingShift * step && std::abs(cyclic_diff(f.rx, rx, Px)) <= 2 * o.inlier_band &&
         std::abs(cyclic_diff(f.ry, ry, Py)) <= 2 * o.inlier_band) {
       theta = f.theta;
       rx = f.rx;
@@ -419,8 +600,14 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
   j["prior"] = pose_json(r.prior);
   j["points"] = r.points;
   if (r.has_conf && o.refine)
+  {
     j["refine"] = Json{{"inliers_x", r.inliers_x}, {"inliers_y", r.inliers_y}, {"residual_rms", r.residual_rms},
                        {"theta_coarse", r.theta_coarse}};
+    if (r.edge_offset_x > 0 || r.edge_offset_y > 0) {
+      j["refine"]["edge_offset_x"] = r.edge_offset_x;
+      j["refine"]["edge_offset_y"] = r.edge_offset_y;
+    }
+  }
   j["flags"] = r.flags;
   if (o.timing)
     j["time_ms"] = Json{{"hough", r.time.hough}, {"modspace", r.time.modspace}, {"refine", r.time.refine},

@@ -27,6 +27,12 @@
 
 namespace tileloc {
 
+// How the refinement models a grout line's edge points (match.cpp, refine_pair).
+enum class LineModel {
+  single,     // one line through all of them
+  edge_pair,  // two edges at +-h from the line's centre, h fitted per family
+};
+
 struct MatchOptions {
   TileGrid grid;
   double window = deg2rad(2.0);       // half-width of the heading window around the prior (rad)
@@ -41,9 +47,11 @@ struct MatchOptions {
                                       // functions (about the grout line width; 0 = none)
   bool refine = true;                 // least-squares refinement on the inlier points
   double inlier_band = 0.025;         // m: points within this of a grid line are inliers
-  int refine_iterations = 10;         // most steps per pass (Newton: usually 2-3)
+  int refine_iterations = 10;         // most steps per pass (Newton: usually 2-3; see tilematch(1))
   int refine_passes = 2;              // inlier selections (each around the previous estimate)
-  bool balance_sides = true;          // refinement: offsets where both edges of the lines weigh alike
+  LineModel line_model = LineModel::edge_pair;  // the last pass's model of a grout line's points
+  double pair_band = 0.015;           // m: edge-pair model: Tukey band of |d| - h
+  bool balance_sides = true;          // single-line model: offsets where both edges of the lines weigh alike
   size_t min_points = 20;             // fewer edge points: no result
   bool keep_modspace = false;         // keep the mod spaces in the result (for pictures)
   bool timing = true;                 // put "time_ms" in the JSON
@@ -66,6 +74,7 @@ struct MatchResult {
   size_t points = 0;                   // edge points used
   size_t inliers_x = 0, inliers_y = 0; // refinement inliers
   double residual_rms = 0;             // m, of the inliers after refinement
+  double edge_offset_x = 0, edge_offset_y = 0;  // m, edge-pair model: fitted h per family (0: not used)
   double theta_coarse = 0;             // heading before refinement
   MatchTimes time;
   std::shared_ptr<ModSpace> modspace_x, modspace_y;  // when keep_modspace

@@ -2,12 +2,13 @@
 # The side balance of the refinement on eight frames of the static preset (priors = the true
 # poses). Vignetting and the range-dependent footprint make one edge of the grout lines pass
 # more points than the other; the plain fit then puts the robot about 2 mm behind its true
-# position (forward error, robot frame); the balanced offsets remove most of it.
+# position (forward error, robot frame); the balanced offsets remove most of it. (The default
+# edge-pair model does not need the balance; this is the single-line model.)
 source "$TILELOC_SRC/tests/cli/lib.sh"
 tilesim --preset static --frames 8 --threads 1 -o run -q
 with_truth_priors run run/still.jsonl
-expect_exit 0 tilematch --calib run/calib-exact.json --no-side-balance --no-timing -o plain.jsonl run/still.jsonl
-expect_exit 0 tilematch --calib run/calib-exact.json --no-timing -o balanced.jsonl run/still.jsonl
+expect_exit 0 tilematch --calib run/calib-exact.json --line-model single --no-side-balance --no-timing -o plain.jsonl run/still.jsonl
+expect_exit 0 tilematch --calib run/calib-exact.json --line-model single --no-timing -o balanced.jsonl run/still.jsonl
 cat > forward.py <<'PY'
 import json, math, sys
 truth = {t["frame"]: t for t in map(json.loads, open("run/truth.jsonl")) if t["kind"] == "frame"}

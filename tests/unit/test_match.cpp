@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <functional>
 #include <random>
 
 #include "tileloc/errors.hpp"
@@ -36,34 +38,57 @@ void check_pose(const MatchResult& m, const Pose2& truth, double pos_tol, double
   CHECK(std::abs(angle_diff(m.pose.theta, truth.theta)) < ang_tol);
 }
 
-// Edge points as tilesim frames give them: each grout line shows as two broad humps of points
-// (one per edge, 8 mm either side of the line, spread 4 mm) over texture edges scattered
-// uniformly, about as many of them as line points within the refinement's band. `far_share` is
-// the share of a line's points on its side away from the grid origin (0.5: balanced).
-PlanEdges textured_plan(const Pose2& truth, const TileGrid& g, double far_share = 0.5) {
+// Edge points scattered uniformly over the plan view, `on_lines` of the first `total` moved onto
+// the grid lines (alternately an x and a y line), each at side(x_family, line, along, coin) from
+// its line plus a normal spread; coin is uniform in [0, 1).
+PlanEdges line_plan(const Pose2& truth, const TileGrid& g, unsigned seed, int total, int on_lines, double spread_sd,
+                    const std::function<double(bool, long, double, double)>& side) {
   const PlanGeometry plan;
   const Pose2 to_plan = truth.inverse();
-  std::mt19937 rng(7);
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> ux(plan.x_min, plan.x_max), uy(plan.y_min, plan.y_max), coin(0, 1);
-  std::normal_distribution<double> spread(0.0, 0.004);
+  std::normal_distribution<double> spread(0.0, spread_sd);
   PlanEdges e;
   e.plan = plan;
   auto inside = [&](Vec2 p) { return p.x > plan.x_min && p.x < plan.x_max && p.y > plan.y_min && p.y < plan.y_max; };
-  for (int i = 0; i < 18000; ++i) {
+  for (int i = 0; i < total; ++i) {
     Vec2 p{ux(rng), uy(rng)};
-    if (i < 6000) {
+    if (i < on_lines) {
       Vec2 w = truth.apply(p);
-      const double side = coin(rng) < far_share ? 0.008 : -0.008;
-      if (i % 2 == 0)
-        w.x = g.period_x * std::round(w.x / g.period_x) + side + spread(rng);
-      else
-        w.y = g.period_y * std::round(w.y / g.period_y) + side + spread(rng);
+      const bool xf = i % 2 == 0;
+      const double P = xf ? g.period_x : g.period_y;
+      const long line = std::lround((xf ? w.x : w.y) / P);
+      const double off = side(xf, line, xf ? w.y : w.x, coin(rng));
+      (xf ? w.x : w.y) = P * static_cast<double>(line) + off + spread(rng);
       p = to_plan.apply(w);
       if (!inside(p)) continue;
     }
     e.points.push_back({static_cast<float>(p.x), static_cast<float>(p.y), 1.0f});
   }
   return e;
+}
+
+// Edge points as tilesim frames give them: each grout line shows as two broad humps of points
+// (one per edge, 8 mm either side of the line, spread 4 mm) over texture edges scattered
+// uniformly, about as many of them as line points within the refinement's band. `far_share` is
+// the share of a line's points on its side away from the grid origin (0.5: balanced).
+PlanEdges textured_plan(const Pose2& truth, const TileGrid& g, double far_share = 0.5) {
+  return line_plan(truth, g, 7, 18000, 6000, 0.004,
+                   [&](bool, long, double, double coin) { return coin < far_share ? 0.008 : -0.008; });
+}
+
+// As textured_plan, but along each line the points come in 15 cm stretches that show both
+// edges, only the near one or only the far one, as thresholded tilesim edges do (the tiles on
+// the two sides of a line differ in brightness).
+PlanEdges patchy_plan(const Pose2& truth, const TileGrid& g) {
+  return line_plan(truth, g, 11, 12000, 8000, 0.003, [](bool xf, long line, double along, double coin) {
+    const long stretch = static_cast<long>(std::floor(along / 0.15));
+    uint64_t z = static_cast<uint64_t>(line * 1000003 + stretch * 7919 + (xf ? 17 : 0)) + 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;  // splitmix64: a random kind per stretch
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    const uint64_t kind = (z ^ (z >> 31)) % 3;  // both edges, the near one, the far one
+    return kind == 1 ? -0.008 : kind == 2 ? 0.008 : (coin < 0.5 ? -0.008 : 0.008);
+  });
 }
 
 }  // namespace
@@ -107,6 +132,7 @@ TEST_CASE("match: the offsets sit midway between the two edges when one edge pas
   // 62% of every line's points on its far side (from the grid origin): a fit over all points
   // leans that way by about 2 mm; the side balance takes the offsets where both edges weigh alike.
   MatchOptions o;
+  o.line_model = LineModel::single;
   const Pose2 truth{2.37, -1.11, deg2rad(3.4)};
   const PlanEdges e = textured_plan(truth, o.grid, 0.62);
   const Pose2 prior{truth.x + 0.03, truth.y + 0.04, truth.theta - deg2rad(0.8)};
@@ -122,6 +148,30 @@ TEST_CASE("match: the offsets sit midway between the two edges when one edge pas
   CHECK(std::abs(bal.pose.y - truth.y) < 0.0006);
   // The heading keeps the plain fit (the second pass selects around slightly other offsets).
   CHECK(std::abs(angle_diff(bal.pose.theta, all.pose.theta)) < 5e-5);
+}
+
+TEST_CASE("match: the edge-pair model is not pulled by stretches of a line that show one edge only") {
+  // One line through such points leans towards the edge shown along each stretch: 0.046 and
+  // 0.061 deg here. The pair model fits both edges and their separation (errors 0.004 and
+  // 0.002 deg, under 0.2 mm).
+  MatchOptions o;
+  REQUIRE(o.line_model == LineModel::edge_pair);
+  MatchOptions single = o;
+  single.line_model = LineModel::single;
+  for (const Pose2 truth : {Pose2{2.37, -1.11, deg2rad(3.4)}, Pose2{-0.52, 0.81, deg2rad(-41.0)}}) {
+    CAPTURE(truth.theta);
+    const PlanEdges e = patchy_plan(truth, o.grid);
+    const Pose2 prior{truth.x + 0.03, truth.y + 0.04, truth.theta - deg2rad(0.8)};
+    const MatchResult pair = match_frame(e, prior, o), one = match_frame(e, prior, single);
+    REQUIRE(one.ok);
+    CHECK(std::abs(angle_diff(one.pose.theta, truth.theta)) > deg2rad(0.04));
+    check_pose(pair, truth, 0.0004, deg2rad(0.01));
+    CHECK(std::abs(angle_diff(pair.pose.theta, truth.theta)) < 0.2 * std::abs(angle_diff(one.pose.theta, truth.theta)));
+    // The fitted half-separation of the two edges (8 mm here).
+    CHECK(pair.edge_offset_x == doctest::Approx(0.008).epsilon(0.1));
+    CHECK(pair.edge_offset_y == doctest::Approx(0.008).epsilon(0.1));
+    CHECK(one.edge_offset_x == 0);
+  }
 }
 
 TEST_CASE("match: rectangular tiles and a grid origin") {
