@@ -111,51 +111,93 @@ double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y,
 }
 
 // Sums of one family's points for the edge-pair normal equations. With sg = sign(d) and
-// e = sg d - h, de/d(heading, offset, h) = (-sg uy, -sg, -1) for an x line point and
-// (sg ux, -sg, -1) for a y line point (uy, ux the along-line coordinate's lever); sg^2 = 1
-// collapses the products to these sums, each with the reweighting weight w and the Newton
-// curvature c: Σ v², Σ v, Σ sg v, Σ 1, Σ sg, and the gradient Σ sg v e, Σ sg e, Σ e.
+// e = |d| - h, de/d(heading, offset, h) = (-sg uy, -sg, -1) for an x line point and
+// (sg ux, -sg, -1) for a y line point (v = uy or ux, the along-line coordinate: the heading's
+// lever); sg^2 = 1 collapses the products to the sums S a v^2, S a v, S a sg v, S a, S a sg with
+// a = the Newton curvature rho''(e) (or, for the fallback step, the reweighting weight
+// rho'(e) / e), and the gradient S w sg v e, S w sg e, S w e.
 struct PairFamilySums {
-  double w_vv = 0, w_v = 0, w_sv = 0, w = 0, w_s = 0;
-  double c_vv = 0, c_v = 0, c_sv = 0, c = 0, c_s = 0;
-  double g_sve = 0, g_se = 0, g_e = 0, we2 = 0;
+  double a_vv = 0, a_v = 0, a_sv = 0, a = 0, a_s = 0;
+  double g_sve = 0, g_se = 0, g_e = 0;
+};
+
+// One pass over a family's points: eight sums, so that they stay in registers (with the Newton
+// and the reweighting sums in one loop, fourteen, the loop ran at the speed of a spilled
+// accumulator: perf showed one addsd from the stack taking 12% of the matcher).
+template <bool x_family, bool newton>
+PairFamilySums pair_sums(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
+                         size_t begin, size_t end, double cs_d, double sn_d, double r_d, double h_d, double P_d,
+                         double band_d, double tb) {
+  // Single precision, four points per SSE register: the residuals need micrometres out of a few
+  // metres (float: 0.3 um), the sums are reduced per lane and added in double.
+  const float cs = static_cast<float>(cs_d), sn = static_cast<float>(sn_d), r = static_cast<float>(r_d);
+  const float h = static_cast<float>(h_d), P = static_cast<float>(P_d), band = static_cast<float>(band_d);
+  const float ip = 1.0f / P, itb = static_cast<float>(1.0 / tb);
+  constexpr float magic = 12582912.0f;  // 1.5 * 2^23: round to nearest for |v| < 2^22
+  float a_vv = 0, a_v = 0, a_sv = 0, a1 = 0, a_s = 0, g_sve = 0, g_se = 0, g_e = 0;
+  const float* xs = X.data();
+  const float* ys = Y.data();
+  const float* ws = W.data();
+#pragma omp simd reduction(+ : a_vv, a_v, a_sv, a1, a_s, g_sve, g_se, g_e)
+  for (size_t i = begin; i < end; ++i) {
+    const float x = xs[i], y = ys[i];
+    const float ux = x * cs - y * sn, uy = x * sn + y * cs;
+    float d = (x_family ? ux : uy) - r;
+    d -= P * ((d * ip + magic) - magic);
+    const float v = x_family ? uy : ux;  // the along-line coordinate (the heading's lever)
+    const float sg = std::copysign(1.0f, d);
+    const float e = std::abs(d) - h;
+    const float u2 = e * itb * e * itb, q = 1 - u2;
+    const float in = static_cast<float>((std::abs(d) < band) & (u2 < 1.0f));
+    const float w = in * ws[i] * q * q;
+    const float c = newton ? in * ws[i] * q * (1 - 5 * u2) : w;
+    const float csg = c * sg, wsg = w * sg;
+    a_vv += c * v * v;
+    a_v += c * v;
+    a_sv += csg * v;
+    a1 += c;
+    a_s += csg;
+    g_sve += wsg * v * e;
+    g_se += wsg * e;
+    g_e += w * e;
+  }
+  PairFamilySums S;
+  S.a_vv = a_vv, S.a_v = a_v, S.a_sv = a_sv, S.a = a1, S.a_s = a_s;
+  S.g_sve = g_sve, S.g_se = g_se, S.g_e = g_e;
+  return S;
+}
+
+// Per family: the Tukey weight, the weight times sign(d) (the balance of the two sides), the
+// weight times |d|, the squared residual of the pair model, and the count of points in its band.
+struct PairStats {
+  double w = 0, w_s = 0, w_abs = 0, we2 = 0;
   size_t n = 0;
 };
 
-// x_family: d = ux - r (lever uy); else d = uy - r (lever ux).
 template <bool x_family>
-PairFamilySums pair_sums(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
-                         size_t begin, size_t end, double cs, double sn, double r, double h, double P, double band,
-                         double tb) {
-  PairFamilySums S;
-  const double ip = 1.0 / P, itb = 1.0 / tb;
+PairStats pair_stats(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
+                     size_t begin, size_t end, double cs, double sn, double r, double h, double P, double band,
+                     double tb) {
+  PairStats S;
+  const double ip = 1.0 / P, itb = 1.0 / tb, ib = 1.0 / band;
   for (size_t i = begin; i < end; ++i) {
     const double x = X[i], y = Y[i];
-    const double ux = x * cs - y * sn, uy = x * sn + y * cs;
-    double d = (x_family ? ux : uy) - r;
+    double d = (x_family ? x * cs - y * sn : x * sn + y * cs) - r;
     d -= P * round_fast(d * ip);
-    const double v = x_family ? uy : ux;  // the along-line coordinate (the heading's lever)
-    const double sg = d < 0 ? -1.0 : 1.0;
-    const double e = sg * d - h;
-    const double u2 = e * itb * e * itb, q = 1 - u2;
-    const bool in = std::abs(d) < band && u2 < 1;
-    const double w = in ? static_cast<double>(W[i]) * q * q : 0.0;
-    const double c = in ? static_cast<double>(W[i]) * q * (1 - 5 * u2) : 0.0;
-    S.n += in && W[i] > 0;
-    S.w_vv += w * v * v;
-    S.w_v += w * v;
-    S.w_sv += w * sg * v;
+    if (!(std::abs(d) < band)) continue;
+    if (h <= 0) {  // the start: Tukey weights over the band on d
+      const double q = 1 - d * ib * d * ib, w = W[i] * q * q;
+      S.w += w;
+      S.w_s += d < 0 ? -w : w;
+      S.w_abs += w * std::abs(d);
+      continue;
+    }
+    const double e = std::abs(d) - h, u2 = e * itb * e * itb;
+    if (!(u2 < 1)) continue;
+    const double q = 1 - u2, w = W[i] * q * q;
     S.w += w;
-    S.w_s += w * sg;
-    S.c_vv += c * v * v;
-    S.c_v += c * v;
-    S.c_sv += c * sg * v;
-    S.c += c;
-    S.c_s += c * sg;
-    S.g_sve += w * sg * v * e;
-    S.g_se += w * sg * e;
-    S.g_e += w * e;
     S.we2 += w * e * e;
+    S.n += W[i] > 0;
   }
   return S;
 }
@@ -173,92 +215,85 @@ bool refine_pair(const std::vector<float>& X, const std::vector<float>& Y, const
                  size_t n_all, const MatchOptions& o, Refined& res) {
   const double Px = o.grid.period_x, Py = o.grid.period_y;
   const double band = o.inlier_band, tb = o.pair_band;
-  // Start value of h: the Tukey-weighted mean distance from the line.
+  // Start value of h: the Tukey-weighted mean distance from the line. A family with more than
+  // 90% of that weight on one side of its lines cannot tell its offset from its h: its h is held
+  // (identity row, no step) for the pass.
+  bool hold[2];
   {
-    double sw[2] = {0, 0}, swa[2] = {0, 0};
-    const double c = std::cos(res.theta), s = std::sin(res.theta), ib = 1.0 / band;
-    for (size_t i = 0; i < n_all; ++i) {
-      const bool xf = i < n_x;
-      const double P = xf ? Px : Py;
-      double d = xf ? X[i] * c - Y[i] * s - res.rx : X[i] * s + Y[i] * c - res.ry;
-      d -= P * round_fast(d / P);
-      if (!(std::abs(d) < band)) continue;
-      const double q = 1 - d * ib * d * ib, w = W[i] * q * q;
-      sw[!xf] += w;
-      swa[!xf] += w * std::abs(d);
-    }
-    if (!(sw[0] > 0) || !(sw[1] > 0)) return false;
-    res.hx = swa[0] / sw[0];
-    res.hy = swa[1] / sw[1];
+    const double cs = std::cos(res.theta), sn = std::sin(res.theta);
+    const PairStats A = pair_stats<true>(X, Y, W, 0, n_x, cs, sn, res.rx, 0, Px, band, tb);
+    const PairStats B = pair_stats<false>(X, Y, W, n_x, n_all, cs, sn, res.ry, 0, Py, band, tb);
+    if (!(A.w > 0) || !(B.w > 0)) return false;
+    res.hx = A.w_abs / A.w;
+    res.hy = B.w_abs / B.w;
+    hold[0] = std::abs(A.w_s) > 0.8 * A.w;
+    hold[1] = std::abs(B.w_s) > 0.8 * B.w;
   }
   using Mat5 = Eigen::Matrix<double, 5, 5>;
   using Vec5 = Eigen::Matrix<double, 5, 1>;
+  // Unknowns (heading, rx, ry, hx, hy). x family: J = (-sg uy, -sg, -1) on (0, 1, 3);
+  // y family: J = (sg ux, -sg, -1) on (0, 2, 4).
+  auto system = [&](const PairFamilySums& A, const PairFamilySums& B, Mat5& m, Vec5& b) {
+    m.setZero();
+    m(0, 0) = A.a_vv + B.a_vv;
+    m(0, 1) = A.a_v;    // (-sg uy)(-sg) = uy
+    m(0, 3) = A.a_sv;   // (-sg uy)(-1) = sg uy
+    m(0, 2) = -B.a_v;   // (sg ux)(-sg) = -ux
+    m(0, 4) = -B.a_sv;  // (sg ux)(-1) = -sg ux
+    m(1, 1) = A.a;
+    m(1, 3) = A.a_s;
+    m(3, 3) = A.a;
+    m(2, 2) = B.a;
+    m(2, 4) = B.a_s;
+    m(4, 4) = B.a;
+    m = m.selfadjointView<Eigen::Upper>();
+    b << A.g_sve - B.g_sve, A.g_se, B.g_se, A.g_e, B.g_e;
+    for (int f = 0; f < 2; ++f)
+      if (hold[f]) {
+        m.row(3 + f).setZero();
+        m.col(3 + f).setZero();
+        m(3 + f, 3 + f) = 1;
+        b(3 + f) = 0;
+      }
+  };
+  auto solve = [](const Mat5& m, const Vec5& b, Vec5& step) {
+    const Eigen::LDLT<Mat5> ldlt(m);
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
+    const auto D = ldlt.vectorD();
+    if (!(D.minCoeff() > 1e-12 * D.maxCoeff())) return false;
+    step = ldlt.solve(b);
+    return step.allFinite();
+  };
+  // A Newton step longer than this (the heading weighed over a 1 m lever arm) is not trusted;
+  // the reweighting step is taken instead. The pass starts from a converged single-line fit,
+  // so its steps are a fraction of a millimetre.
+  constexpr double kMaxNewtonStep = 0.005;
+  Mat5 m;
+  Vec5 b, step;
   for (int it = 0; it < o.refine_iterations; ++it) {
     const double cs = std::cos(res.theta), sn = std::sin(res.theta);
-    const PairFamilySums A = pair_sums<true>(X, Y, W, 0, n_x, cs, sn, res.rx, res.hx, Px, band, tb);
-    const PairFamilySums B = pair_sums<false>(X, Y, W, n_x, n_all, cs, sn, res.ry, res.hy, Py, band, tb);
-    res.nx = A.n;
-    res.ny = B.n;
-    res.rms = A.w + B.w > 0 ? std::sqrt((A.we2 + B.we2) / (A.w + B.w)) : 0;
-    if (A.n < 10 || B.n < 10) return false;
-    // Unknowns (heading, rx, ry, hx, hy). x family: J = (-sg uy, -sg, -1) on (0, 1, 3);
-    // y family: J = (sg ux, -sg, -1) on (0, 2, 4).
-    Vec5 b;
-    b << -(-A.g_sve + B.g_sve), A.g_se, B.g_se, A.g_e, B.g_e;
-    // A one-sided family (more than 90% of its weight on one side) cannot tell its offset from
-    // its h: hold its h (identity row, no step).
-    const bool hold[2] = {std::abs(A.w_s) > 0.8 * A.w, std::abs(B.w_s) > 0.8 * B.w};
-    auto normal = [&](bool curv) {
-      Mat5 m = Mat5::Zero();
-      const double vvA = curv ? A.c_vv : A.w_vv, vA = curv ? A.c_v : A.w_v, svA = curv ? A.c_sv : A.w_sv;
-      const double nA = curv ? A.c : A.w, sA = curv ? A.c_s : A.w_s;
-      const double vvB = curv ? B.c_vv : B.w_vv, vB = curv ? B.c_v : B.w_v, svB = curv ? B.c_sv : B.w_sv;
-      const double nB = curv ? B.c : B.w, sB = curv ? B.c_s : B.w_s;
-      m(0, 0) = vvA + vvB;
-      m(0, 1) = vA;    // (-sg uy)(-sg) = uy
-      m(0, 3) = svA;   // (-sg uy)(-1) = sg uy
-      m(0, 2) = -vB;   // (sg ux)(-sg) = -ux
-      m(0, 4) = -svB;  // (sg ux)(-1) = -sg ux
-      m(1, 1) = nA;
-      m(1, 3) = sA;
-      m(3, 3) = nA;
-      m(2, 2) = nB;
-      m(2, 4) = sB;
-      m(4, 4) = nB;
-      m = m.selfadjointView<Eigen::Upper>();
-      for (int f = 0; f < 2; ++f)
-        if (hold[f]) {
-          m.row(3 + f).setZero();
-          m.col(3 + f).setZero();
-          m(3 + f, 3 + f) = 1;
-        }
-      return m;
-    };
-    Vec5 rhs = b;
-    for (int f = 0; f < 2; ++f)
-      if (hold[f]) rhs(3 + f) = 0;
-    auto solve = [&](const Mat5& m, Vec5& step) {
-      const Eigen::LDLT<Mat5> ldlt(m);
-      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
-      const auto D = ldlt.vectorD();
-      if (!(D.minCoeff() > 1e-12 * D.maxCoeff())) return false;
-      step = ldlt.solve(rhs);
-      return step.allFinite();
-    };
-    Vec5 step, newton;
-    if (!solve(normal(false), step)) return false;
-    // Newton where its system is positive definite and its step at most 8 times the reweighting
-    // step (as in refine_grid; the heading weighed over a 1 m lever arm).
-    if (solve(normal(true), newton) && newton.cwiseAbs().sum() <= 8 * step.cwiseAbs().sum() + 1e-6) step = newton;
+    system(pair_sums<true, true>(X, Y, W, 0, n_x, cs, sn, res.rx, res.hx, Px, band, tb),
+           pair_sums<false, true>(X, Y, W, n_x, n_all, cs, sn, res.ry, res.hy, Py, band, tb), m, b);
+    if (!solve(m, b, step) || step.cwiseAbs().sum() > kMaxNewtonStep) {
+      system(pair_sums<true, false>(X, Y, W, 0, n_x, cs, sn, res.rx, res.hx, Px, band, tb),
+             pair_sums<false, false>(X, Y, W, n_x, n_all, cs, sn, res.ry, res.hy, Py, band, tb), m, b);
+      if (!solve(m, b, step)) return false;
+    }
     res.theta += step(0);
     res.rx = pos_mod(res.rx + step(1), Px);
     res.ry = pos_mod(res.ry + step(2), Py);
     res.hx += step(3);
     res.hy += step(4);
-    if (!(res.hx >= 0) || !(res.hy >= 0) || res.hx > band || res.hy > band) return false;
+    if (!(res.hx > 0) || !(res.hy > 0) || res.hx > band || res.hy > band) return false;
     if (step.cwiseAbs().maxCoeff() < 1e-6) break;  // 0.00006 deg, 1 um
   }
-  return true;
+  const double cs = std::cos(res.theta), sn = std::sin(res.theta);
+  const PairStats A = pair_stats<true>(X, Y, W, 0, n_x, cs, sn, res.rx, res.hx, Px, band, tb);
+  const PairStats B = pair_stats<false>(X, Y, W, n_x, n_all, cs, sn, res.ry, res.hy, Py, band, tb);
+  res.nx = A.n;
+  res.ny = B.n;
+  res.rms = A.w + B.w > 0 ? std::sqrt((A.we2 + B.we2) / (A.w + B.w)) : 0;
+  return A.n >= 10 && B.n >= 10;
 }
 
 // Least-squares fit of the rigid grid (heading + offsets) to the points near its lines.
