@@ -296,6 +296,55 @@ bool refine_pair(const std::vector<float>& X, const std::vector<float>& Y, const
   return A.n >= 10 && B.n >= 10;
 }
 
+// One family's sums for the single-line normal equations, with v the along-line coordinate
+// (the heading's lever) and d the residual: S w v^2, S w v, S w and the same with the Newton
+// curvature c, the gradient S w v d, S w d, and S w d^2. Single precision, four points per SSE
+// register, as pair_sums.
+struct SingleSums {
+  double w_vv = 0, w_v = 0, w = 0, c_vv = 0, c_v = 0, c = 0, g_v = 0, g = 0, ss = 0;
+  size_t n = 0;
+};
+
+template <bool x_family>
+SingleSums single_sums(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
+                       size_t begin, size_t end, double cs_d, double sn_d, double r_d, double P_d, double band_d) {
+  const float cs = static_cast<float>(cs_d), sn = static_cast<float>(sn_d), r = static_cast<float>(r_d);
+  const float P = static_cast<float>(P_d), ip = 1.0f / P, band = static_cast<float>(band_d), ib = 1.0f / band;
+  constexpr float magic = 12582912.0f;  // 1.5 * 2^23: round to nearest for |v| < 2^22
+  float w_vv = 0, w_v = 0, w1 = 0, c_vv = 0, c_v = 0, c1 = 0, g_v = 0, g = 0, ss = 0;
+  int n = 0;
+  const float* xs = X.data();
+  const float* ys = Y.data();
+  const float* ws = W.data();
+#pragma omp simd reduction(+ : w_vv, w_v, w1, c_vv, c_v, c1, g_v, g, ss, n)
+  for (size_t i = begin; i < end; ++i) {
+    const float x = xs[i], y = ys[i];
+    const float ux = x * cs - y * sn, uy = x * sn + y * cs;
+    float d = (x_family ? ux : uy) - r;
+    d -= P * ((d * ip + magic) - magic);
+    const float v = x_family ? uy : ux;
+    const float u2 = d * ib * d * ib, q = 1 - u2;
+    const float in = static_cast<float>(std::abs(d) < band);
+    const float w = in * ws[i] * q * q;
+    const float c = in * ws[i] * q * (1 - 5 * u2);
+    n += w > 0;
+    w_vv += w * v * v;
+    w_v += w * v;
+    w1 += w;
+    c_vv += c * v * v;
+    c_v += c * v;
+    c1 += c;
+    g_v += w * v * d;
+    g += w * d;
+    ss += w * d * d;
+  }
+  SingleSums S;
+  S.w_vv = w_vv, S.w_v = w_v, S.w = w1, S.c_vv = c_vv, S.c_v = c_v, S.c = c1;
+  S.g_v = g_v, S.g = g, S.ss = ss;
+  S.n = static_cast<size_t>(n);
+  return S;
+}
+
 // Least-squares fit of the rigid grid (heading + offsets) to the points near its lines.
 // Residual of an x-line inlier: d = (x cos t - y sin t) - rx - k Px; d/dt = -(x sin t + y cos t).
 // Residual of a y-line inlier: d = (x sin t + y cos t) - ry - k Py; d/dt = (x cos t - y sin t).
@@ -349,54 +398,17 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
   // frames each step shrank by about 0.8 only, and ten of them left the heading 0.01 deg short.
   // Newton converges in a few steps; where its curvature is not positive (few points near the
   // lines, many near the band's edge) the reweighted step is taken instead.
-  const double ib = 1.0 / band;
   for (int it = 0; it < o.refine_iterations; ++it) {
     const double c = std::cos(res.theta), s = std::sin(res.theta);
     // Normal equations for (dtheta, drx, dry): J_x = (-uy, -1, 0), J_y = (ux, 0, -1); A with the
     // reweighting weights, H with the Newton curvatures.
-    double A00 = 0, A01 = 0, A02 = 0, A11 = 0, A22 = 0, b0 = 0, b1 = 0, b2 = 0, ss = 0;
-    double H00 = 0, H01 = 0, H02 = 0, H11 = 0, H22 = 0;
-    size_t nx = 0, ny = 0;
-    for (size_t i = 0; i < n_x; ++i) {
-      const double x = X[i], y = Y[i];
-      const double ux = x * c - y * s, uy = x * s + y * c;
-      double d = ux - res.rx;
-      d -= Px * round_fast(d * ipx);
-      const double u2 = d * ib * d * ib, q = 1 - u2;
-      const bool in = std::abs(d) < band;
-      const double w = in ? static_cast<double>(W[i]) * q * q : 0.0;
-      const double h = in ? static_cast<double>(W[i]) * q * (1 - 5 * u2) : 0.0;
-      nx += in && W[i] > 0;
-      A00 += w * uy * uy;
-      A01 += w * uy;
-      A11 += w;
-      H00 += h * uy * uy;
-      H01 += h * uy;
-      H11 += h;
-      b0 += w * uy * d;
-      b1 += w * d;
-      ss += w * d * d;
-    }
-    for (size_t i = n_x; i < n_all; ++i) {
-      const double x = X[i], y = Y[i];
-      const double ux = x * c - y * s, uy = x * s + y * c;
-      double d = uy - res.ry;
-      d -= Py * round_fast(d * ipy);
-      const double u2 = d * ib * d * ib, q = 1 - u2;
-      const bool in = std::abs(d) < band;
-      const double w = in ? static_cast<double>(W[i]) * q * q : 0.0;
-      const double h = in ? static_cast<double>(W[i]) * q * (1 - 5 * u2) : 0.0;
-      ny += in && W[i] > 0;
-      A00 += w * ux * ux;
-      A02 -= w * ux;
-      A22 += w;
-      H00 += h * ux * ux;
-      H02 -= h * ux;
-      H22 += h;
-      b0 -= w * ux * d;
-      b2 += w * d;
-      ss += w * d * d;
-    }
+    const SingleSums Sx = single_sums<true>(X, Y, W, 0, n_x, c, s, res.rx, Px, band);
+    const SingleSums Sy = single_sums<false>(X, Y, W, n_x, n_all, c, s, res.ry, Py, band);
+    // x line point: J = (-uy, -1, 0); y line point: J = (ux, 0, -1) (v = uy resp. ux).
+    const double A00 = Sx.w_vv + Sy.w_vv, A01 = Sx.w_v, A02 = -Sy.w_v, A11 = Sx.w, A22 = Sy.w;
+    const double H00 = Sx.c_vv + Sy.c_vv, H01 = Sx.c_v, H02 = -Sy.c_v, H11 = Sx.c, H22 = Sy.c;
+    const double b0 = Sx.g_v - Sy.g_v, b1 = Sx.g, b2 = Sy.g, ss = Sx.ss + Sy.ss;
+    const size_t nx = Sx.n, ny = Sy.n;
     const double sw = A11 + A22;
     res.nx = nx;
     res.ny = ny;
