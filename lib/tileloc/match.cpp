@@ -18,10 +18,23 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-// Round to nearest (ties to even) without a library call; |v| < 2^51.
+// Round to nearest (ties to even) without a library call (and so inside SIMD loops):
+// |v| < 2^51 for double, |v| < 2^22 for float.
 inline double round_fast(double v) {
   constexpr double magic = 6755399441055744.0;  // 1.5 * 2^52
   return (v + magic) - magic;
+}
+inline float round_fast(float v) {
+  constexpr float magic = 12582912.0f;  // 1.5 * 2^23
+  return (v + magic) - magic;
+}
+
+// Signed distance of a point at line coordinate u from the nearest line of a family at offset r
+// and period P (ip = 1 / P): the residual of every fit in this file.
+template <class T>
+inline T line_residual(T u, T r, T P, T ip) {
+  const T d = u - r;
+  return d - P * round_fast(d * ip);
 }
 
 struct Refined {
@@ -73,8 +86,7 @@ double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y,
   const double c = std::cos(theta), s = std::sin(theta), ip = 1.0 / P, ib = 1.0 / band;
   for (size_t i = begin; i < end; ++i) {
     const double u = x_family ? X[i] * c - Y[i] * s : X[i] * s + Y[i] * c;
-    double d = u - r;
-    d -= P * round_fast(d * ip);
+    const double d = line_residual(u, r, P, ip);
     const int j = static_cast<int>(std::floor((d + R) / kBin));
     if (j >= 0 && j < nb) hist[static_cast<size_t>(j)] += W[i];
   }
@@ -133,7 +145,6 @@ PairFamilySums pair_sums(const std::vector<float>& X, const std::vector<float>& 
   const float cs = static_cast<float>(cs_d), sn = static_cast<float>(sn_d), r = static_cast<float>(r_d);
   const float h = static_cast<float>(h_d), P = static_cast<float>(P_d), band = static_cast<float>(band_d);
   const float ip = 1.0f / P, itb = static_cast<float>(1.0 / tb);
-  constexpr float magic = 12582912.0f;  // 1.5 * 2^23: round to nearest for |v| < 2^22
   float a_vv = 0, a_v = 0, a_sv = 0, a1 = 0, a_s = 0, g_sve = 0, g_se = 0, g_e = 0;
   const float* xs = X.data();
   const float* ys = Y.data();
@@ -142,8 +153,7 @@ PairFamilySums pair_sums(const std::vector<float>& X, const std::vector<float>& 
   for (size_t i = begin; i < end; ++i) {
     const float x = xs[i], y = ys[i];
     const float ux = x * cs - y * sn, uy = x * sn + y * cs;
-    float d = (x_family ? ux : uy) - r;
-    d -= P * ((d * ip + magic) - magic);
+    const float d = line_residual(x_family ? ux : uy, r, P, ip);
     const float v = x_family ? uy : ux;  // the along-line coordinate (the heading's lever)
     const float sg = std::copysign(1.0f, d);
     const float e = std::abs(d) - h;
@@ -182,8 +192,7 @@ PairStats pair_stats(const std::vector<float>& X, const std::vector<float>& Y, c
   const double ip = 1.0 / P, itb = 1.0 / tb, ib = 1.0 / band;
   for (size_t i = begin; i < end; ++i) {
     const double x = X[i], y = Y[i];
-    double d = (x_family ? x * cs - y * sn : x * sn + y * cs) - r;
-    d -= P * round_fast(d * ip);
+    const double d = line_residual(x_family ? x * cs - y * sn : x * sn + y * cs, r, P, ip);
     if (!(std::abs(d) < band)) continue;
     if (h <= 0) {  // the start: Tukey weights over the band on d
       const double q = 1 - d * ib * d * ib, w = W[i] * q * q;
@@ -310,7 +319,6 @@ SingleSums single_sums(const std::vector<float>& X, const std::vector<float>& Y,
                        size_t begin, size_t end, double cs_d, double sn_d, double r_d, double P_d, double band_d) {
   const float cs = static_cast<float>(cs_d), sn = static_cast<float>(sn_d), r = static_cast<float>(r_d);
   const float P = static_cast<float>(P_d), ip = 1.0f / P, band = static_cast<float>(band_d), ib = 1.0f / band;
-  constexpr float magic = 12582912.0f;  // 1.5 * 2^23: round to nearest for |v| < 2^22
   float w_vv = 0, w_v = 0, w1 = 0, c_vv = 0, c_v = 0, c1 = 0, g_v = 0, g = 0, ss = 0;
   int n = 0;
   const float* xs = X.data();
@@ -320,8 +328,7 @@ SingleSums single_sums(const std::vector<float>& X, const std::vector<float>& Y,
   for (size_t i = begin; i < end; ++i) {
     const float x = xs[i], y = ys[i];
     const float ux = x * cs - y * sn, uy = x * sn + y * cs;
-    float d = (x_family ? ux : uy) - r;
-    d -= P * ((d * ip + magic) - magic);
+    const float d = line_residual(x_family ? ux : uy, r, P, ip);
     const float v = x_family ? uy : ux;
     const float u2 = d * ib * d * ib, q = 1 - u2;
     const float in = static_cast<float>(std::abs(d) < band);
@@ -370,10 +377,7 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     for (size_t i = 0; i < n; ++i) {
       const EdgePoint& p = e.points[i];
       const double ux = p.x * c - p.y * s, uy = p.x * s + p.y * c;
-      double dx = ux - rx;
-      dx -= Px * round_fast(dx * ipx);
-      double dy = uy - ry;
-      dy -= Py * round_fast(dy * ipy);
+      const double dx = line_residual(ux, rx, Px, ipx), dy = line_residual(uy, ry, Py, ipy);
       const bool inx = std::abs(dx) < sel, iny = std::abs(dy) < sel;
       const float w = weighted ? p.w : 1.0f;
       const size_t ix = n_x, iy = n - 1 - n_y;
