@@ -44,23 +44,6 @@ struct Refined {
   double hx = 0, hy = 0;  // edge-pair model: half-separation of each family's two edges
 };
 
-// The edge-pair model of a grout line. The edge stage keeps the pixels whose smoothed gradient
-// lies between the two thresholds, so each grout line leaves two bands of points, one on each
-// side of it, about 8 mm from its centre on the tilesim floors; and often only one of the two
-// passes the thresholds along a stretch of the line (the tiles on its two sides differ in
-// brightness, vignetting brightens one side). Fitting one line through such points puts the
-// line at the middle of whatever is there: a one-sided stretch pulls it by the band's offset.
-// Measured on the loop run: the stretches' mean residuals scatter by +-5 to 9 mm, and the
-// least-squares heading, iterated from the true pose, converged 0.13 deg away from it.
-// The pair model instead scores e = |d| - h for a point at signed distance d from the line,
-// h being the family's edge half-separation, fitted along with the grid (five unknowns:
-// heading, two offsets, hx, hy). A one-sided stretch then sits at its own edge and pulls
-// nothing. On the tilesim presets (all frames within 1/2 in and 0.5 deg of the truth) the
-// heading error RMS fell from 0.14 to 0.07 deg on the loop and the straight run, 0.09 to 0.05
-// on the static one, and the loop's position error RMS from 3.2 to 2.3 mm.
-// A family whose points lie almost all on one side cannot tell its offset from its h; its h is
-// then kept at the start value.
-
 // Each grout line shows as two edges, one on each side of it, and the edges on one side pass the
 // thresholds more often than on the other: lens vignetting brightens the side facing the image
 // centre, and the plan-view footprint grows with range, so that the far edge's points spread
@@ -122,6 +105,23 @@ double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y,
   return pos_mod(r + x1, P);
 }
 
+// The edge-pair model of a grout line. The edge stage keeps the pixels whose smoothed gradient
+// lies between the two thresholds, so each grout line leaves two bands of points, one on each
+// side of it, about 8 mm from its centre on the tilesim floors; and often only one of the two
+// passes the thresholds along a stretch of the line (the tiles on its two sides differ in
+// brightness, vignetting brightens one side). Fitting one line through such points puts the
+// line at the middle of whatever is there: a one-sided stretch pulls it by the band's offset.
+// Measured on the loop run: the stretches' mean residuals scatter by +-5 to 9 mm, and the
+// least-squares heading, iterated from the true pose, converged 0.13 deg away from it.
+// The pair model instead scores e = |d| - h for a point at signed distance d from the line,
+// h being the family's edge half-separation, fitted along with the grid (five unknowns:
+// heading, two offsets, hx, hy). A one-sided stretch then sits at its own edge and pulls
+// nothing. On the tilesim presets (all frames within 1/2 in and 0.5 deg of the truth) the
+// heading error RMS fell from 0.14 to 0.07 deg on the loop and the straight run, 0.09 to 0.05
+// on the static one, and the loop's position error RMS from 3.2 to 2.3 mm.
+// A family whose points lie almost all on one side cannot tell its offset from its h; its h is
+// then kept at the start value.
+//
 // Sums of one family's points for the edge-pair normal equations. With sg = sign(d) and
 // e = |d| - h, de/d(heading, offset, h) = (-sg uy, -sg, -1) for an x line point and
 // (sg ux, -sg, -1) for a y line point (v = uy or ux, the along-line coordinate: the heading's
@@ -177,30 +177,45 @@ PairFamilySums pair_sums(const std::vector<float>& X, const std::vector<float>& 
   return S;
 }
 
-// Per family: the Tukey weight, the weight times sign(d) (the balance of the two sides), the
-// weight times |d|, the squared residual of the pair model, and the count of points in its band.
-struct PairStats {
-  double w = 0, w_s = 0, w_abs = 0, we2 = 0;
-  size_t n = 0;
+// The start of a pass, per family: Tukey weights over the band on d, their sum, their sum
+// times sign(d) (the balance of the two sides) and times |d| (the start value of h).
+struct PairStart {
+  double w = 0, w_s = 0, w_abs = 0;
 };
 
 template <bool x_family>
-PairStats pair_stats(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
-                     size_t begin, size_t end, double cs, double sn, double r, double h, double P, double band,
-                     double tb) {
-  PairStats S;
-  const double ip = 1.0 / P, itb = 1.0 / tb, ib = 1.0 / band;
+PairStart pair_start(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
+                     size_t begin, size_t end, double cs, double sn, double r, double P, double band) {
+  PairStart S;
+  const double ip = 1.0 / P, ib = 1.0 / band;
   for (size_t i = begin; i < end; ++i) {
     const double x = X[i], y = Y[i];
     const double d = line_residual(x_family ? x * cs - y * sn : x * sn + y * cs, r, P, ip);
     if (!(std::abs(d) < band)) continue;
-    if (h <= 0) {  // the start: Tukey weights over the band on d
-      const double q = 1 - d * ib * d * ib, w = W[i] * q * q;
-      S.w += w;
-      S.w_s += d < 0 ? -w : w;
-      S.w_abs += w * std::abs(d);
-      continue;
-    }
+    const double q = 1 - d * ib * d * ib, w = W[i] * q * q;
+    S.w += w;
+    S.w_s += d < 0 ? -w : w;
+    S.w_abs += w * std::abs(d);
+  }
+  return S;
+}
+
+// The fitted pair model, per family: the Tukey weight of e = |d| - h, the weighted squared
+// residual (for residual_rms) and the count of points in the band.
+struct PairFit {
+  double w = 0, we2 = 0;
+  size_t n = 0;
+};
+
+template <bool x_family>
+PairFit pair_fit(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W, size_t begin,
+                 size_t end, double cs, double sn, double r, double h, double P, double band, double tb) {
+  PairFit S;
+  const double ip = 1.0 / P, itb = 1.0 / tb;
+  for (size_t i = begin; i < end; ++i) {
+    const double x = X[i], y = Y[i];
+    const double d = line_residual(x_family ? x * cs - y * sn : x * sn + y * cs, r, P, ip);
+    if (!(std::abs(d) < band)) continue;
     const double e = std::abs(d) - h, u2 = e * itb * e * itb;
     if (!(u2 < 1)) continue;
     const double q = 1 - u2, w = W[i] * q * q;
@@ -230,8 +245,8 @@ bool refine_pair(const std::vector<float>& X, const std::vector<float>& Y, const
   bool hold[2];
   {
     const double cs = std::cos(res.theta), sn = std::sin(res.theta);
-    const PairStats A = pair_stats<true>(X, Y, W, 0, n_x, cs, sn, res.rx, 0, Px, band, tb);
-    const PairStats B = pair_stats<false>(X, Y, W, n_x, n_all, cs, sn, res.ry, 0, Py, band, tb);
+    const PairStart A = pair_start<true>(X, Y, W, 0, n_x, cs, sn, res.rx, Px, band);
+    const PairStart B = pair_start<false>(X, Y, W, n_x, n_all, cs, sn, res.ry, Py, band);
     if (!(A.w > 0) || !(B.w > 0)) return false;
     res.hx = A.w_abs / A.w;
     res.hy = B.w_abs / B.w;
@@ -297,8 +312,8 @@ bool refine_pair(const std::vector<float>& X, const std::vector<float>& Y, const
     if (step.cwiseAbs().maxCoeff() < 1e-6) break;  // 0.00006 deg, 1 um
   }
   const double cs = std::cos(res.theta), sn = std::sin(res.theta);
-  const PairStats A = pair_stats<true>(X, Y, W, 0, n_x, cs, sn, res.rx, res.hx, Px, band, tb);
-  const PairStats B = pair_stats<false>(X, Y, W, n_x, n_all, cs, sn, res.ry, res.hy, Py, band, tb);
+  const PairFit A = pair_fit<true>(X, Y, W, 0, n_x, cs, sn, res.rx, res.hx, Px, band, tb);
+  const PairFit B = pair_fit<false>(X, Y, W, n_x, n_all, cs, sn, res.ry, res.hy, Py, band, tb);
   res.nx = A.n;
   res.ny = B.n;
   res.rms = A.w + B.w > 0 ? std::sqrt((A.we2 + B.we2) / (A.w + B.w)) : 0;
@@ -650,8 +665,7 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
   }
   j["prior"] = pose_json(r.prior);
   j["points"] = r.points;
-  if (r.has_conf && o.refine)
-  {
+  if (r.has_conf && o.refine) {
     j["refine"] = Json{{"inliers_x", r.inliers_x}, {"inliers_y", r.inliers_y}, {"residual_rms", r.residual_rms},
                        {"theta_coarse", r.theta_coarse}};
     if (r.edge_offset_x > 0 || r.edge_offset_y > 0) {
