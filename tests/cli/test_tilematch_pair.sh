@@ -13,11 +13,11 @@ cat > errors.py <<'PY'
 import json, math, sys
 truth = {t["frame"]: t for t in map(json.loads, open("run/truth.jsonl")) if t["kind"] == "frame"}
 h, p, sep = [], [], []
-for line in open(sys.argv[1]):
-    m = json.loads(line)["match"]
+for rec in map(json.loads, open(sys.argv[1])):
+    m = rec["match"]
     if not m["ok"]:
         continue
-    t, q = truth[json.loads(line)["frame"]], m["pose"]
+    t, q = truth[rec["frame"]], m["pose"]
     h.append(math.degrees(math.remainder(q["theta"] - t["theta"], 2 * math.pi)))
     p.append(1000 * math.hypot(q["x"] - t["x"], q["y"] - t["y"]))
     sep += [m["refine"].get("edge_offset_x", 0), m["refine"].get("edge_offset_y", 0)]
