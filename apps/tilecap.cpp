@@ -1,12 +1,12 @@
 // tilecap: the first stage of every pipe. Frames from an IEEE-1394 camera (libdc1394), a V4L2
 // camera, a test pattern or a recorded run -> frame records (tileloc-records(5)) + image files.
-#include <iostream>
 
 #include "tileloc/capture.hpp"
 #include "tileloc/capture_dc1394.hpp"
 #include "tileloc/capture_v4l2.hpp"
 #include "tileloc/cli.hpp"
 #include "tileloc/errors.hpp"
+#include "tileloc/records.hpp"
 #include "tileloc/signals.hpp"
 
 namespace {
@@ -20,7 +20,8 @@ void list_cameras() {
     for (size_t i = 0; i < cams.size(); ++i) {
       char guid[32];
       std::snprintf(guid, sizeof guid, "0x%016llx", cams[i].guid);
-      std::cout << "dc1394\t" << i << '\t' << guid << '\t' << cams[i].vendor << '\t' << cams[i].model << '\n';
+      tileloc::write_stdout(std::string("dc1394\t") + std::to_string(i) + '\t' + guid + '\t' + cams[i].vendor + '\t' +
+                            cams[i].model + '\n');
       ++n;
     }
     if (cams.empty()) dc_why = "no IEEE-1394 camera found: " + tileloc::firewire_diagnosis();
@@ -29,10 +30,9 @@ void list_cameras() {
   }
   const auto vids = tileloc::list_v4l2_devices();
   for (const auto& v : vids) {
-    std::cout << "v4l2\t" << v.path << '\t' << v.name << '\n';
+    tileloc::write_stdout("v4l2\t" + v.path + '\t' + v.name + '\n');
     ++n;
   }
-  std::cout.flush();
   if (n == 0)
     throw tileloc::UnavailableError("no camera found. IEEE-1394: " + dc_why + ". V4L2: no /dev/video* devices");
   if (!dc_why.empty()) tileloc::log_verbose(dc_why);

@@ -200,8 +200,7 @@ void run_learn(LearnCli& c, const CommonOptions& common) {
   if (!c.report.empty()) {
     write_json_file(c.report, report);
   } else {
-    std::cout << report.dump(2) << '\n' << std::flush;
-    if (!std::cout) throw IoError("standard output: write failed");
+    write_stdout(report.dump(2) + '\n');
   }
   print_summary(r);
 }

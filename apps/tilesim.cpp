@@ -5,6 +5,7 @@
 
 #include "tileloc/cli.hpp"
 #include "tileloc/errors.hpp"
+#include "tileloc/records.hpp"
 #include "tileloc/sim_run.hpp"
 
 int main(int argc, char** argv) {
@@ -50,8 +51,9 @@ int main(int argc, char** argv) {
 
   return tileloc::run_tool(app, argc, argv, common, [&] {
     if (list) {
-      for (const auto& [name, desc] : tileloc::sim_presets()) std::cout << name << "\t" << desc << "\n";
-      std::cout.flush();
+      std::string text;
+      for (const auto& [name, desc] : tileloc::sim_presets()) text += name + "\t" + desc + "\n";
+      tileloc::write_stdout(text);
       return;
     }
     if (print_scene) {
@@ -59,7 +61,7 @@ int main(int argc, char** argv) {
       if (app.count("--tile") || app.count("--tile-x") || app.count("--tile-y") || app.count("--grid-origin"))
         sc.grid = grid;
       if (opt.leds > 0) sc.leds.count = opt.leds;
-      std::cout << sc.to_json().dump(2) << std::endl;
+      tileloc::write_stdout(sc.to_json().dump(2) + "\n");
       return;
     }
     if (out.empty()) throw tileloc::UsageError("--out DIR is required");

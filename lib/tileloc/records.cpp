@@ -163,11 +163,23 @@ std::vector<double> require_number_array(const Json& rec, std::string_view path,
   return out;
 }
 
+namespace {
+void check_stream(const std::ostream& out, const std::string& name) {
+  if (!out) throw IoError(name + ": write failed (closed pipe or full disk?)");
+}
+}  // namespace
+
 void RecordWriter::write(const Json& rec) {
   (*out_) << rec.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
   out_->flush();
-  if (!*out_) throw IoError(name_ + ": write failed (closed pipe or full disk?)");
+  check_stream(*out_, name_);
   ++count_;
+}
+
+void write_stdout(const std::string& text) {
+  std::cout << text;
+  std::cout.flush();
+  check_stream(std::cout, "standard output");
 }
 
 AtomicFile::AtomicFile(fs::path final_path, std::ios::openmode mode) : final_(std::move(final_path)) {

@@ -119,6 +119,11 @@ class RecordOutput {
   std::unique_ptr<RecordWriter> writer_;
 };
 
+// Writes text to standard output and flushes it; throws IoError with RecordWriter's message
+// ("standard output: write failed ...") when the stream fails (closed pipe, full disk). For the
+// documents and listings some tools print instead of records.
+void write_stdout(const std::string& text);
+
 // Writes a small whole file atomically (JSON documents, SVG pictures, reports).
 void write_text_file(const std::filesystem::path& path, const std::string& text);
 void write_json_file(const std::filesystem::path& path, const Json& doc);

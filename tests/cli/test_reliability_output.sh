@@ -53,6 +53,13 @@ if [ -c /dev/full ] && [ -w /dev/full ]; then
     expect_exit 4 sh -c "exec $cmd > /dev/full"
     expect_err "standard output: write failed"
   done
+  # Documents and listings printed instead of records fail the same way (tilecred learn's report
+  # without --report, tilesim's preset list and scene).
+  for cmd in "tilecred learn -q --truth truth.jsonl -o learned.json matched.jsonl" "tilesim --list-presets" \
+    "tilesim --preset static --print-scene"; do
+    expect_exit 4 sh -c "exec $cmd > /dev/full"
+    expect_err "standard output: write failed \\(closed pipe or full disk\\?\\)"
+  done
   [ -c /dev/full ] || fail "/dev/full is no longer a device"
 fi
 # -o /dev/null and -o FIFO: written in place.
