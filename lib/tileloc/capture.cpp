@@ -13,7 +13,6 @@
 #include <system_error>
 #include <thread>
 
-#include <opencv2/imgcodecs.hpp>
 
 #include "tileloc/capture_dc1394.hpp"
 #include "tileloc/capture_replay.hpp"
@@ -191,12 +190,7 @@ void copy_file_atomic(const fs::path& from, const fs::path& to) {
 
 cv::Mat read_frame_file(const fs::path& file) {
   cv::Mat img;
-  try {
-    img = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {  // e.g. a header claiming more pixels than OpenCV allows
-    throw InputError(file.string() + ": unreadable or corrupt image (" + e.err + ")");
-  }
-  if (img.empty()) throw InputError(file.string() + ": unreadable or corrupt image");
+  if (const std::string why = read_image_file(file, img); !why.empty()) throw InputError(file.string() + ": " + why);
   if (img.depth() != CV_8U) throw InputError(file.string() + ": image is not 8-bit");
   if (img.channels() != 1)
     throw InputError(file.string() + ": image has " + std::to_string(img.channels()) +

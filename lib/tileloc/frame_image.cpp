@@ -1,9 +1,7 @@
 #include "tileloc/frame_image.hpp"
 
-#include <opencv2/imgcodecs.hpp>
-#include <system_error>
-
 #include "tileloc/errors.hpp"
+#include "tileloc/image_io.hpp"
 
 namespace tileloc {
 namespace fs = std::filesystem;
@@ -30,15 +28,8 @@ FrameImage load_frame_gray(const Json& rec, const Where& w, const fs::path& base
   const fs::path p(rel);
   f.path = p.is_absolute() ? p : base_dir / p;
   const std::string name = f.path.string();
-  std::error_code ec;
-  if (!fs::is_regular_file(f.path, ec)) throw_field_error(w, "image", name + ": image not found");
   cv::Mat img;
-  try {
-    img = cv::imread(name, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {  // e.g. a header claiming more pixels than OpenCV allows
-    throw_field_error(w, "image", name + ": unreadable or corrupt image (" + e.err + ")");
-  }
-  if (img.empty()) throw_field_error(w, "image", name + ": unreadable or corrupt image");
+  if (const std::string why = read_image_file(f.path, img); !why.empty()) throw_field_error(w, "image", name + ": " + why);
   if (img.depth() != CV_8U) throw_field_error(w, "image", name + ": image is not 8-bit");
   if (img.channels() != 1) {
     if (f.pixel == PixelFormat::bayer_rggb8)

@@ -38,6 +38,16 @@ with open("bad/small.pgm", "wb") as f: f.write(b"P5\n320 240\n255\n" + bytes(320
 with open("bad/tall.pgm", "wb") as f: f.write(b"P5\n480 640\n255\n" + bytes(w * h))
 with open("bad/plan_small.pgm", "wb") as f: f.write(b"P5\n10 10\n255\n" + bytes(100))
 os.symlink("nowhere.pgm", "bad/dangling.pgm")
+# PNG: a sound 640x480 gray file, then cut in its image data, and with one data byte flipped
+import struct, zlib
+def chunk(t, d): return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d))
+raw = b"".join(b"\0" + bytes((x * 7 + y) & 255 for x in range(w)) for y in range(h))
+png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0)) + \
+      chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+with open("bad/sound.png", "wb") as f: f.write(png)
+with open("bad/trunc.png", "wb") as f: f.write(png[: len(png) // 2])
+flip = bytearray(png); flip[60] ^= 0x10
+with open("bad/crc.png", "wb") as f: f.write(bytes(flip))
 PY
 
 declare -A tried
@@ -136,6 +146,8 @@ frame_bad=(
   'corrupt|{"version":1,"frame":7,"t":0.5,"image":"bad/header.pgm","pixel":"gray8"}'
   'corrupt|{"version":1,"frame":7,"t":0.5,"image":"bad/huge.pgm","pixel":"gray8"}'
   'corrupt|{"version":1,"frame":7,"t":0.5,"image":"bad/negative.pgm","pixel":"gray8"}'
+  'corrupt image \(PNG truncated in chunk 1 \(IDAT\)\)|{"version":1,"frame":7,"t":0.5,"image":"bad/trunc.png","pixel":"gray8"}'
+  'corrupt image \(PNG CRC error in chunk 1 \(IDAT\)\)|{"version":1,"frame":7,"t":0.5,"image":"bad/crc.png","pixel":"gray8"}'
   '.|{"version":1,"frame":7,"t":0.5,"image":"bad/maxval0.pgm","pixel":"gray8"}'
   '8-bit|{"version":1,"frame":7,"t":0.5,"image":"bad/deep16.pgm","pixel":"gray8"}'
   'is for 640x480|{"version":1,"frame":7,"t":0.5,"image":"bad/small.pgm","pixel":"gray8"}'
@@ -175,6 +187,16 @@ for tool in $frame_tools; do
     rec "$tool" "${e%%|*}" "${l/'{"version":1,'/$withprior}" -- "${cmd[@]}"
   done
 done
+
+# A damaged PNG is one line on stderr, the tool's (libpng, which would print its own, is never
+# reached); the sound file they were cut from is read.
+for f in trunc crc; do
+  printf '{"version":1,"frame":7,"t":0.5,"image":"bad/%s.png","pixel":"gray8"}\n' "$f" > png.jsonl
+  expect_exit 3 "${plan[@]}" png.jsonl
+  [ "$(wc -l < last.err)" -eq 1 ] || { cat last.err >&2; fail "bad/$f.png: not exactly one line on stderr"; }
+done
+printf '{"version":1,"frame":7,"t":0.5,"image":"bad/sound.png","pixel":"gray8"}\n' > png.jsonl
+expect_exit 0 "${plan[@]}" png.jsonl
 
 # tilematch on tileplan's records: the plan object and the prior.
 p0=$(head -n 1 planned.jsonl)

@@ -15,6 +15,9 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include "tileloc/calib_table.hpp"
 #include "tileloc/errors.hpp"
@@ -222,4 +225,43 @@ TEST_CASE("reliability: an image header past OpenCV's pixel limit is bad input, 
     CHECK(std::string(e.what()).find("frames.jsonl:3: image:") != std::string::npos);
   }
   fs::remove_all(dir);
+}
+
+TEST_CASE("reliability: a PNG's chunk structure is checked before libpng decodes it") {
+  cv::Mat img(48, 64, CV_8UC1);
+  for (int v = 0; v < img.rows; ++v)
+    for (int u = 0; u < img.cols; ++u) img.at<uchar>(v, u) = static_cast<uchar>(u * 3 + v);
+  std::vector<uchar> png;
+  REQUIRE(cv::imencode(".png", img, png));
+  CHECK(png_structure_error(png.data(), png.size()) == "");
+  // cut anywhere after the signature: truncated
+  for (size_t n : {size_t(8), size_t(20), png.size() / 2, png.size() - 1})
+    CHECK(png_structure_error(png.data(), n).find("truncated") == 0);
+  // one bit flipped in the image data (past IHDR: 8 + 25 bytes): a CRC error in that chunk
+  std::vector<uchar> flipped = png;
+  flipped[png.size() / 2] ^= 0x01;
+  CHECK(png_structure_error(flipped.data(), flipped.size()).find("CRC error in chunk") == 0);
+  // a flipped CRC byte of IHDR itself
+  std::vector<uchar> bad_crc = png;
+  bad_crc[8 + 8 + 13] ^= 0x80;
+  CHECK(png_structure_error(bad_crc.data(), bad_crc.size()) == "CRC error in chunk 0 (IHDR)");
+  // a chunk length beyond the file
+  std::vector<uchar> long_len = png;
+  long_len[8] = 0x7f;
+  CHECK(png_structure_error(long_len.data(), long_len.size()) == "truncated in chunk 0 (IHDR)");
+  const unsigned char not_png[] = "P5\n1 1\n255\n";
+  CHECK(png_structure_error(not_png, sizeof not_png) == "not a PNG signature");
+
+  // read_image_file: the sound file decodes to the same pixels; the damaged ones are one message
+  const fs::path dir = fresh_dir("png_check");
+  auto put = [&](const std::string& name, const std::vector<uchar>& bytes) {
+    std::ofstream(dir / name, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    return dir / name;
+  };
+  cv::Mat back;
+  REQUIRE(read_image_file(put("sound.png", png), back) == "");
+  CHECK(cv::norm(back, img, cv::NORM_INF) == 0);
+  CHECK(read_image_file(put("flipped.png", flipped), back).rfind("unreadable or corrupt image (PNG CRC error", 0) == 0);
+  CHECK(read_image_file(dir / "missing.png", back) == "image not found");
+  CHECK(read_image_file(put("empty.png", {}), back) == "unreadable or corrupt image");
 }
