@@ -1,6 +1,7 @@
 // tilecred: credibility of template matches (thesis chapter 5).
 //   tilecred [options] [INPUT]        add "cred" to records that carry "match"
 //   tilecred learn [options] INPUT... learn thresholds and variances from ground truth
+#include <cstdint>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -23,7 +24,7 @@ using namespace tileloc;
 namespace {
 
 struct AxisOverride {
-  std::optional<double> rms_max, mse_max, variance;
+  std::optional<double> rms_max, mse_max, contrast_min, variance;
 };
 
 void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o, const std::string& unit2) {
@@ -34,6 +35,10 @@ void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o,
                  "Trust " + axis + " only when its MSE credibility is <= this (" + unit2 + ")")
       ->type_name("M")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--" + axis + "-contrast-min", o.contrast_min,
+                 "Trust " + axis + " only when its grid-line contrast is >= this (0 = not tested)")
+      ->type_name("C")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--" + axis + "-variance", o.variance, "Variance of a trusted " + axis + " (" + unit2 + ")")
       ->type_name("VAR")
       ->check(CLI::PositiveNumber);
@@ -42,6 +47,7 @@ void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o,
 void apply_override(AxisCredibilityParams& p, const AxisOverride& o) {
   if (o.rms_max) p.rms_max = *o.rms_max;
   if (o.mse_max) p.mse_max = *o.mse_max;
+  if (o.contrast_min) p.contrast_min = *o.contrast_min;
   if (o.variance) p.variance = *o.variance;
 }
 
@@ -145,13 +151,14 @@ std::map<long long, Pose2> read_truth(const std::string& path, const CommonOptio
 void print_summary(const LearnResult& r) {
   log_info("learned on " + std::to_string(r.samples) + " measurements (" + std::to_string(r.not_ok) +
            " without a result)");
-  log_info("axis   rms_max    mse_max      variance     trusted good/bad  untrusted good/bad");
+  log_info("axis   rms_max    mse_max      contrast_min variance     trusted good/bad  untrusted good/bad");
   for (int a = 0; a < 3; ++a) {
     const AxisLearnStats& s = r.axes[a];
     const AxisCredibilityParams& p = a == kAxisX ? r.params.x : a == kAxisY ? r.params.y : r.params.theta;
     char buf[256];
-    std::snprintf(buf, sizeof buf, "%-6s %-10.4g %-12.4g %-12.4g %6zu/%-6zu        %6zu/%-6zu", kCredAxisNames[a],
-                  p.rms_max, p.mse_max, p.variance, s.trusted_good, s.trusted_bad, s.untrusted_good, s.untrusted_bad);
+    std::snprintf(buf, sizeof buf, "%-6s %-10.4g %-12.4g %-12.4g %-12.4g %6zu/%-6zu        %6zu/%-6zu",
+                  kCredAxisNames[a], p.rms_max, p.mse_max, p.contrast_min, p.variance, s.trusted_good, s.trusted_bad,
+                  s.untrusted_good, s.untrusted_bad);
     log_info(buf);
     for (const auto& n : s.notes) {
       if (n.rfind("good and bad overlap", 0) == 0 || n.rfind("no good", 0) == 0)
@@ -275,6 +282,8 @@ int main(int argc, char** argv) {
                   "Label by the plain world error (default: modulo the tile period and grid symmetry)");
   learn->add_option("--margin", lc.opt.margin, "Fraction of the good-bad gap the thresholds move into (default 0.5)")
       ->type_name("F");
+  learn->add_flag("--no-contrast", [&lc](std::int64_t) { lc.opt.use_contrast = false; },
+                  "Learn the thesis's two thresholds only (rms, mse); contrast_min 0 on every axis");
   learn->add_option("--bins", lc.bins, "Histogram bins (default 40)")->type_name("N");
   learn->add_option("--min-variance-samples", lc.opt.min_variance_samples,
                     "Estimate a variance only from at least N good trusted measurements (default 5)")

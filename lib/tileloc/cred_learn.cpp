@@ -33,6 +33,15 @@ MatchView read_match(const Json& rec, const Where& w) {
   } else if (v.ok) {
     throw_field_error(w, "match.conf", "missing (an ok match must carry its confidence functions)");
   }
+  // the grid-line contrast (tilematch with refinement); absent = NaN (untrusted when a params
+  // file asks for a contrast)
+  for (auto [path, target] : {std::pair{"match.refine.contrast_x", &v.contrast.x}, std::pair{"match.refine.contrast_y", &v.contrast.y}}) {
+    const Json* c = find_field(rec, path);
+    if (!c || c->is_null()) continue;
+    const double value = require_number(rec, path, w);
+    if (!(value >= 0)) throw_field_error(w, path, "must be a non-negative number");
+    *target = value;
+  }
   if (v.ok) {
     v.pose.x = require_number(rec, "match.pose.x", w);
     v.pose.y = require_number(rec, "match.pose.y", w);
@@ -43,7 +52,7 @@ MatchView read_match(const Json& rec, const Where& w) {
 
 CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
   if (!m.has_conf) return untrusted_credibility();
-  CredibilityResult r = assess_credibility(m.theta, m.x, m.y, p);
+  CredibilityResult r = assess_credibility(m.theta, m.x, m.y, m.contrast, p);
   if (!m.ok) {
     for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) {
       a->trusted = false;
@@ -72,6 +81,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.truth = {truth.x, truth.y, truth.theta};
   s.rms.fill(kNaN);
   s.mse.fill(kNaN);
+  s.contrast = {m.contrast.x, m.contrast.y, m.contrast.theta()};
   s.est.fill(kNaN);
   s.err.fill(kNaN);
   s.world_err.fill(kNaN);
@@ -81,7 +91,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
     const ConfidenceFunction* fs[3] = {&m.x, &m.y, &m.theta};
     const AxisCredibilityParams* ps[3] = {&scoring.x, &scoring.y, &scoring.theta};
     for (int a = 0; a < 3; ++a) {
-      const AxisCredibility ac = assess_axis(*fs[a], *ps[a]);
+      const AxisCredibility ac = assess_axis(*fs[a], s.contrast[a], *ps[a]);
       s.rms[a] = ac.rms;
       s.mse[a] = ac.mse;
     }
@@ -170,13 +180,62 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
   return c;
 }
 
+ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
+                                  const std::vector<double>& contrast, const std::vector<bool>& good,
+                                  double margin) {
+  const size_t n = rms.size();
+  auto con = [&](size_t i) { return i < contrast.size() && std::isfinite(contrast[i]) ? contrast[i] : 0.0; };
+  auto subset = [&](double bound, std::vector<double>& r, std::vector<double>& m, std::vector<bool>& g) {
+    r.clear(), m.clear(), g.clear();
+    for (size_t i = 0; i < n; ++i)
+      if (con(i) >= bound) r.push_back(rms[i]), m.push_back(mse[i]), g.push_back(good[i]);
+  };
+  std::vector<double> bounds{0.0};
+  for (size_t i = 0; i < n; ++i)
+    if (good[i] && con(i) > 0) bounds.push_back(con(i));
+  std::sort(bounds.begin(), bounds.end());
+  bounds.erase(std::unique(bounds.begin(), bounds.end()), bounds.end());
+  std::vector<double> r, m;
+  std::vector<bool> g;
+  size_t best = 0;
+  double best_bound = 0;
+  for (double b : bounds) {
+    subset(b, r, m, g);
+    const ThresholdChoice c = choose_thresholds(r, m, g, margin);
+    if (c.trusted_good >= best && c.trusted_good > 0) best = c.trusted_good, best_bound = b;
+  }
+  double bound = 0;
+  if (best_bound > 0) {
+    // the trusted goods' lowest contrast and the highest bad one below it
+    subset(best_bound, r, m, g);
+    const ThresholdChoice c = choose_thresholds(r, m, g, margin);
+    double Kg = kInf, Kb = 0;
+    for (size_t i = 0; i < n; ++i)
+      if (good[i] && con(i) >= best_bound && rms[i] <= c.rms_max && mse[i] <= c.mse_max) Kg = std::min(Kg, con(i));
+    for (size_t i = 0; i < n; ++i)
+      if (!good[i] && con(i) < Kg) Kb = std::max(Kb, con(i));
+    const double floor = Kb > 0 ? Kb : 1.0;  // no bad below: towards a contrast of 1
+    bound = Kg > floor ? Kg * std::pow(floor / Kg, margin) : Kg;
+    // Safe: no bad has a contrast in (Kb, Kg), so lowering the bound to it lets no bad in.
+    if (Kb > 0 && !(bound > Kb)) bound = Kg;
+  }
+  subset(bound, r, m, g);
+  ThresholdChoice c = choose_thresholds(r, m, g, margin);
+  c.contrast_min = bound;
+  c.trusted_good = 0;
+  size_t goods = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!good[i] || !std::isfinite(rms[i]) || !std::isfinite(mse[i])) continue;
+    ++goods;
+    if (con(i) >= bound && rms[i] <= c.rms_max && mse[i] <= c.mse_max) ++c.trusted_good;
+  }
+  c.lost_good = goods - c.trusted_good;
+  return c;
+}
+
 // ---- learning ----------------------------------------------------------------------------
 
 namespace {
-
-bool passes(double rms, double mse, const AxisCredibilityParams& p) {
-  return std::isfinite(rms) && std::isfinite(mse) && rms <= p.rms_max && mse <= p.mse_max;
-}
 
 AxisCredibilityParams& axis_params(CredibilityParams& p, int a) { return a == kAxisX ? p.x : a == kAxisY ? p.y : p.theta; }
 const AxisCredibilityParams& axis_params(const CredibilityParams& p, int a) {
@@ -206,7 +265,7 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
   std::vector<bool> theta_trusted(samples.size(), false);
   for (int a : {kAxisTheta, kAxisX, kAxisY}) {
     AxisLearnStats& st = res.axes[a];
-    std::vector<double> r, m;
+    std::vector<double> r, m, k;
     std::vector<bool> g;
     for (size_t i = 0; i < samples.size(); ++i) {
       const auto& s = samples[i];
@@ -215,29 +274,38 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       if (!s.good[a] && !s.bad[a]) continue;  // marginal
       r.push_back(s.rms[a]);
       m.push_back(s.mse[a]);
+      k.push_back(s.contrast[a]);
       g.push_back(s.good[a]);
     }
+    const bool with_contrast =
+        opt.use_contrast && std::any_of(k.begin(), k.end(), [](double v) { return std::isfinite(v); });
     st.learn_samples = r.size();
     st.learn_good = static_cast<size_t>(std::count(g.begin(), g.end(), true));
-    const ThresholdChoice c = choose_thresholds(r, m, g, opt.margin);
+    const ThresholdChoice c = with_contrast ? choose_thresholds(r, m, k, g, opt.margin) : choose_thresholds(r, m, g, opt.margin);
     AxisCredibilityParams& p = axis_params(res.params, a);
     p.rms_max = c.rms_max;
     p.mse_max = c.mse_max;
+    p.contrast_min = c.contrast_min;
+    st.contrast_used = c.contrast_min > 0;
     st.lost_good = c.lost_good;
     // single-function separability on the learn set
-    double grm = -kInf, brm = kInf, gmm = -kInf, bmm = kInf;
+    double grm = -kInf, brm = kInf, gmm = -kInf, bmm = kInf, gkm = kInf, bkm = -kInf;
     size_t ng = 0, nb = 0;
     for (size_t i = 0; i < r.size(); ++i) {
       if (g[i]) {
         ++ng;
         grm = std::max(grm, r[i]);
         gmm = std::max(gmm, m[i]);
+        if (std::isfinite(k[i])) gkm = std::min(gkm, k[i]);
       } else {
         ++nb;
         brm = std::min(brm, r[i]);
         bmm = std::min(bmm, m[i]);
+        if (std::isfinite(k[i])) bkm = std::max(bkm, k[i]);
       }
     }
+    st.good_contrast_min = std::isfinite(gkm) ? gkm : kNaN;
+    st.bad_contrast_max = std::isfinite(bkm) ? bkm : kNaN;
     st.good_rms_max = ng ? grm : kNaN;
     st.good_mse_max = ng ? gmm : kNaN;
     st.bad_rms_min = nb ? brm : kNaN;
@@ -247,7 +315,7 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
     st.separable = ng && c.lost_good == 0;
     if (a == kAxisTheta)
       for (size_t i = 0; i < samples.size(); ++i)
-        theta_trusted[i] = samples[i].ok && passes(samples[i].rms[a], samples[i].mse[a], p);
+        theta_trusted[i] = samples[i].ok && passes_thresholds(samples[i].rms[a], samples[i].mse[a], samples[i].contrast[a], p);
   }
 
   // final assessment with the learned thresholds, confusion, variances
@@ -261,7 +329,8 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       AxisCredibility& ac = axis_result(cr, a);
       ac.rms = s.rms[a];
       ac.mse = s.mse[a];
-      ac.trusted = s.ok && passes(s.rms[a], s.mse[a], axis_params(res.params, a));
+      ac.contrast = s.contrast[a];
+      ac.trusted = s.ok && passes_thresholds(s.rms[a], s.mse[a], s.contrast[a], axis_params(res.params, a));
     }
     if (!cr.theta.trusted) cr.x.trusted = cr.y.trusted = false;
     for (int a = 0; a < 3; ++a) {
@@ -369,6 +438,9 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
     x["bad_rms_min"] = num_or_null(s.bad_rms_min);
     x["good_mse_max"] = num_or_null(s.good_mse_max);
     x["bad_mse_min"] = num_or_null(s.bad_mse_min);
+    x["contrast_used"] = s.contrast_used;
+    x["good_contrast_min"] = num_or_null(s.good_contrast_min);
+    x["bad_contrast_max"] = num_or_null(s.bad_contrast_max);
     x["error"] = Json{{"n", s.variance_samples},
                       {"mean", num_or_null(s.err_mean)},
                       {"std", num_or_null(s.err_std)},
@@ -469,8 +541,8 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
   for (size_t i = 0; i < samples.size(); ++i) theta_trusted[i] = r.assessed[i].theta.trusted;
   const char* unit2[3] = {"m^2", "m^2", "rad^2"};
   for (int a = 0; a < 3; ++a) {
-    std::vector<double> rv, mv;
-    std::vector<bool> gv;
+    std::vector<double> rv, mv, kv;
+    std::vector<bool> gv, kg;
     for (size_t i = 0; i < samples.size(); ++i) {
       const auto& s = samples[i];
       if (!s.ok || (a != kAxisTheta && !theta_trusted[i])) continue;
@@ -478,6 +550,7 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
       rv.push_back(s.rms[a]);
       mv.push_back(std::log10(std::max(s.mse[a], 1e-15)));
       gv.push_back(s.good[a]);
+      if (std::isfinite(s.contrast[a])) kv.push_back(s.contrast[a]), kg.push_back(s.good[a]);
     }
     const AxisCredibilityParams& p = axis_params(r.params, a);
     const std::string name = kCredAxisNames[a];
@@ -498,8 +571,16 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
     hm.save(dir / ("hist_" + name + "_mse.svg"));
     all.push_back(hr);
     all.push_back(hm);
+    if (!kv.empty()) {  // the grid-line contrast, when the records carry it
+      double khi = std::max(2.0, p.contrast_min);
+      for (double v : kv) khi = std::max(khi, v);
+      SvgChart hk = hist_chart("Grid-line contrast, " + name + suffix, "contrast", kv, kg, p.contrast_min,
+                               p.contrast_min > 0 ? fmt(p.contrast_min) : "not used", 0.0, khi * 1.05, bins);
+      hk.save(dir / ("hist_" + name + "_contrast.svg"));
+      all.push_back(hk);
+    }
   }
-  save_svg_grid(dir / "histograms.svg", all, 2);
+  save_svg_grid(dir / "histograms.svg", all, all.size() > 6 ? 3 : 2);
 
   // scatter of the errors coloured by trusted/untrusted
   for (int a = 0; a < 3; ++a) {

@@ -3,9 +3,9 @@
 //
 // apply: a record with a "match" object gains a "cred" object (credibility.hpp).
 // learn: measurements with known true poses are labelled good or bad by their true error; per axis
-// the thresholds (rms_max, mse_max) are chosen so that NO bad measurement of the training set is
-// trusted while as many good ones as possible are, then widened into the gap towards the nearest
-// bad values by a safety margin; the trusted variances are the mean squared error of the good,
+// the thresholds (rms_max, mse_max and, when the records carry it, contrast_min) are chosen so
+// that NO bad measurement of the training set is trusted while as many good ones as possible are,
+// then widened into the gap towards the nearest bad values by a safety margin; the trusted variances are the mean squared error of the good,
 // trusted measurements. Theta is learned first; x and y are learned on the measurements whose
 // theta is trusted (they need it anyway).
 #include <array>
@@ -29,6 +29,7 @@ struct MatchView {
   bool has_conf = false;
   Pose2 pose;  // world pose (when ok)
   ConfidenceFunction theta, x, y;
+  LineContrast contrast;  // match.refine.contrast_x/y (NaN when absent)
 };
 // Parses rec["match"]; throws InputError naming the field (no "match", malformed confidence
 // functions, an ok match without "pose"/"conf").
@@ -64,6 +65,7 @@ struct CredSample {
   bool ok = false;        // match ok with confidence functions (else never trusted, neither good
                           // nor bad, not learned on; counted as "no_result")
   std::array<double, 3> rms{}, mse{};   // per axis (x, y, theta); NaN when absent
+  std::array<double, 3> contrast{};      // grid-line contrast per axis (theta: the smaller); NaN when absent
   std::array<double, 3> est{}, truth{};  // world pose estimate and truth
   std::array<double, 3> err{};           // labelling error (mod-space unless world_error)
   std::array<double, 3> world_err{};     // plain world error (theta wrapped to [-pi, pi))
@@ -83,6 +85,7 @@ struct LearnOptions {
   size_t min_variance_samples = 5;  // fewer good trusted: keep base.variance
   CredibilityParams base;  // variances used when they cannot be estimated; baselines (must be the
                            // ones the samples were scored with)
+  bool use_contrast = true;  // learn contrast_min too (off, or no sample with a contrast: 0)
 };
 
 struct AxisLearnStats {
@@ -97,7 +100,9 @@ struct AxisLearnStats {
   size_t lost_good = 0;        // learn-set goods that no threshold pair could trust
   bool rms_separates = false;  // a threshold on rms alone separates good from bad
   bool mse_separates = false;
-  bool separable = false;      // the (rms, mse) rule trusts every good and no bad
+  bool separable = false;      // the rule trusts every good and no bad
+  bool contrast_used = false;  // contrast_min > 0 was learned
+  double good_contrast_min = 0, bad_contrast_max = 0;  // NaN when none (or no contrasts)
   double good_rms_max = 0, bad_rms_min = 0, good_mse_max = 0, bad_mse_min = 0;  // NaN when none
   // errors of the good trusted measurements (labelling error)
   size_t variance_samples = 0;
@@ -114,14 +119,24 @@ struct LearnResult {
 };
 
 // The core threshold search on one axis: returns {rms_max, mse_max} so that no bad sample has
-// rms <= rms_max && mse <= mse_max while the number of good ones that do is maximal; `lost`
-// receives the number of goods left out. Exposed for tests.
+// rms <= rms_max && mse <= mse_max while the number of good ones that do is maximal; lost_good
+// is the number of goods left out. Exposed for tests.
 struct ThresholdChoice {
   double rms_max = 0, mse_max = 0;
+  double contrast_min = 0;  // the three-value search only; 0 = not used
   size_t trusted_good = 0, lost_good = 0;
 };
 ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
                                   const std::vector<bool>& good, double margin);
+// The same with a lower bound on the contrast as a third threshold: each distinct contrast of a
+// good sample (and 0, no bound) is tried as the bound, the (rms, mse) search runs on the samples
+// at or above it, and the bound trusting the most goods wins (ties: the higher bound, as tight
+// as the goods allow, like the other two). The bound is then lowered into the gap towards the
+// highest bad contrast below it by the margin (geometrically; with no bad below, towards 1,
+// the contrast of lines no denser than their clutter). NaN contrasts count as 0.
+ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
+                                  const std::vector<double>& contrast, const std::vector<bool>& good,
+                                  double margin);
 
 LearnResult learn_credibility(const std::vector<CredSample>& samples, const LearnOptions& opt);
 
@@ -131,8 +146,9 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt);
 Json learned_params_json(const LearnResult& r, const LearnOptions& opt);
 
 // Pictures (SVG, atomic): histograms of each credibility value for good and bad with the chosen
-// threshold (hist_<axis>_<rms|mse>.svg and all six in histograms.svg), scatter of the errors
-// coloured by trusted/untrusted (scatter_x.svg, scatter_y.svg, scatter_theta.svg).
+// threshold (hist_<axis>_<rms|mse|contrast>.svg, contrast when the samples carry it, and all of
+// them in histograms.svg), scatter of the errors coloured by trusted/untrusted (scatter_x.svg,
+// scatter_y.svg, scatter_theta.svg).
 void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredSample>& samples,
                        const LearnResult& r, const LearnOptions& opt, int bins = 40);
 

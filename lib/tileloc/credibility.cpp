@@ -141,6 +141,7 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
   };
   num("rms_max", def.rms_max, false);
   num("mse_max", def.mse_max, false);
+  num("contrast_min", def.contrast_min, false);
   num("variance", def.variance, true);
   if (auto k = it->find("baseline"); k != it->end() && !k->is_null()) {
     const std::string field = std::string(axis) + ".baseline";
@@ -155,8 +156,8 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
 }
 
 Json axis_to_json(const AxisCredibilityParams& p) {
-  return Json{{"rms_max", p.rms_max}, {"mse_max", p.mse_max}, {"variance", p.variance},
-              {"baseline", to_string(p.baseline)}};
+  return Json{{"rms_max", p.rms_max}, {"mse_max", p.mse_max}, {"contrast_min", p.contrast_min},
+              {"variance", p.variance}, {"baseline", to_string(p.baseline)}};
 }
 
 }  // namespace
@@ -189,8 +190,18 @@ void CredibilityParams::save(const std::string& path) const { write_json_file(pa
 
 // ---- assessment ---------------------------------------------------------------------------
 
-AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, const AxisCredibilityParams& p) {
+double LineContrast::theta() const {
+  return std::isnan(x) || std::isnan(y) ? std::numeric_limits<double>::quiet_NaN() : std::min(x, y);
+}
+
+bool passes_thresholds(double rms, double mse, double contrast, const AxisCredibilityParams& p) {
+  return rms <= p.rms_max && mse <= p.mse_max && (p.contrast_min <= 0 || contrast >= p.contrast_min);
+}
+
+AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, double contrast,
+                            const AxisCredibilityParams& p) {
   AxisCredibility a;
+  a.contrast = contrast;
   if (p.baseline == CredibilityBaseline::none) {
     a.rms = credibility_rms(f, peak_index);
     a.mse = credibility_mse(f, peak_index);
@@ -199,21 +210,22 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, cons
     a.rms = credibility_rms(g, peak_index);
     a.mse = credibility_mse(g, peak_index);
   }
-  a.trusted = a.rms <= p.rms_max && a.mse <= p.mse_max;
+  a.trusted = passes_thresholds(a.rms, a.mse, contrast, p);
   if (a.trusted) a.variance = p.variance;
   return a;
 }
 
-AxisCredibility assess_axis(const ConfidenceFunction& f, const AxisCredibilityParams& p) {
-  return assess_axis(f, find_peak(f), p);
+AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const AxisCredibilityParams& p) {
+  return assess_axis(f, find_peak(f), contrast, p);
 }
 
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
-                                     const ConfidenceFunction& y, const CredibilityParams& params) {
+                                     const ConfidenceFunction& y, const LineContrast& contrast,
+                                     const CredibilityParams& params) {
   CredibilityResult r;
-  r.theta = assess_axis(theta, params.theta);
-  r.x = assess_axis(x, params.x);
-  r.y = assess_axis(y, params.y);
+  r.theta = assess_axis(theta, contrast.theta(), params.theta);
+  r.x = assess_axis(x, contrast.x, params.x);
+  r.y = assess_axis(y, contrast.y, params.y);
   if (!r.theta.trusted) {
     r.x.trusted = r.y.trusted = false;
     r.x.variance.reset();
@@ -228,6 +240,7 @@ Json to_json(const AxisCredibility& a) {
   Json j;
   j["rms"] = std::isfinite(a.rms) ? Json(a.rms) : Json(nullptr);
   j["mse"] = std::isfinite(a.mse) ? Json(a.mse) : Json(nullptr);
+  j["contrast"] = std::isfinite(a.contrast) ? Json(a.contrast) : Json(nullptr);
   j["trusted"] = a.trusted;
   j["variance"] = (a.trusted && a.variance) ? Json(*a.variance) : Json(nullptr);
   return j;

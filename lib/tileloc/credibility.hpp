@@ -1,13 +1,15 @@
 #pragma once
 // Credibility of a template match (thesis chapter 5): two scalar functions of each confidence
-// function (RMS against an ideal spike, intensity-weighted MSE about the chosen peak), per-axis
-// thresholds on both, and the constant variance that a trusted axis gets.
+// function (RMS against an ideal spike, intensity-weighted MSE about the chosen peak), a third
+// value that tilematch measures on the edge points (the grid-line contrast, match.cpp), per-axis
+// thresholds on all three, and the constant variance that a trusted axis gets.
 //
 // Record object written by tilecred (tileloc-records(5)):
-//   "cred": {"x": {"rms":r, "mse":m, "trusted":bool, "variance":m^2 | null},
+//   "cred": {"x": {"rms":r, "mse":m, "contrast":c | null, "trusted":bool, "variance":m^2 | null},
 //            "y": {...}, "theta": {..., "variance": rad^2 | null}}
 // rms/mse are null when they could not be computed (e.g. a match that is not ok and has no
-// confidence functions). Units: mse in m^2 (x, y) and rad^2 (theta).
+// confidence functions), contrast when the match carries none. Units: mse in m^2 (x, y) and
+// rad^2 (theta); contrast is a ratio of densities.
 #include <cstddef>
 #include <limits>
 #include <optional>
@@ -46,12 +48,14 @@ CredibilityBaseline parse_baseline(const std::string& s);
 ConfidenceFunction subtract_baseline(const ConfidenceFunction& f, CredibilityBaseline b);
 
 // Per-axis thresholds and trusted variance. Trusted when rms <= rms_max and mse <= mse_max
-// (both computed after subtracting the baseline).
+// (both computed after subtracting the baseline) and, when contrast_min > 0, the grid-line
+// contrast is at least contrast_min (a match without one is then untrusted).
 struct AxisCredibilityParams {
   double rms_max = 0.5;
   double mse_max = 1e-3;
   double variance = 1e-5;  // m^2 (x, y) or rad^2 (theta)
   CredibilityBaseline baseline = CredibilityBaseline::none;
+  double contrast_min = 0;  // 0 = the contrast is not tested (the thesis's two-value rule)
 };
 
 struct CredibilityParams {
@@ -64,7 +68,8 @@ struct CredibilityParams {
   AxisCredibilityParams theta{0.76, 7.5e-4, 0.0009 * (kPi / 180.0) * (kPi / 180.0), CredibilityBaseline::min};
 
   // File format (JSON document, SI units):
-  //   {"version":1, "x":{"rms_max":..,"mse_max":..,"variance":..,"baseline":"none"|"min"|"median"},
+  //   {"version":1, "x":{"rms_max":..,"mse_max":..,"contrast_min":..,"variance":..,
+  //                       "baseline":"none"|"min"|"median"},
   //    "y":{...}, "theta":{...},
   //    optional "learned":{...} (provenance written by tilecred learn, ignored on load)}
   // Missing axis fields keep their defaults. Throws InputError / IoError naming the file.
@@ -77,6 +82,7 @@ struct CredibilityParams {
 struct AxisCredibility {
   double rms = std::numeric_limits<double>::quiet_NaN();  // NaN = not computed (JSON null)
   double mse = std::numeric_limits<double>::quiet_NaN();
+  double contrast = std::numeric_limits<double>::quiet_NaN();  // NaN = the match carries none
   bool trusted = false;
   std::optional<double> variance;  // set only when trusted
 };
@@ -85,13 +91,27 @@ struct CredibilityResult {
   AxisCredibility x, y, theta;
 };
 
+// The grid-line contrast of a match's two line families (tilematch's match.refine.contrast_x/y;
+// NaN when absent). The heading rests on both families: its contrast is the smaller one.
+struct LineContrast {
+  double x = std::numeric_limits<double>::quiet_NaN();
+  double y = std::numeric_limits<double>::quiet_NaN();
+  double theta() const;  // min(x, y); NaN when either is NaN
+};
+
+// Whether the three values pass an axis's thresholds (NaN rms or mse never passes; NaN contrast
+// passes only when contrast_min is 0).
+bool passes_thresholds(double rms, double mse, double contrast, const AxisCredibilityParams& p);
+
 // Scores one axis with its own thresholds and baseline (no dependency on theta); peak = argmax.
-AxisCredibility assess_axis(const ConfidenceFunction& f, const AxisCredibilityParams& p);
-AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, const AxisCredibilityParams& p);
+AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const AxisCredibilityParams& p);
+AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, double contrast,
+                            const AxisCredibilityParams& p);
 
 // All three axes; x and y are trusted only when theta is trusted too. Peaks = argmax.
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
-                                     const ConfidenceFunction& y, const CredibilityParams& params);
+                                     const ConfidenceFunction& y, const LineContrast& contrast,
+                                     const CredibilityParams& params);
 
 // A result with every axis untrusted and no values (a match that is not ok).
 CredibilityResult untrusted_credibility();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Dense>
 
@@ -14,6 +15,7 @@ namespace tileloc {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -42,6 +44,8 @@ struct Refined {
   size_t nx = 0, ny = 0;
   double rms = 0;
   double hx = 0, hy = 0;  // edge-pair model: half-separation of each family's two edges
+  double contrast_x = kNaN, contrast_y = kNaN;  // line_contrast(), set on the last pass
+  size_t sel_x = 0, sel_all = 0;  // the pass's selected points: x family [0, sel_x), y [sel_x, sel_all)
 };
 
 // Each grout line shows as two edges, one on each side of it, and the edges on one side pass the
@@ -367,13 +371,46 @@ SingleSums single_sums(const std::vector<float>& X, const std::vector<float>& Y,
   return S;
 }
 
+// Grid-line contrast of one family at the fitted grid (tilecred's third credibility value): the
+// density of its points on the fitted edges (within kContrastEdgeZone of |d| = h, of d = 0 for
+// the single-line model, h = 0) over the density of the selected points beyond the Tukey band
+// (band < |d| < 1.8 band, which the fit does not use; 1.8 rather than the selection band's 2 so
+// that the zone stays inside the selection when the last pass moved the grid). 1 when the
+// "lines" are no denser than the clutter around them. Measured on the tilesim presets: frames
+// whose grid the sensor noise has all but hidden (noise preset, read noise 10-12 DN) and frames
+// whose offset lost to a hump of near-range texture or a wall come out at 1.3-1.7, the clean
+// frames at 2-7, while their confidence functions look alike to the RMS and MSE credibility.
+constexpr double kContrastEdgeZone = 0.004;  // m, half-width of the zone around each edge
+void line_contrast(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W, size_t n_x,
+                   size_t n_all, double band, const TileGrid& grid, Refined& r) {
+  const double cs = std::cos(r.theta), sn = std::sin(r.theta);
+  const double Px = grid.period_x, Py = grid.period_y, a = kContrastEdgeZone;
+  double on_edges[2] = {0, 0}, background[2] = {0, 0};
+  for (size_t i = 0; i < n_all; ++i) {
+    const double x = X[i], y = Y[i];
+    const int f = i < n_x ? 0 : 1;
+    const double d = std::abs(f == 0 ? line_residual(x * cs - y * sn, r.rx, Px, 1 / Px)
+                                     : line_residual(x * sn + y * cs, r.ry, Py, 1 / Py));
+    const double h = f == 0 ? r.hx : r.hy;
+    if (std::abs(d - h) < a) on_edges[f] += W[i];
+    if (d > band && d < 1.8 * band) background[f] += W[i];
+  }
+  for (int f = 0; f < 2; ++f) {
+    const double h = f == 0 ? r.hx : r.hy;
+    const double edge_width = 2 * (std::min(h, a) + a), background_width = 2 * 0.8 * band;
+    // an empty background counts as one point's weight: a finite, large contrast
+    (f == 0 ? r.contrast_x : r.contrast_y) =
+        (on_edges[f] / edge_width) / (std::max(background[f], 1.0) / background_width);
+  }
+}
+
 // Least-squares fit of the rigid grid (heading + offsets) to the points near its lines.
 // Residual of an x-line inlier: d = (x cos t - y sin t) - rx - k Px; d/dt = -(x sin t + y cos t).
 // Residual of a y-line inlier: d = (x sin t + y cos t) - ry - k Py; d/dt = (x cos t - y sin t).
 // The inliers (points within the band of exactly one family) are selected once from the Hough
 // estimate; the iterations re-apply the band to them with the current estimate.
-Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, double ry, const MatchOptions& o,
-                    MatchWorkspace& ws, bool final_pass) {
+Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, double ry, const MatchOptions& o,
+                 MatchWorkspace& ws, bool final_pass) {
   const double Px = o.grid.period_x, Py = o.grid.period_y;
   const double ipx = 1.0 / Px, ipy = 1.0 / Py;
   const double band = o.inlier_band;
@@ -407,6 +444,8 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     std::copy(W.begin() + (n - n_y), W.end(), W.begin() + n_x);
   }
   const size_t n_all = n_x + n_y;
+  res.sel_x = n_x;
+  res.sel_all = n_all;
   if (final_pass && o.line_model == LineModel::edge_pair) {
     Refined pr = res;
     if (refine_pair(X, Y, W, n_x, n_all, o, pr)) return pr;
@@ -476,6 +515,14 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     if (res.ny >= 10) res.ry = balanced_offset(X, Y, W, n_x, n_all, false, res.theta, res.ry, Py, band, ws.side_hist);
   }
   return res;
+}
+
+// One refinement pass; the last one also measures the grid-line contrast at its result.
+Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, double ry, const MatchOptions& o,
+                    MatchWorkspace& ws, bool final_pass) {
+  Refined r = fit_grid(e, weighted, theta, rx, ry, o, ws, final_pass);
+  if (final_pass) line_contrast(ws.in_x, ws.in_y, ws.in_w, r.sel_x, r.sel_all, o.inlier_band, o.grid, r);
+  return r;
 }
 
 ConfidenceFunction offset_function(const ModSpace& ms, int k, double smooth_bins) {
@@ -605,6 +652,8 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
     r.residual_rms = f.rms;
     r.edge_offset_x = f.hx;
     r.edge_offset_y = f.hy;
+    r.contrast_x = f.contrast_x;
+    r.contrast_y = f.contrast_y;
     // The least-squares fit and the Hough peak are two readings of the same edges; when the fit
     // runs away from the peak they disagree. The coarse heading alone is only good to about a
     // degree (its peak is flat): on the loop run 7 of 100 coarse headings were 0.4-1.2 deg off
@@ -671,6 +720,10 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
     if (r.edge_offset_x > 0 || r.edge_offset_y > 0) {
       j["refine"]["edge_offset_x"] = r.edge_offset_x;
       j["refine"]["edge_offset_y"] = r.edge_offset_y;
+    }
+    if (std::isfinite(r.contrast_x) && std::isfinite(r.contrast_y)) {
+      j["refine"]["contrast_x"] = r.contrast_x;
+      j["refine"]["contrast_y"] = r.contrast_y;
     }
   }
   j["flags"] = r.flags;

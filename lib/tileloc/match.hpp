@@ -14,6 +14,7 @@
 // Distracter lines are handled before matching: the band normalization of the mod space
 // (modspace.hpp) and the strong-edge guard of the edge stage (edge_guard.hpp), which removes the
 // shoulder bands of wall feet, baseboards, tape and strips.
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -76,6 +77,10 @@ struct MatchResult {
   double residual_rms = 0;             // m, of the inliers after refinement
   double edge_offset_x = 0, edge_offset_y = 0;  // m, edge-pair model: fitted h per family (0: not used)
   double theta_coarse = 0;             // heading before refinement
+  // Grid-line contrast per family (match.cpp, line_contrast): density of the points on the
+  // fitted edges over that of the clutter beside the lines; NaN without refinement.
+  double contrast_x = std::numeric_limits<double>::quiet_NaN();
+  double contrast_y = std::numeric_limits<double>::quiet_NaN();
   MatchTimes time;
   std::shared_ptr<ModSpace> modspace_x, modspace_y;  // when keep_modspace
 };

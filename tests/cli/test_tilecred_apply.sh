@@ -27,6 +27,8 @@ with open("match.jsonl", "w") as out:
         else:
             m["pose"] = {"x": 1.0, "y": 2.0, "theta": th}
             m["conf"] = {"theta": thc, "x": xc, "y": yc}
+            # grid-line contrasts (tilematch's refinement); frame 5 carries none
+            if f != 5: m["refine"] = {"contrast_x": 1.8 if f == 1 else 3.0, "contrast_y": 3.0}
         out.write(json.dumps({"version": 1, "frame": f, "t": 0.1 * f, "image": "f.pgm", "match": m}) + "\n")
 PY
 
@@ -62,9 +64,10 @@ expect_exit 0 tilecred --params fixed.json --x-mse-max 1 match.jsonl -o o3.jsonl
 expect_exit 0 tilecred --params fixed.json --theta-variance 4e-6 match.jsonl -o o4.jsonl
 [ "$(jq_py o4.jsonl 'recs[0]["cred"]["theta"]["variance"]')" = 4e-06 ] || fail "--theta-variance"
 
-# the shipped file: the clean frames are trusted, the flat heading and the not-ok frame are not
+# the shipped file: the clean frames are trusted, the flat heading and the not-ok frame are not,
+# nor frame 5, which carries no grid-line contrast (the shipped file has a contrast bound)
 expect_exit 0 tilecred match.jsonl -o shipped.jsonl
-[ "$(jq_py shipped.jsonl '[r["cred"]["theta"]["trusted"] for r in recs]')" = "[True, True, True, False, False, True]" ] || fail "shipped theta flags"
+[ "$(jq_py shipped.jsonl '[r["cred"]["theta"]["trusted"] for r in recs]')" = "[True, True, True, False, False, False]" ] || fail "shipped theta flags"
 [ "$(jq_py shipped.jsonl 'recs[0]["cred"]["x"]["trusted"] and recs[0]["cred"]["y"]["trusted"]')" = True ] || fail "shipped x/y"
 # baseline override: min removes the floor (the mse of a clean peak drops from 6e-4 to 1e-5)
 expect_exit 0 tilecred --params fixed.json --baseline min match.jsonl -o o6.jsonl
@@ -101,5 +104,30 @@ r=json.loads(open('match.jsonl').readline()); r['match']['conf']['y']['values']=
 print(json.dumps(r))" > empty.jsonl
 expect_exit 3 tilecred empty.jsonl
 expect_err 'match.conf.y.values: empty'
+# the contrast bounds: x needs 2 (frame 1's 1.8 fails, frame 5 has none), theta none at first,
+# then 1.5 (frame 5 without contrasts loses theta, and so x and y; the flat heading and the
+# not-ok frame were untrusted anyway)
+expect_exit 0 tilecred --params fixed.json --x-contrast-min 2 match.jsonl -o c.jsonl
+python3 - <<'PY' || fail "contrast bounds"
+import json
+r = {j["frame"]: j["cred"] for j in map(json.loads, open("c.jsonl"))}
+flags = lambda f: [r[f][a]["trusted"] for a in ("x", "y", "theta")]
+assert flags(0) == [True, True, True], flags(0)
+assert flags(1) == [False, True, True], flags(1)
+assert flags(5) == [False, True, True], flags(5)
+assert r[1]["x"]["contrast"] == 1.8 and r[1]["theta"]["contrast"] == 1.8 and r[5]["x"]["contrast"] is None
+PY
+expect_exit 0 tilecred --params fixed.json --x-contrast-min 2 --theta-contrast-min 1.5 match.jsonl -o c.jsonl
+[ "$(jq_py c.jsonl '[r["cred"]["theta"]["trusted"] for r in recs]')" = "[True, True, True, False, False, False]" ] ||
+  fail "theta contrast bound: $(jq_py c.jsonl '[r["cred"]["theta"]["trusted"] for r in recs]')"
+for bad in '"3"' -1; do
+  python3 -c "
+import json,sys
+r=json.loads(open('match.jsonl').readline()); r['match']['refine']['contrast_x']=json.loads(sys.argv[1])
+print(json.dumps(r))" "$bad" > badc.jsonl
+  expect_exit 3 tilecred badc.jsonl
+  expect_err 'badc.jsonl:1: match.refine.contrast_x'
+done
+expect_exit 2 tilecred --theta-contrast-min -1 match.jsonl
 expect_exit 2 tilecred --x-rms-max -1 match.jsonl
 expect_exit 2 tilecred --bogus

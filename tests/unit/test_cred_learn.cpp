@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <limits>
 #include <filesystem>
 
 #include "tileloc/cred_learn.hpp"
@@ -72,6 +73,40 @@ TEST_CASE("cred_learn: overlapping set trusts no bad and as many goods as possib
   const auto n = choose_thresholds({0.1}, {1.0}, {false}, 0.5);
   CHECK(n.trusted_good == 0);
   CHECK(n.rms_max == 0);
+}
+
+TEST_CASE("cred_learn: a contrast bound keeps out bads that look good to rms and mse") {
+  // goods: rms 0.10..0.48, mse 1e-5, contrast 2.0..3.9; bad A sits inside the goods' rms and mse
+  // (a wrong peak as clear as a right one) but at contrast 1.3; bad B has rms 0.6.
+  std::vector<double> r, m, k;
+  std::vector<bool> g;
+  for (int i = 0; i < 20; ++i) r.push_back(0.10 + 0.02 * i), m.push_back(1e-5), k.push_back(2.0 + 0.1 * i), g.push_back(true);
+  r.push_back(0.30), m.push_back(1e-5), k.push_back(1.3), g.push_back(false);
+  r.push_back(0.60), m.push_back(1e-5), k.push_back(3.0), g.push_back(false);
+  // rms and mse alone must stop below bad A: the ten goods from rms 0.30 on are lost
+  const auto two = choose_thresholds(r, m, g, 0.5);
+  CHECK(two.trusted_good == 10);
+  CHECK(two.rms_max < 0.30);
+  // with the contrast: every good, the bound geometrically halfway from 2.0 down to 1.3
+  const auto three = choose_thresholds(r, m, k, g, 0.5);
+  CHECK(three.trusted_good == 20);
+  CHECK(three.lost_good == 0);
+  CHECK(three.contrast_min == doctest::Approx(2.0 * std::sqrt(1.3 / 2.0)));
+  CHECK(three.rms_max == doctest::Approx(0.48 + 0.5 * (0.60 - 0.48)));
+  for (size_t i = 0; i < r.size(); ++i)
+    CHECK((r[i] <= three.rms_max && m[i] <= three.mse_max && k[i] >= three.contrast_min) == g[i]);
+  // a contrast that separates nothing: the bound still sits below the goods (towards 1), and
+  // the search is the two-value one
+  std::vector<double> k2(k.size(), 2.5);
+  const auto flat = choose_thresholds(r, m, k2, g, 0.5);
+  CHECK(flat.trusted_good == two.trusted_good);
+  CHECK(flat.rms_max == doctest::Approx(two.rms_max));
+  CHECK(flat.contrast_min == doctest::Approx(2.5 * std::sqrt(1.0 / 2.5)));
+  // no contrasts at all (NaN): no bound
+  std::vector<double> none(k.size(), std::numeric_limits<double>::quiet_NaN());
+  const auto off = choose_thresholds(r, m, none, g, 0.5);
+  CHECK(off.contrast_min == 0);
+  CHECK(off.trusted_good == two.trusted_good);
 }
 
 TEST_CASE("cred_learn: learn on constructed records with a known failure mode") {

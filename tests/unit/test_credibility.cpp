@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "tileloc/credibility.hpp"
 #include "tileloc/errors.hpp"
@@ -88,7 +89,8 @@ TEST_CASE("credibility: assess gates x and y on theta") {
   x.values[10] = 7;
   auto y = make(100, 0, 0.003048, 0.3048);
   y.values[80] = 7;
-  auto r = assess_credibility(th, x, y, p);
+  const LineContrast none;  // a match without contrasts: the contrast test is off (contrast_min 0)
+  auto r = assess_credibility(th, x, y, none, p);
   CHECK(r.theta.trusted);
   CHECK(r.x.trusted);
   CHECK(r.y.trusted);
@@ -102,7 +104,7 @@ TEST_CASE("credibility: assess gates x and y on theta") {
 
   // flat theta: nothing trusted, x/y keep their values but have null variance
   auto flat = make(41, -0.035, 0.00175, 0, 1.0);
-  r = assess_credibility(flat, x, y, p);
+  r = assess_credibility(flat, x, y, none, p);
   CHECK_FALSE(r.theta.trusted);
   CHECK_FALSE(r.x.trusted);
   CHECK_FALSE(r.y.trusted);
@@ -118,10 +120,33 @@ TEST_CASE("credibility: assess gates x and y on theta") {
   // a bimodal x fails its MSE threshold even though its RMS is tiny
   auto bi = x;
   bi.values[60] = 7;
-  r = assess_credibility(th, bi, y, p);
+  r = assess_credibility(th, bi, y, none, p);
   CHECK(r.theta.trusted);
   CHECK_FALSE(r.x.trusted);
   CHECK(r.y.trusted);
+
+  // the grid-line contrast as the third test: below contrast_min an axis is untrusted, theta
+  // takes the smaller family's contrast (and so x and y fall with it), no contrast at all fails
+  p.x.contrast_min = p.y.contrast_min = p.theta.contrast_min = 1.6;
+  r = assess_credibility(th, x, y, LineContrast{2.5, 3.0}, p);
+  CHECK(r.theta.trusted);
+  CHECK(r.x.trusted);
+  CHECK(r.y.trusted);
+  CHECK(r.theta.contrast == doctest::Approx(2.5));
+  CHECK(to_json(r)["y"]["contrast"].get<double>() == doctest::Approx(3.0));
+  r = assess_credibility(th, x, y, LineContrast{2.5, 1.5}, p);
+  CHECK_FALSE(r.theta.trusted);
+  CHECK_FALSE(r.x.trusted);  // its own contrast passes, its theta does not
+  CHECK_FALSE(r.y.trusted);
+  p.theta.contrast_min = 1.4;
+  r = assess_credibility(th, x, y, LineContrast{2.5, 1.5}, p);
+  CHECK(r.theta.trusted);
+  CHECK(r.x.trusted);
+  CHECK_FALSE(r.y.trusted);
+  CHECK_FALSE(r.y.variance);
+  r = assess_credibility(th, x, y, none, p);
+  CHECK_FALSE(r.theta.trusted);
+  CHECK(to_json(r)["x"]["contrast"].is_null());
 
   auto u = to_json(untrusted_credibility());
   CHECK(u["theta"]["rms"].is_null());
@@ -185,9 +210,10 @@ TEST_CASE("credibility: baseline removal restores the contrast of a function on 
   AxisCredibilityParams p;
   p.rms_max = 0.1;
   p.mse_max = 1e-6;
-  CHECK_FALSE(assess_axis(f, p).trusted);
+  const double no_contrast = std::numeric_limits<double>::quiet_NaN();
+  CHECK_FALSE(assess_axis(f, no_contrast, p).trusted);
   p.baseline = CredibilityBaseline::min;
-  CHECK(assess_axis(f, p).trusted);
+  CHECK(assess_axis(f, no_contrast, p).trusted);
   CHECK(to_string(CredibilityBaseline::median) == "median");
   CHECK(parse_baseline("min") == CredibilityBaseline::min);
   CHECK_THROWS_AS(parse_baseline("max"), std::invalid_argument);

@@ -174,6 +174,51 @@ TEST_CASE("match: the edge-pair model is not pulled by stretches of a line that 
   }
 }
 
+TEST_CASE("match: the grid-line contrast is the density on the fitted edges over that of the clutter") {
+  // Lines of two edges 8 mm either side of the grout line (spread 3 mm) over uniform clutter.
+  // Expected, per family: its L / 2 line points lie along A / P metres of line (A = the plan
+  // area), 82% of them within 4 mm of their edge, in a zone 16 mm wide; the clutter has density
+  // U / A everywhere, in the edge zone too. Contrast = (line density + U / A) / (U / A); within
+  // 12%: line points moved off the plan are dropped, and the zones hold a few thousand points.
+  MatchOptions o;
+  const PlanGeometry plan;
+  const double A = (plan.x_max - plan.x_min) * (plan.y_max - plan.y_min), P = o.grid.period_x;
+  const double in_zone = std::erf(4.0 / 3.0 / std::sqrt(2.0));  // P(|N(0, 3 mm)| < 4 mm)
+  const Pose2 truth{1.37, -2.11, deg2rad(-13.4)};
+  const Pose2 prior{truth.x - 0.02, truth.y + 0.03, truth.theta + deg2rad(0.6)};
+  double last = 0;
+  for (const int on_lines : {1500, 3000, 6000, 9000}) {
+    CAPTURE(on_lines);
+    const int total = 18000;
+    const PlanEdges e =
+        line_plan(truth, o.grid, 5, total, on_lines, 0.003, [](bool, long, double, double coin) { return coin < 0.5 ? 0.008 : -0.008; });
+    const double clutter = (total - on_lines) / A;
+    const double line_density = 0.5 * on_lines / (A / P) * in_zone / 0.016;
+    const double expected = (line_density + clutter) / clutter;
+    const MatchResult m = match_frame(e, prior, o);
+    check_pose(m, truth, 0.002, deg2rad(0.1));
+    CHECK(m.contrast_x == doctest::Approx(expected).epsilon(0.12));
+    CHECK(m.contrast_y == doctest::Approx(expected).epsilon(0.12));
+    CHECK(m.contrast_x > last);  // more line points, more contrast
+    last = m.contrast_x;
+    const Json j = to_json(m, o);
+    CHECK(j["refine"]["contrast_x"].get<double>() == doctest::Approx(m.contrast_x));
+  }
+  // the single-line model measures it at d = 0 with a zone half as wide: the same ratio here
+  MatchOptions single = o;
+  single.line_model = LineModel::single;
+  const PlanEdges e = line_plan(truth, o.grid, 5, 18000, 6000, 0.003, [](bool, long, double, double) { return 0.0; });
+  const MatchResult m = match_frame(e, prior, single);
+  const double clutter = 12000 / A, line_density = 0.5 * 6000 / (A / P) * in_zone / 0.008;
+  CHECK(m.contrast_x == doctest::Approx((line_density + clutter) / clutter).epsilon(0.12));
+  // without refinement there is no fitted grid to measure it on
+  MatchOptions coarse = o;
+  coarse.refine = false;
+  const MatchResult c = match_frame(e, prior, coarse);
+  CHECK(std::isnan(c.contrast_x));
+  CHECK_FALSE(to_json(c, coarse).contains("refine"));
+}
+
 TEST_CASE("match: rectangular tiles and a grid origin") {
   MatchOptions o;
   o.grid.period_x = 0.40;
