@@ -24,10 +24,11 @@ using namespace tileloc;
 namespace {
 
 struct AxisOverride {
-  std::optional<double> rms_max, mse_max, contrast_min, variance;
+  std::optional<double> rms_max, mse_max, contrast_min, rival_max, variance;
 };
 
-void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o, const std::string& unit2) {
+void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o, const std::string& unit2,
+                        bool offset_axis) {
   app.add_option("--" + axis + "-rms-max", o.rms_max, "Trust " + axis + " only when its RMS credibility is <= this")
       ->type_name("R")
       ->check(CLI::NonNegativeNumber);
@@ -39,6 +40,11 @@ void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o,
                  "Trust " + axis + " only when its grid-line contrast is >= this (0 = not tested)")
       ->type_name("C")
       ->check(CLI::NonNegativeNumber);
+  if (offset_axis)
+    app.add_option("--" + axis + "-rival-max", o.rival_max,
+                   "Trust " + axis + " only when its rival peak is <= this (1 = not tested)")
+        ->type_name("Q")
+        ->check(CLI::Range(0.0, 1.0));
   app.add_option("--" + axis + "-variance", o.variance, "Variance of a trusted " + axis + " (" + unit2 + ")")
       ->type_name("VAR")
       ->check(CLI::PositiveNumber);
@@ -48,6 +54,7 @@ void apply_override(AxisCredibilityParams& p, const AxisOverride& o) {
   if (o.rms_max) p.rms_max = *o.rms_max;
   if (o.mse_max) p.mse_max = *o.mse_max;
   if (o.contrast_min) p.contrast_min = *o.contrast_min;
+  if (o.rival_max) p.rival_max = *o.rival_max;
   if (o.variance) p.variance = *o.variance;
 }
 
@@ -151,14 +158,14 @@ std::map<long long, Pose2> read_truth(const std::string& path, const CommonOptio
 void print_summary(const LearnResult& r) {
   log_info("learned on " + std::to_string(r.samples) + " measurements (" + std::to_string(r.not_ok) +
            " without a result)");
-  log_info("axis   rms_max    mse_max      contrast_min variance     trusted good/bad  untrusted good/bad");
+  log_info("axis   rms_max    mse_max      contrast_min rival_max  variance     trusted good/bad  untrusted good/bad");
   for (int a = 0; a < 3; ++a) {
     const AxisLearnStats& s = r.axes[a];
     const AxisCredibilityParams& p = a == kAxisX ? r.params.x : a == kAxisY ? r.params.y : r.params.theta;
     char buf[256];
-    std::snprintf(buf, sizeof buf, "%-6s %-10.4g %-12.4g %-12.4g %-12.4g %6zu/%-6zu        %6zu/%-6zu",
-                  kCredAxisNames[a], p.rms_max, p.mse_max, p.contrast_min, p.variance, s.trusted_good, s.trusted_bad,
-                  s.untrusted_good, s.untrusted_bad);
+    std::snprintf(buf, sizeof buf, "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %-12.4g %6zu/%-6zu        %6zu/%-6zu",
+                  kCredAxisNames[a], p.rms_max, p.mse_max, p.contrast_min, p.rival_max, p.variance, s.trusted_good,
+                  s.trusted_bad, s.untrusted_good, s.untrusted_bad);
     log_info(buf);
     for (const auto& n : s.notes) {
       if (n.rfind("good and bad overlap", 0) == 0 || n.rfind("no good", 0) == 0)
@@ -223,9 +230,9 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", ap.output, "Write the records here (default - = stdout)")->type_name("FILE");
   app.add_option("--params", ap.params, "Thresholds and variances (default share/tileloc/credibility.json)")
       ->type_name("FILE");
-  add_axis_overrides(app, "x", ap.x, "m^2");
-  add_axis_overrides(app, "y", ap.y, "m^2");
-  add_axis_overrides(app, "theta", ap.theta, "rad^2");
+  add_axis_overrides(app, "x", ap.x, "m^2", true);
+  add_axis_overrides(app, "y", ap.y, "m^2", true);
+  add_axis_overrides(app, "theta", ap.theta, "rad^2", false);
   app.add_option("--baseline", ap.baseline, "Subtract this from every confidence function before scoring")
       ->type_name("MODE")
       ->check(CLI::IsMember({"none", "min", "median"}));
@@ -283,7 +290,9 @@ int main(int argc, char** argv) {
   learn->add_option("--margin", lc.opt.margin, "Fraction of the good-bad gap the thresholds move into (default 0.5)")
       ->type_name("F");
   learn->add_flag("--no-contrast", [&lc](std::int64_t) { lc.opt.use_contrast = false; },
-                  "Learn the thesis's two thresholds only (rms, mse); contrast_min 0 on every axis");
+                  "Do not learn a contrast bound (contrast_min 0 on every axis)");
+  learn->add_flag("--no-rival", [&lc](std::int64_t) { lc.opt.use_rival = false; },
+                  "Do not learn a rival-peak bound (rival_max 1 on x and y)");
   learn->add_option("--bins", lc.bins, "Histogram bins (default 40)")->type_name("N");
   learn->add_option("--min-variance-samples", lc.opt.min_variance_samples,
                     "Estimate a variance only from at least N good trusted measurements (default 5)")

@@ -82,6 +82,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.rms.fill(kNaN);
   s.mse.fill(kNaN);
   s.contrast = {m.contrast.x, m.contrast.y, m.contrast.theta()};
+  s.rival.fill(kNaN);
   s.est.fill(kNaN);
   s.err.fill(kNaN);
   s.world_err.fill(kNaN);
@@ -94,6 +95,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
       const AxisCredibility ac = assess_axis(*fs[a], s.contrast[a], *ps[a]);
       s.rms[a] = ac.rms;
       s.mse[a] = ac.mse;
+      s.rival[a] = ac.rival;
     }
   }
   if (!s.ok) return s;
@@ -181,53 +183,83 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
 }
 
 ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
-                                  const std::vector<double>& contrast, const std::vector<bool>& good,
-                                  double margin) {
+                                  const std::vector<double>& contrast, const std::vector<double>& rival,
+                                  const std::vector<bool>& good, double margin) {
   const size_t n = rms.size();
   auto con = [&](size_t i) { return i < contrast.size() && std::isfinite(contrast[i]) ? contrast[i] : 0.0; };
-  auto subset = [&](double bound, std::vector<double>& r, std::vector<double>& m, std::vector<bool>& g) {
+  auto riv = [&](size_t i) { return i < rival.size() && std::isfinite(rival[i]) ? rival[i] : 0.0; };
+  auto subset = [&](double cmin, double qmax, std::vector<double>& r, std::vector<double>& m, std::vector<bool>& g) {
     r.clear(), m.clear(), g.clear();
     for (size_t i = 0; i < n; ++i)
-      if (con(i) >= bound) r.push_back(rms[i]), m.push_back(mse[i]), g.push_back(good[i]);
+      if (con(i) >= cmin && riv(i) <= qmax) r.push_back(rms[i]), m.push_back(mse[i]), g.push_back(good[i]);
   };
-  std::vector<double> bounds{0.0};
-  for (size_t i = 0; i < n; ++i)
-    if (good[i] && con(i) > 0) bounds.push_back(con(i));
-  std::sort(bounds.begin(), bounds.end());
-  bounds.erase(std::unique(bounds.begin(), bounds.end()), bounds.end());
+  // candidate bounds: the goods' values, thinned to quantiles (the search is quadratic per pair)
+  auto candidates = [&](auto value, double none, bool use) {
+    std::vector<double> v;
+    if (use)
+      for (size_t i = 0; i < n; ++i)
+        if (good[i]) v.push_back(value(i));
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+    constexpr size_t kMax = 32;
+    std::vector<double> out{none};
+    for (size_t k = 0; k < std::min(kMax, v.size()); ++k)
+      out.push_back(v.size() <= kMax ? v[k] : v[k * (v.size() - 1) / (kMax - 1)]);
+    return out;
+  };
+  const bool use_c = std::any_of(contrast.begin(), contrast.end(), [](double v) { return std::isfinite(v) && v > 0; });
+  const bool use_q = std::any_of(rival.begin(), rival.end(), [](double v) { return std::isfinite(v); });
+  const std::vector<double> cs = candidates(con, 0.0, use_c), qs = candidates(riv, 1.0, use_q);
   std::vector<double> r, m;
   std::vector<bool> g;
   size_t best = 0;
-  double best_bound = 0;
-  for (double b : bounds) {
-    subset(b, r, m, g);
+  double best_c = 0, best_q = 1;
+  for (double cb : cs)
+    for (double qb : qs) {
+      subset(cb, qb, r, m, g);
+      const ThresholdChoice c = choose_thresholds(r, m, g, margin);
+      if (c.trusted_good == 0) continue;
+      if (c.trusted_good > best || (c.trusted_good == best && (cb > best_c || (cb == best_c && qb < best_q))))
+        best = c.trusted_good, best_c = cb, best_q = qb;
+    }
+  double cmin = 0, qmax = 1;
+  if (best > 0 && (best_c > 0 || best_q < 1)) {
+    // the trusted goods' extremes, and the nearest bad values beyond them
+    subset(best_c, best_q, r, m, g);
     const ThresholdChoice c = choose_thresholds(r, m, g, margin);
-    if (c.trusted_good >= best && c.trusted_good > 0) best = c.trusted_good, best_bound = b;
-  }
-  double bound = 0;
-  if (best_bound > 0) {
-    // the trusted goods' lowest contrast and the highest bad one below it
-    subset(best_bound, r, m, g);
-    const ThresholdChoice c = choose_thresholds(r, m, g, margin);
-    double Kg = kInf, Kb = 0;
+    double Cg = kInf, Qg = 0;
     for (size_t i = 0; i < n; ++i)
-      if (good[i] && con(i) >= best_bound && rms[i] <= c.rms_max && mse[i] <= c.mse_max) Kg = std::min(Kg, con(i));
-    for (size_t i = 0; i < n; ++i)
-      if (!good[i] && con(i) < Kg) Kb = std::max(Kb, con(i));
-    const double floor = Kb > 0 ? Kb : 1.0;  // no bad below: towards a contrast of 1
-    bound = Kg > floor ? Kg * std::pow(floor / Kg, margin) : Kg;
-    // Safe: no bad has a contrast in (Kb, Kg), so lowering the bound to it lets no bad in.
-    if (Kb > 0 && !(bound > Kb)) bound = Kg;
+      if (good[i] && con(i) >= best_c && riv(i) <= best_q && rms[i] <= c.rms_max && mse[i] <= c.mse_max)
+        Cg = std::min(Cg, con(i)), Qg = std::max(Qg, riv(i));
+    double Cb = 0, Qb = kInf;
+    for (size_t i = 0; i < n; ++i) {
+      if (good[i]) continue;
+      if (con(i) < Cg) Cb = std::max(Cb, con(i));
+      if (riv(i) > Qg) Qb = std::min(Qb, riv(i));
+    }
+    // Safe: no bad lies in (Cb, Cg) or in (Qg, Qb), so the bounds may move there; the (rms, mse)
+    // search below runs again on the samples within the moved bounds.
+    if (best_c > 0) {
+      const double floor = Cb > 0 ? Cb : 1.0;  // no bad below: towards a contrast of 1
+      cmin = Cg > floor ? Cg * std::pow(floor / Cg, margin) : Cg;
+      if (Cb > 0 && !(cmin > Cb)) cmin = Cg;
+    }
+    if (best_q < 1) {
+      const double ceil = std::isfinite(Qb) ? Qb : 1.0;  // no bad above: towards an equal rival
+      qmax = Qg < ceil ? Qg + margin * (ceil - Qg) : Qg;
+      if (std::isfinite(Qb) && !(qmax < Qb)) qmax = Qg;
+    }
   }
-  subset(bound, r, m, g);
+  subset(cmin, qmax, r, m, g);
   ThresholdChoice c = choose_thresholds(r, m, g, margin);
-  c.contrast_min = bound;
+  c.contrast_min = cmin;
+  c.rival_max = qmax;
   c.trusted_good = 0;
   size_t goods = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!good[i] || !std::isfinite(rms[i]) || !std::isfinite(mse[i])) continue;
     ++goods;
-    if (con(i) >= bound && rms[i] <= c.rms_max && mse[i] <= c.mse_max) ++c.trusted_good;
+    if (con(i) >= cmin && riv(i) <= qmax && rms[i] <= c.rms_max && mse[i] <= c.mse_max) ++c.trusted_good;
   }
   c.lost_good = goods - c.trusted_good;
   return c;
@@ -265,7 +297,7 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
   std::vector<bool> theta_trusted(samples.size(), false);
   for (int a : {kAxisTheta, kAxisX, kAxisY}) {
     AxisLearnStats& st = res.axes[a];
-    std::vector<double> r, m, k;
+    std::vector<double> r, m, k, q;
     std::vector<bool> g;
     for (size_t i = 0; i < samples.size(); ++i) {
       const auto& s = samples[i];
@@ -274,22 +306,27 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       if (!s.good[a] && !s.bad[a]) continue;  // marginal
       r.push_back(s.rms[a]);
       m.push_back(s.mse[a]);
-      k.push_back(s.contrast[a]);
+      k.push_back(opt.use_contrast ? s.contrast[a] : kNaN);
+      q.push_back(opt.use_rival ? s.rival[a] : kNaN);
       g.push_back(s.good[a]);
     }
-    const bool with_contrast =
-        opt.use_contrast && std::any_of(k.begin(), k.end(), [](double v) { return std::isfinite(v); });
+    auto any_finite = [](const std::vector<double>& v) {
+      return std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+    };
+    const bool with_more = any_finite(k) || any_finite(q);
     st.learn_samples = r.size();
     st.learn_good = static_cast<size_t>(std::count(g.begin(), g.end(), true));
-    const ThresholdChoice c = with_contrast ? choose_thresholds(r, m, k, g, opt.margin) : choose_thresholds(r, m, g, opt.margin);
+    const ThresholdChoice c = with_more ? choose_thresholds(r, m, k, q, g, opt.margin) : choose_thresholds(r, m, g, opt.margin);
     AxisCredibilityParams& p = axis_params(res.params, a);
     p.rms_max = c.rms_max;
     p.mse_max = c.mse_max;
     p.contrast_min = c.contrast_min;
+    p.rival_max = c.rival_max;
     st.contrast_used = c.contrast_min > 0;
+    st.rival_used = c.rival_max < 1;
     st.lost_good = c.lost_good;
     // single-function separability on the learn set
-    double grm = -kInf, brm = kInf, gmm = -kInf, bmm = kInf, gkm = kInf, bkm = -kInf;
+    double grm = -kInf, brm = kInf, gmm = -kInf, bmm = kInf, gkm = kInf, bkm = -kInf, gqm = -kInf, bqm = kInf;
     size_t ng = 0, nb = 0;
     for (size_t i = 0; i < r.size(); ++i) {
       if (g[i]) {
@@ -297,13 +334,17 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
         grm = std::max(grm, r[i]);
         gmm = std::max(gmm, m[i]);
         if (std::isfinite(k[i])) gkm = std::min(gkm, k[i]);
+        if (std::isfinite(q[i])) gqm = std::max(gqm, q[i]);
       } else {
         ++nb;
         brm = std::min(brm, r[i]);
         bmm = std::min(bmm, m[i]);
         if (std::isfinite(k[i])) bkm = std::max(bkm, k[i]);
+        if (std::isfinite(q[i])) bqm = std::min(bqm, q[i]);
       }
     }
+    st.good_rival_max = std::isfinite(gqm) ? gqm : kNaN;
+    st.bad_rival_min = std::isfinite(bqm) ? bqm : kNaN;
     st.good_contrast_min = std::isfinite(gkm) ? gkm : kNaN;
     st.bad_contrast_max = std::isfinite(bkm) ? bkm : kNaN;
     st.good_rms_max = ng ? grm : kNaN;
@@ -315,7 +356,8 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
     st.separable = ng && c.lost_good == 0;
     if (a == kAxisTheta)
       for (size_t i = 0; i < samples.size(); ++i)
-        theta_trusted[i] = samples[i].ok && passes_thresholds(samples[i].rms[a], samples[i].mse[a], samples[i].contrast[a], p);
+        theta_trusted[i] = samples[i].ok && passes_thresholds(samples[i].rms[a], samples[i].mse[a], samples[i].contrast[a],
+                                                              samples[i].rival[a], p);
   }
 
   // final assessment with the learned thresholds, confusion, variances
@@ -330,7 +372,8 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       ac.rms = s.rms[a];
       ac.mse = s.mse[a];
       ac.contrast = s.contrast[a];
-      ac.trusted = s.ok && passes_thresholds(s.rms[a], s.mse[a], s.contrast[a], axis_params(res.params, a));
+      ac.rival = s.rival[a];
+      ac.trusted = s.ok && passes_thresholds(s.rms[a], s.mse[a], s.contrast[a], s.rival[a], axis_params(res.params, a));
     }
     if (!cr.theta.trusted) cr.x.trusted = cr.y.trusted = false;
     for (int a = 0; a < 3; ++a) {
@@ -439,6 +482,9 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
     x["good_mse_max"] = num_or_null(s.good_mse_max);
     x["bad_mse_min"] = num_or_null(s.bad_mse_min);
     x["contrast_used"] = s.contrast_used;
+    x["rival_used"] = s.rival_used;
+    x["good_rival_max"] = num_or_null(s.good_rival_max);
+    x["bad_rival_min"] = num_or_null(s.bad_rival_min);
     x["good_contrast_min"] = num_or_null(s.good_contrast_min);
     x["bad_contrast_max"] = num_or_null(s.bad_contrast_max);
     x["error"] = Json{{"n", s.variance_samples},
@@ -541,8 +587,8 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
   for (size_t i = 0; i < samples.size(); ++i) theta_trusted[i] = r.assessed[i].theta.trusted;
   const char* unit2[3] = {"m^2", "m^2", "rad^2"};
   for (int a = 0; a < 3; ++a) {
-    std::vector<double> rv, mv, kv;
-    std::vector<bool> gv, kg;
+    std::vector<double> rv, mv, kv, qv;
+    std::vector<bool> gv, kg, qg;
     for (size_t i = 0; i < samples.size(); ++i) {
       const auto& s = samples[i];
       if (!s.ok || (a != kAxisTheta && !theta_trusted[i])) continue;
@@ -551,6 +597,7 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
       mv.push_back(std::log10(std::max(s.mse[a], 1e-15)));
       gv.push_back(s.good[a]);
       if (std::isfinite(s.contrast[a])) kv.push_back(s.contrast[a]), kg.push_back(s.good[a]);
+      if (std::isfinite(s.rival[a])) qv.push_back(s.rival[a]), qg.push_back(s.good[a]);
     }
     const AxisCredibilityParams& p = axis_params(r.params, a);
     const std::string name = kCredAxisNames[a];
@@ -578,6 +625,12 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
                                p.contrast_min > 0 ? fmt(p.contrast_min) : "not used", 0.0, khi * 1.05, bins);
       hk.save(dir / ("hist_" + name + "_contrast.svg"));
       all.push_back(hk);
+    }
+    if (!qv.empty()) {  // the rival peak of the offset functions
+      SvgChart hq = hist_chart("Rival peak, " + name + suffix, "rival / peak", qv, qg, p.rival_max,
+                               p.rival_max < 1 ? fmt(p.rival_max) : "not used", 0.0, 1.0, bins);
+      hq.save(dir / ("hist_" + name + "_rival.svg"));
+      all.push_back(hq);
     }
   }
   save_svg_grid(dir / "histograms.svg", all, all.size() > 6 ? 3 : 2);

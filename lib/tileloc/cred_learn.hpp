@@ -66,6 +66,7 @@ struct CredSample {
                           // nor bad, not learned on; counted as "no_result")
   std::array<double, 3> rms{}, mse{};   // per axis (x, y, theta); NaN when absent
   std::array<double, 3> contrast{};      // grid-line contrast per axis (theta: the smaller); NaN when absent
+  std::array<double, 3> rival{};         // rival peak (x, y; NaN for theta and when absent)
   std::array<double, 3> est{}, truth{};  // world pose estimate and truth
   std::array<double, 3> err{};           // labelling error (mod-space unless world_error)
   std::array<double, 3> world_err{};     // plain world error (theta wrapped to [-pi, pi))
@@ -86,6 +87,7 @@ struct LearnOptions {
   CredibilityParams base;  // variances used when they cannot be estimated; baselines (must be the
                            // ones the samples were scored with)
   bool use_contrast = true;  // learn contrast_min too (off, or no sample with a contrast: 0)
+  bool use_rival = true;     // learn rival_max too for x and y (off: 1)
 };
 
 struct AxisLearnStats {
@@ -103,6 +105,8 @@ struct AxisLearnStats {
   bool separable = false;      // the rule trusts every good and no bad
   bool contrast_used = false;  // contrast_min > 0 was learned
   double good_contrast_min = 0, bad_contrast_max = 0;  // NaN when none (or no contrasts)
+  bool rival_used = false;     // rival_max < 1 was learned
+  double good_rival_max = 0, bad_rival_min = 0;        // NaN when none
   double good_rms_max = 0, bad_rms_min = 0, good_mse_max = 0, bad_mse_min = 0;  // NaN when none
   // errors of the good trusted measurements (labelling error)
   size_t variance_samples = 0;
@@ -123,20 +127,23 @@ struct LearnResult {
 // is the number of goods left out. Exposed for tests.
 struct ThresholdChoice {
   double rms_max = 0, mse_max = 0;
-  double contrast_min = 0;  // the three-value search only; 0 = not used
+  double contrast_min = 0;  // the search with contrasts only; 0 = not used
+  double rival_max = 1;     // the search with rivals only; 1 = not used
   size_t trusted_good = 0, lost_good = 0;
 };
 ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
                                   const std::vector<bool>& good, double margin);
-// The same with a lower bound on the contrast as a third threshold: each distinct contrast of a
-// good sample (and 0, no bound) is tried as the bound, the (rms, mse) search runs on the samples
-// at or above it, and the bound trusting the most goods wins (ties: the higher bound, as tight
-// as the goods allow, like the other two). The bound is then lowered into the gap towards the
-// highest bad contrast below it by the margin (geometrically; with no bad below, towards 1,
-// the contrast of lines no denser than their clutter). NaN contrasts count as 0.
+// The same with a lower bound on the contrast and an upper bound on the rival peak as further
+// thresholds: the contrasts and rivals of the good samples (thinned to at most 32 quantiles
+// each), plus no bound, are tried as the bounds, the (rms, mse) search runs on the samples
+// within them, and the pair trusting the most goods wins (ties: the tighter bounds, as tight as
+// the goods allow, like the other two). Each bound then moves into the gap towards the nearest
+// bad value beyond it by the margin (contrast geometrically, towards 1, the contrast of lines no
+// denser than their clutter, when no bad is below; rival linearly, towards 1 when no bad is
+// above). NaN contrasts count as 0, NaN rivals as 0 (an empty `rival` or `contrast`: not used).
 ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
-                                  const std::vector<double>& contrast, const std::vector<bool>& good,
-                                  double margin);
+                                  const std::vector<double>& contrast, const std::vector<double>& rival,
+                                  const std::vector<bool>& good, double margin);
 
 LearnResult learn_credibility(const std::vector<CredSample>& samples, const LearnOptions& opt);
 

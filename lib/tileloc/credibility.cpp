@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "tileloc/errors.hpp"
@@ -52,6 +53,29 @@ double credibility_mse(const ConfidenceFunction& f, size_t peak_index) {
     den += w;
   }
   return den > 0 ? num / den : 0.0;
+}
+
+double credibility_rival(const ConfidenceFunction& f, size_t peak_index, double min_separation) {
+  if (f.values.empty()) throw std::invalid_argument("credibility_rival: empty confidence function");
+  if (peak_index >= f.values.size()) throw std::invalid_argument("credibility_rival: peak index out of range");
+  const auto& v = f.values;
+  const size_t n = v.size();
+  const double top = finite_or_zero(v[peak_index]);
+  if (!(top > 0)) return 1.0;
+  const bool cyclic = f.period > 0;
+  auto value = [&](long i) {
+    if (cyclic) return finite_or_zero(v[static_cast<size_t>((i % long(n) + long(n)) % long(n))]);
+    return i < 0 || i >= long(n) ? -std::numeric_limits<double>::infinity() : finite_or_zero(v[static_cast<size_t>(i)]);
+  };
+  double best = 0;
+  for (size_t i = 0; i < n; ++i) {
+    double d = std::abs(f.at(i) - f.at(peak_index));
+    if (cyclic) d = std::min(d, f.period - d);
+    if (d < min_separation) continue;
+    const double x = finite_or_zero(v[i]);
+    if (x >= value(long(i) - 1) && x >= value(long(i) + 1)) best = std::max(best, x);
+  }
+  return std::min(1.0, best / top);
 }
 
 size_t find_peak(const ConfidenceFunction& f) {
@@ -142,6 +166,7 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
   num("rms_max", def.rms_max, false);
   num("mse_max", def.mse_max, false);
   num("contrast_min", def.contrast_min, false);
+  num("rival_max", def.rival_max, false);
   num("variance", def.variance, true);
   if (auto k = it->find("baseline"); k != it->end() && !k->is_null()) {
     const std::string field = std::string(axis) + ".baseline";
@@ -157,7 +182,7 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
 
 Json axis_to_json(const AxisCredibilityParams& p) {
   return Json{{"rms_max", p.rms_max}, {"mse_max", p.mse_max}, {"contrast_min", p.contrast_min},
-              {"variance", p.variance}, {"baseline", to_string(p.baseline)}};
+              {"rival_max", p.rival_max}, {"variance", p.variance}, {"baseline", to_string(p.baseline)}};
 }
 
 }  // namespace
@@ -194,8 +219,9 @@ double LineContrast::theta() const {
   return std::isnan(x) || std::isnan(y) ? std::numeric_limits<double>::quiet_NaN() : std::min(x, y);
 }
 
-bool passes_thresholds(double rms, double mse, double contrast, const AxisCredibilityParams& p) {
-  return rms <= p.rms_max && mse <= p.mse_max && (p.contrast_min <= 0 || contrast >= p.contrast_min);
+bool passes_thresholds(double rms, double mse, double contrast, double rival, const AxisCredibilityParams& p) {
+  return rms <= p.rms_max && mse <= p.mse_max && (p.contrast_min <= 0 || contrast >= p.contrast_min) &&
+         (p.rival_max >= 1 || rival <= p.rival_max);
 }
 
 AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, double contrast,
@@ -205,12 +231,14 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, doub
   if (p.baseline == CredibilityBaseline::none) {
     a.rms = credibility_rms(f, peak_index);
     a.mse = credibility_mse(f, peak_index);
+    if (f.period > 0) a.rival = credibility_rival(f, peak_index, kRivalSeparation);
   } else {
     const ConfidenceFunction g = subtract_baseline(f, p.baseline);
     a.rms = credibility_rms(g, peak_index);
     a.mse = credibility_mse(g, peak_index);
+    if (g.period > 0) a.rival = credibility_rival(g, peak_index, kRivalSeparation);
   }
-  a.trusted = passes_thresholds(a.rms, a.mse, contrast, p);
+  a.trusted = passes_thresholds(a.rms, a.mse, contrast, a.rival, p);
   if (a.trusted) a.variance = p.variance;
   return a;
 }
@@ -241,6 +269,7 @@ Json to_json(const AxisCredibility& a) {
   j["rms"] = std::isfinite(a.rms) ? Json(a.rms) : Json(nullptr);
   j["mse"] = std::isfinite(a.mse) ? Json(a.mse) : Json(nullptr);
   j["contrast"] = std::isfinite(a.contrast) ? Json(a.contrast) : Json(nullptr);
+  j["rival"] = std::isfinite(a.rival) ? Json(a.rival) : Json(nullptr);
   j["trusted"] = a.trusted;
   j["variance"] = (a.trusted && a.variance) ? Json(*a.variance) : Json(nullptr);
   return j;

@@ -1,11 +1,13 @@
 #pragma once
 // Credibility of a template match (thesis chapter 5): two scalar functions of each confidence
-// function (RMS against an ideal spike, intensity-weighted MSE about the chosen peak), a third
-// value that tilematch measures on the edge points (the grid-line contrast, match.cpp), per-axis
-// thresholds on all three, and the constant variance that a trusted axis gets.
+// function (RMS against an ideal spike, intensity-weighted MSE about the chosen peak), the rival
+// peak of the offset functions, a value that tilematch measures on the edge points (the grid-line
+// contrast, match.cpp), per-axis thresholds on all of them, and the constant variance that a
+// trusted axis gets.
 //
 // Record object written by tilecred (tileloc-records(5)):
-//   "cred": {"x": {"rms":r, "mse":m, "contrast":c | null, "trusted":bool, "variance":m^2 | null},
+//   "cred": {"x": {"rms":r, "mse":m, "contrast":c | null, "rival":q | null, "trusted":bool,
+//                  "variance":m^2 | null},
 //            "y": {...}, "theta": {..., "variance": rad^2 | null}}
 // rms/mse are null when they could not be computed (e.g. a match that is not ok and has no
 // confidence functions), contrast when the match carries none. Units: mse in m^2 (x, y) and
@@ -33,6 +35,15 @@ double credibility_rms(const ConfidenceFunction& f, size_t peak_index);
 // as flat (uniform weights). Units: the square of the abscissa's unit.
 double credibility_mse(const ConfidenceFunction& f, size_t peak_index);
 
+// The rival peak: the largest local maximum of f at least min_separation from the peak (cyclic
+// distances when f.period > 0) over the peak's value; 0 when there is none, 1 when f has no
+// positive value. A distracter line that won shows as a second peak about as high as the
+// grid's; the MSE credibility misses it when both sit on a broad floor of background votes.
+double credibility_rival(const ConfidenceFunction& f, size_t peak_index, double min_separation);
+// The separation credibility_rival() uses for the offset functions: beyond the peak's own
+// shoulders (the confidence functions are smoothed over +-18 mm by default).
+inline constexpr double kRivalSeparation = 0.03;  // m
+
 // The default peak: the first index of the maximum value (argmax). Throws for an empty function.
 size_t find_peak(const ConfidenceFunction& f);
 // The sample nearest to abscissa r (cyclically when f.period > 0).
@@ -56,6 +67,7 @@ struct AxisCredibilityParams {
   double variance = 1e-5;  // m^2 (x, y) or rad^2 (theta)
   CredibilityBaseline baseline = CredibilityBaseline::none;
   double contrast_min = 0;  // 0 = the contrast is not tested (the thesis's two-value rule)
+  double rival_max = 1;     // x, y: the rival peak at most this (1 = not tested; theta: never)
 };
 
 struct CredibilityParams {
@@ -68,8 +80,8 @@ struct CredibilityParams {
   AxisCredibilityParams theta{0.76, 7.5e-4, 0.0009 * (kPi / 180.0) * (kPi / 180.0), CredibilityBaseline::min};
 
   // File format (JSON document, SI units):
-  //   {"version":1, "x":{"rms_max":..,"mse_max":..,"contrast_min":..,"variance":..,
-  //                       "baseline":"none"|"min"|"median"},
+  //   {"version":1, "x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..,
+  //                       "variance":..,"baseline":"none"|"min"|"median"},
   //    "y":{...}, "theta":{...},
   //    optional "learned":{...} (provenance written by tilecred learn, ignored on load)}
   // Missing axis fields keep their defaults. Throws InputError / IoError naming the file.
@@ -83,6 +95,7 @@ struct AxisCredibility {
   double rms = std::numeric_limits<double>::quiet_NaN();  // NaN = not computed (JSON null)
   double mse = std::numeric_limits<double>::quiet_NaN();
   double contrast = std::numeric_limits<double>::quiet_NaN();  // NaN = the match carries none
+  double rival = std::numeric_limits<double>::quiet_NaN();     // offset functions only (x, y)
   bool trusted = false;
   std::optional<double> variance;  // set only when trusted
 };
@@ -99,9 +112,9 @@ struct LineContrast {
   double theta() const;  // min(x, y); NaN when either is NaN
 };
 
-// Whether the three values pass an axis's thresholds (NaN rms or mse never passes; NaN contrast
-// passes only when contrast_min is 0).
-bool passes_thresholds(double rms, double mse, double contrast, const AxisCredibilityParams& p);
+// Whether the values pass an axis's thresholds (NaN rms or mse never passes; NaN contrast passes
+// only when contrast_min is 0, NaN rival only when rival_max is 1).
+bool passes_thresholds(double rms, double mse, double contrast, double rival, const AxisCredibilityParams& p);
 
 // Scores one axis with its own thresholds and baseline (no dependency on theta); peak = argmax.
 AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const AxisCredibilityParams& p);

@@ -128,6 +128,17 @@ print(json.dumps(r))" "$bad" > badc.jsonl
   expect_exit 3 tilecred badc.jsonl
   expect_err 'badc.jsonl:1: match.refine.contrast_x'
 done
+# the rival peak: the bimodal x (two equal peaks 150 mm apart) has a rival of 1; a huge mse
+# threshold trusts it, a rival bound of 0.5 does not, and leaves the single-peaked ones alone
+expect_exit 0 tilecred --params fixed.json --x-mse-max 1 --x-rival-max 0.5 match.jsonl -o q.jsonl
+python3 - <<'PY' || fail "rival bound"
+import json
+r = [json.loads(l)["cred"] for l in open("q.jsonl")]
+assert [c["x"]["trusted"] for c in r] == [True, True, False, False, False, True], [c["x"]["trusted"] for c in r]
+assert abs(r[2]["x"]["rival"] - 1.0) < 0.02 and r[0]["x"]["rival"] < 0.01 and r[0]["theta"]["rival"] is None
+PY
+expect_exit 2 tilecred --x-rival-max 1.5 match.jsonl
+expect_exit 2 tilecred --theta-rival-max 0.5 match.jsonl
 expect_exit 2 tilecred --theta-contrast-min -1 match.jsonl
 expect_exit 2 tilecred --x-rms-max -1 match.jsonl
 expect_exit 2 tilecred --bogus

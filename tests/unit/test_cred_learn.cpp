@@ -88,7 +88,7 @@ TEST_CASE("cred_learn: a contrast bound keeps out bads that look good to rms and
   CHECK(two.trusted_good == 10);
   CHECK(two.rms_max < 0.30);
   // with the contrast: every good, the bound geometrically halfway from 2.0 down to 1.3
-  const auto three = choose_thresholds(r, m, k, g, 0.5);
+  const auto three = choose_thresholds(r, m, k, {}, g, 0.5);
   CHECK(three.trusted_good == 20);
   CHECK(three.lost_good == 0);
   CHECK(three.contrast_min == doctest::Approx(2.0 * std::sqrt(1.3 / 2.0)));
@@ -98,15 +98,36 @@ TEST_CASE("cred_learn: a contrast bound keeps out bads that look good to rms and
   // a contrast that separates nothing: the bound still sits below the goods (towards 1), and
   // the search is the two-value one
   std::vector<double> k2(k.size(), 2.5);
-  const auto flat = choose_thresholds(r, m, k2, g, 0.5);
+  const auto flat = choose_thresholds(r, m, k2, {}, g, 0.5);
   CHECK(flat.trusted_good == two.trusted_good);
   CHECK(flat.rms_max == doctest::Approx(two.rms_max));
   CHECK(flat.contrast_min == doctest::Approx(2.5 * std::sqrt(1.0 / 2.5)));
   // no contrasts at all (NaN): no bound
   std::vector<double> none(k.size(), std::numeric_limits<double>::quiet_NaN());
-  const auto off = choose_thresholds(r, m, none, g, 0.5);
+  const auto off = choose_thresholds(r, m, none, none, g, 0.5);
   CHECK(off.contrast_min == 0);
   CHECK(off.trusted_good == two.trusted_good);
+}
+
+TEST_CASE("cred_learn: a rival-peak bound keeps out a distracter that won") {
+  // goods: rival 0.05..0.62; bad A looks good to rms, mse and contrast but has a rival of 0.95
+  // (the grid's own peak, nearly as high as the distracter's that won); bad B has rms 0.6.
+  std::vector<double> r, m, k, q;
+  std::vector<bool> g;
+  for (int i = 0; i < 20; ++i)
+    r.push_back(0.10 + 0.02 * i), m.push_back(1e-5), k.push_back(3.0), q.push_back(0.05 + 0.03 * i), g.push_back(true);
+  r.push_back(0.30), m.push_back(1e-5), k.push_back(3.0), q.push_back(0.95), g.push_back(false);
+  r.push_back(0.60), m.push_back(1e-5), k.push_back(3.0), q.push_back(0.10), g.push_back(false);
+  const auto c = choose_thresholds(r, m, k, q, g, 0.5);
+  CHECK(c.trusted_good == 20);
+  CHECK(c.rival_max == doctest::Approx(0.62 + 0.5 * (0.95 - 0.62)));
+  CHECK(c.rms_max == doctest::Approx(0.48 + 0.5 * (0.60 - 0.48)));
+  for (size_t i = 0; i < r.size(); ++i)
+    CHECK((r[i] <= c.rms_max && m[i] <= c.mse_max && k[i] >= c.contrast_min && q[i] <= c.rival_max) == g[i]);
+  // without rivals the rms threshold has to stop below bad A
+  const auto no_rival = choose_thresholds(r, m, k, {}, g, 0.5);
+  CHECK(no_rival.trusted_good == 10);
+  CHECK(no_rival.rival_max == 1);
 }
 
 TEST_CASE("cred_learn: learn on constructed records with a known failure mode") {

@@ -20,6 +20,41 @@ ConfidenceFunction make(size_t n, double start, double step, double period, doub
 }
 }  // namespace
 
+TEST_CASE("credibility: the rival peak is the next local maximum beyond the separation, cyclically") {
+  ConfidenceFunction f;
+  f.start = 0.0015;
+  f.step = 0.003;
+  f.period = 0.3;
+  f.values.assign(100, 0.0);
+  f.values[10] = 10;  // the peak at 31.5 mm
+  f.values[11] = 8;   // its shoulder: closer than 30 mm, not a rival
+  f.values[50] = 4;   // a rival at 40% of the peak
+  CHECK(credibility_rival(f, 10, kRivalSeparation) == doctest::Approx(0.4));
+  f.values[97] = 9;   // 42 mm away across the wrap-around
+  CHECK(credibility_rival(f, 10, kRivalSeparation) == doctest::Approx(0.9));
+  CHECK(credibility_rival(f, 10, 0.05) == doctest::Approx(0.4));  // 42 mm < 50 mm
+  f.values[97] = 0;
+  f.values[50] = 0;
+  CHECK(credibility_rival(f, 10, kRivalSeparation) == doctest::Approx(0.0));
+  ConfidenceFunction flat = f;
+  flat.values.assign(100, 0.0);
+  CHECK(credibility_rival(flat, 0, kRivalSeparation) == 1.0);
+  CHECK_THROWS(credibility_rival(f, 100, kRivalSeparation));
+  // assess_axis reports it for offset functions (period > 0) and tests it against rival_max
+  AxisCredibilityParams p;
+  p.rms_max = 1;
+  p.mse_max = 1;
+  f.values[50] = 6;
+  AxisCredibility a = assess_axis(f, 3.0, p);
+  CHECK(a.rival == doctest::Approx(0.6));
+  CHECK(a.trusted);
+  p.rival_max = 0.5;
+  CHECK_FALSE(assess_axis(f, 3.0, p).trusted);
+  ConfidenceFunction heading = f;
+  heading.period = 0;
+  CHECK(std::isnan(assess_axis(heading, 3.0, AxisCredibilityParams{}).rival));
+}
+
 TEST_CASE("credibility: spike gives rms 0 and mse 0") {
   auto f = make(100, 0.0, 0.003, 0.3);
   f.values[37] = 5.0;
