@@ -35,7 +35,8 @@ MatchView read_match(const Json& rec, const Where& w) {
   }
   // the grid-line contrast (tilematch with refinement); absent = NaN (untrusted when a params
   // file asks for a contrast)
-  for (auto [path, target] : {std::pair{"match.refine.contrast_x", &v.contrast.x}, std::pair{"match.refine.contrast_y", &v.contrast.y}}) {
+  for (auto [path, target] :
+       {std::pair{"match.refine.contrast_x", &v.contrast.x}, std::pair{"match.refine.contrast_y", &v.contrast.y}}) {
     const Json* c = find_field(rec, path);
     if (!c || c->is_null()) continue;
     const double value = require_number(rec, path, w);
@@ -187,7 +188,7 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
                                   const std::vector<bool>& good, double margin) {
   const size_t n = rms.size();
   auto con = [&](size_t i) { return i < contrast.size() && std::isfinite(contrast[i]) ? contrast[i] : 0.0; };
-  auto riv = [&](size_t i) { return i < rival.size() && std::isfinite(rival[i]) ? rival[i] : 0.0; };
+  auto riv = [&](size_t i) { return i < rival.size() && std::isfinite(rival[i]) ? rival[i] : 1.0; };
   auto subset = [&](double cmin, double qmax, std::vector<double>& r, std::vector<double>& m, std::vector<bool>& g) {
     r.clear(), m.clear(), g.clear();
     for (size_t i = 0; i < n; ++i)
@@ -316,7 +317,8 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
     const bool with_more = any_finite(k) || any_finite(q);
     st.learn_samples = r.size();
     st.learn_good = static_cast<size_t>(std::count(g.begin(), g.end(), true));
-    const ThresholdChoice c = with_more ? choose_thresholds(r, m, k, q, g, opt.margin) : choose_thresholds(r, m, g, opt.margin);
+    const ThresholdChoice c =
+        with_more ? choose_thresholds(r, m, k, q, g, opt.margin) : choose_thresholds(r, m, g, opt.margin);
     AxisCredibilityParams& p = axis_params(res.params, a);
     p.rms_max = c.rms_max;
     p.mse_max = c.mse_max;
@@ -356,8 +358,8 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
     st.separable = ng && c.lost_good == 0;
     if (a == kAxisTheta)
       for (size_t i = 0; i < samples.size(); ++i)
-        theta_trusted[i] = samples[i].ok && passes_thresholds(samples[i].rms[a], samples[i].mse[a], samples[i].contrast[a],
-                                                              samples[i].rival[a], p);
+        theta_trusted[i] = samples[i].ok && passes_thresholds(samples[i].rms[a], samples[i].mse[a],
+                                                              samples[i].contrast[a], samples[i].rival[a], p);
   }
 
   // final assessment with the learned thresholds, confusion, variances

@@ -3,10 +3,11 @@
 //
 // apply: a record with a "match" object gains a "cred" object (credibility.hpp).
 // learn: measurements with known true poses are labelled good or bad by their true error; per axis
-// the thresholds (rms_max, mse_max and, when the records carry it, contrast_min) are chosen so
-// that NO bad measurement of the training set is trusted while as many good ones as possible are,
-// then widened into the gap towards the nearest bad values by a safety margin; the trusted variances are the mean squared error of the good,
-// trusted measurements. Theta is learned first; x and y are learned on the measurements whose
+// the thresholds (rms_max, mse_max and, when the records carry them, contrast_min and, for x and
+// y, rival_max) are chosen so that NO bad measurement of the training set is trusted while as
+// many good ones as possible are, then widened into the gap towards the nearest bad values by a
+// safety margin; the trusted variances are the mean squared error of the good, trusted
+// measurements. Theta is learned first; x and y are learned on the measurements whose
 // theta is trusted (they need it anyway).
 #include <array>
 #include <filesystem>
@@ -140,7 +141,8 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
 // the goods allow, like the other two). Each bound then moves into the gap towards the nearest
 // bad value beyond it by the margin (contrast geometrically, towards 1, the contrast of lines no
 // denser than their clutter, when no bad is below; rival linearly, towards 1 when no bad is
-// above). NaN contrasts count as 0, NaN rivals as 0 (an empty `rival` or `contrast`: not used).
+// above). As when the thresholds are applied, a NaN contrast fails any contrast bound and a NaN
+// rival any rival bound (an empty or all-NaN `contrast` or `rival`: that bound is not used).
 ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
                                   const std::vector<double>& contrast, const std::vector<double>& rival,
                                   const std::vector<bool>& good, double margin);

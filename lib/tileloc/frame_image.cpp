@@ -29,7 +29,8 @@ FrameImage load_frame_gray(const Json& rec, const Where& w, const fs::path& base
   f.path = p.is_absolute() ? p : base_dir / p;
   const std::string name = f.path.string();
   cv::Mat img;
-  if (const std::string why = read_image_file(f.path, img); !why.empty()) throw_field_error(w, "image", name + ": " + why);
+  if (const std::string why = read_image_file(f.path, img); !why.empty())
+    throw_field_error(w, "image", name + ": " + why);
   if (img.depth() != CV_8U) throw_field_error(w, "image", name + ": image is not 8-bit");
   if (img.channels() != 1) {
     if (f.pixel == PixelFormat::bayer_rggb8)

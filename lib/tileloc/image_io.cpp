@@ -48,7 +48,8 @@ std::string png_structure_error(const unsigned char* data, size_t size) {
     if (size - at < 12) return "truncated (no IEND chunk)";
     const uint32_t len = be32(data + at);
     const std::string type(reinterpret_cast<const char*>(data + at + 4), 4);
-    if (len > 0x7fffffffu || size - at - 12 < len) return "truncated in chunk " + std::to_string(index) + " (" + type + ")";
+    if (len > 0x7fffffffu || size - at - 12 < len)
+      return "truncated in chunk " + std::to_string(index) + " (" + type + ")";
     if (index == 0 && type != "IHDR") return "first chunk is not IHDR";
     if (png_crc(data + at + 4, size_t(len) + 4) != be32(data + at + 8 + len))
       return "CRC error in chunk " + std::to_string(index) + " (" + type + ")";
@@ -83,7 +84,8 @@ std::string read_image_file(const fs::path& path, cv::Mat& img) {
 cv::Mat load_mono8(const fs::path& path, const std::string& what) {
   const std::string pre = what.empty() ? "" : what + ": ";
   cv::Mat img;
-  if (const std::string why = read_image_file(path, img); !why.empty()) throw InputError(pre + path.string() + ": " + why);
+  if (const std::string why = read_image_file(path, img); !why.empty())
+    throw InputError(pre + path.string() + ": " + why);
   if (img.depth() != CV_8U) throw InputError(pre + path.string() + ": image is not 8-bit");
   if (img.channels() != 1)
     throw InputError(pre + path.string() + ": image has " + std::to_string(img.channels()) +

@@ -80,7 +80,8 @@ TEST_CASE("cred_learn: a contrast bound keeps out bads that look good to rms and
   // (a wrong peak as clear as a right one) but at contrast 1.3; bad B has rms 0.6.
   std::vector<double> r, m, k;
   std::vector<bool> g;
-  for (int i = 0; i < 20; ++i) r.push_back(0.10 + 0.02 * i), m.push_back(1e-5), k.push_back(2.0 + 0.1 * i), g.push_back(true);
+  for (int i = 0; i < 20; ++i)
+    r.push_back(0.10 + 0.02 * i), m.push_back(1e-5), k.push_back(2.0 + 0.1 * i), g.push_back(true);
   r.push_back(0.30), m.push_back(1e-5), k.push_back(1.3), g.push_back(false);
   r.push_back(0.60), m.push_back(1e-5), k.push_back(3.0), g.push_back(false);
   // rms and mse alone must stop below bad A: the ten goods from rms 0.30 on are lost

@@ -190,8 +190,8 @@ TEST_CASE("match: the grid-line contrast is the density on the fitted edges over
   for (const int on_lines : {1500, 3000, 6000, 9000}) {
     CAPTURE(on_lines);
     const int total = 18000;
-    const PlanEdges e =
-        line_plan(truth, o.grid, 5, total, on_lines, 0.003, [](bool, long, double, double coin) { return coin < 0.5 ? 0.008 : -0.008; });
+    const PlanEdges e = line_plan(truth, o.grid, 5, total, on_lines, 0.003,
+                                  [](bool, long, double, double coin) { return coin < 0.5 ? 0.008 : -0.008; });
     const double clutter = (total - on_lines) / A;
     const double line_density = 0.5 * on_lines / (A / P) * in_zone / 0.016;
     const double expected = (line_density + clutter) / clutter;

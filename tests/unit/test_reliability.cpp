@@ -255,7 +255,8 @@ TEST_CASE("reliability: a PNG's chunk structure is checked before libpng decodes
   // read_image_file: the sound file decodes to the same pixels; the damaged ones are one message
   const fs::path dir = fresh_dir("png_check");
   auto put = [&](const std::string& name, const std::vector<uchar>& bytes) {
-    std::ofstream(dir / name, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    std::ofstream(dir / name, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
     return dir / name;
   };
   cv::Mat back;
