@@ -39,6 +39,13 @@ inline T line_residual(T u, T r, T P, T ip) {
   return d - P * round_fast(d * ip);
 }
 
+// line_residual() of the point (x, y) for the x family (lines along the grid's x = const, line
+// coordinate x cos t - y sin t) or the y family (x sin t + y cos t) at heading t = (cs, sn).
+template <class T>
+inline T family_residual(bool x_family, T x, T y, T cs, T sn, T r, T P, T ip) {
+  return line_residual(x_family ? x * cs - y * sn : x * sn + y * cs, r, P, ip);
+}
+
 struct Refined {
   double theta, rx, ry;
   size_t nx = 0, ny = 0;
@@ -72,8 +79,7 @@ double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y,
   hist.assign(static_cast<size_t>(nb), 0.0);
   const double c = std::cos(theta), s = std::sin(theta), ip = 1.0 / P, ib = 1.0 / band;
   for (size_t i = begin; i < end; ++i) {
-    const double u = x_family ? X[i] * c - Y[i] * s : X[i] * s + Y[i] * c;
-    const double d = line_residual(u, r, P, ip);
+    const double d = family_residual<double>(x_family, X[i], Y[i], c, s, r, P, ip);
     const int j = static_cast<int>(std::floor((d + R) / kBin));
     if (j >= 0 && j < nb) hist[static_cast<size_t>(j)] += W[i];
   }
@@ -193,8 +199,7 @@ PairStart pair_start(const std::vector<float>& X, const std::vector<float>& Y, c
   PairStart S;
   const double ip = 1.0 / P, ib = 1.0 / band;
   for (size_t i = begin; i < end; ++i) {
-    const double x = X[i], y = Y[i];
-    const double d = line_residual(x_family ? x * cs - y * sn : x * sn + y * cs, r, P, ip);
+    const double d = family_residual<double>(x_family, X[i], Y[i], cs, sn, r, P, ip);
     if (!(std::abs(d) < band)) continue;
     const double q = 1 - d * ib * d * ib, w = W[i] * q * q;
     S.w += w;
@@ -217,8 +222,7 @@ PairFit pair_fit(const std::vector<float>& X, const std::vector<float>& Y, const
   PairFit S;
   const double ip = 1.0 / P, itb = 1.0 / tb;
   for (size_t i = begin; i < end; ++i) {
-    const double x = X[i], y = Y[i];
-    const double d = line_residual(x_family ? x * cs - y * sn : x * sn + y * cs, r, P, ip);
+    const double d = family_residual<double>(x_family, X[i], Y[i], cs, sn, r, P, ip);
     if (!(std::abs(d) < band)) continue;
     const double e = std::abs(d) - h, u2 = e * itb * e * itb;
     if (!(u2 < 1)) continue;
@@ -374,34 +378,28 @@ SingleSums single_sums(const std::vector<float>& X, const std::vector<float>& Y,
 // Grid-line contrast of one family at the fitted grid (tilecred's third credibility value): the
 // density of its points on the fitted edges (within kContrastEdgeZone of |d| = h, of d = 0 for
 // the single-line model, h = 0) over the density of the selected points beyond the Tukey band
-// (band < |d| < 1.8 band, which the fit does not use; 1.8 rather than the selection band's 2 so
-// that the zone stays inside the selection when the last pass moved the grid). 1 when the
+// (band < |d| < kContrastBackgroundOuter band, which the fit does not use; 1.8 rather than the
+// selection band's 2 so that the zone stays inside the selection when the last pass moved the
+// grid). 1 when the
 // "lines" are no denser than the clutter around them. Measured on the tilesim presets: frames
 // whose grid the sensor noise has all but hidden (noise preset, read noise 10-12 DN) and frames
 // whose offset lost to a hump of near-range texture or a wall come out at 1.3-1.7, the clean
 // frames at 2-7, while their confidence functions look alike to the RMS and MSE credibility.
-constexpr double kContrastEdgeZone = 0.004;  // m, half-width of the zone around each edge
-void line_contrast(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W, size_t n_x,
-                   size_t n_all, double band, const TileGrid& grid, Refined& r) {
-  const double cs = std::cos(r.theta), sn = std::sin(r.theta);
-  const double Px = grid.period_x, Py = grid.period_y, a = kContrastEdgeZone;
-  double on_edges[2] = {0, 0}, background[2] = {0, 0};
-  for (size_t i = 0; i < n_all; ++i) {
-    const double x = X[i], y = Y[i];
-    const int f = i < n_x ? 0 : 1;
-    const double d = std::abs(f == 0 ? line_residual(x * cs - y * sn, r.rx, Px, 1 / Px)
-                                     : line_residual(x * sn + y * cs, r.ry, Py, 1 / Py));
-    const double h = f == 0 ? r.hx : r.hy;
-    if (std::abs(d - h) < a) on_edges[f] += W[i];
-    if (d > band && d < 1.8 * band) background[f] += W[i];
+constexpr double kContrastEdgeZone = 0.004;      // m, half-width of the zone around each edge
+constexpr double kContrastBackgroundOuter = 1.8;  // inlier bands: outer edge of the background zone
+template <bool x_family>
+double line_contrast(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
+                     size_t begin, size_t end, double cs, double sn, double r, double h, double P, double band) {
+  const double ip = 1.0 / P, a = kContrastEdgeZone, outer = kContrastBackgroundOuter * band;
+  double on_edges = 0, background = 0;
+  for (size_t i = begin; i < end; ++i) {
+    const double d = std::abs(family_residual<double>(x_family, X[i], Y[i], cs, sn, r, P, ip));
+    if (std::abs(d - h) < a) on_edges += W[i];
+    if (d > band && d < outer) background += W[i];
   }
-  for (int f = 0; f < 2; ++f) {
-    const double h = f == 0 ? r.hx : r.hy;
-    const double edge_width = 2 * (std::min(h, a) + a), background_width = 2 * 0.8 * band;
-    // an empty background counts as one point's weight: a finite, large contrast
-    (f == 0 ? r.contrast_x : r.contrast_y) =
-        (on_edges[f] / edge_width) / (std::max(background[f], 1.0) / background_width);
-  }
+  const double edge_width = 2 * (std::min(h, a) + a), background_width = 2 * (outer - band);
+  // an empty background counts as one point's weight: a finite, large contrast
+  return (on_edges / edge_width) / (std::max(background, 1.0) / background_width);
 }
 
 // Least-squares fit of the rigid grid (heading + offsets) to the points near its lines.
@@ -521,7 +519,14 @@ Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, dou
 Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, double ry, const MatchOptions& o,
                     MatchWorkspace& ws, bool final_pass) {
   Refined r = fit_grid(e, weighted, theta, rx, ry, o, ws, final_pass);
-  if (final_pass) line_contrast(ws.in_x, ws.in_y, ws.in_w, r.sel_x, r.sel_all, o.inlier_band, o.grid, r);
+  if (final_pass) {
+    const double cs = std::cos(r.theta), sn = std::sin(r.theta), band = o.inlier_band;
+    const auto& X = ws.in_x;
+    const auto& Y = ws.in_y;
+    const auto& W = ws.in_w;
+    r.contrast_x = line_contrast<true>(X, Y, W, 0, r.sel_x, cs, sn, r.rx, r.hx, o.grid.period_x, band);
+    r.contrast_y = line_contrast<false>(X, Y, W, r.sel_x, r.sel_all, cs, sn, r.ry, r.hy, o.grid.period_y, band);
+  }
   return r;
 }
 
@@ -660,7 +665,8 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
     // and the edge-pair fit brought all of them to within 0.13 deg, so the fit may move up to 15
     // heading bins (5 rejected 6 of those frames).
     constexpr double kMaxHeadingShift = 15;  // heading bins
-    if (std::abs(f.theta - theta_c) <= kMaxHeadingShift * step && std::abs(cyclic_diff(f.rx, rx, Px)) <= 2 * o.inlier_band &&
+    if (std::abs(f.theta - theta_c) <= kMaxHeadingShift * step &&
+        std::abs(cyclic_diff(f.rx, rx, Px)) <= 2 * o.inlier_band &&
         std::abs(cyclic_diff(f.ry, ry, Py)) <= 2 * o.inlier_band) {
       theta = f.theta;
       rx = f.rx;
