@@ -215,19 +215,18 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
   std::vector<bool> g;
   size_t best = 0;
   double best_c = 0, best_q = 1;
+  ThresholdChoice c;  // the (rms, mse) thresholds within the best bounds
   for (double cb : cs)
     for (double qb : qs) {
       subset(cb, qb, r, m, g);
-      const ThresholdChoice c = choose_thresholds(r, m, g, margin);
-      if (c.trusted_good == 0) continue;
-      if (c.trusted_good > best || (c.trusted_good == best && (cb > best_c || (cb == best_c && qb < best_q))))
-        best = c.trusted_good, best_c = cb, best_q = qb;
+      const ThresholdChoice t = choose_thresholds(r, m, g, margin);
+      if (t.trusted_good == 0) continue;
+      if (t.trusted_good > best || (t.trusted_good == best && (cb > best_c || (cb == best_c && qb < best_q))))
+        best = t.trusted_good, best_c = cb, best_q = qb, c = t;
     }
   double cmin = 0, qmax = 1;
   if (best > 0 && (best_c > 0 || best_q < 1)) {
     // the trusted goods' extremes, and the nearest bad values beyond them
-    subset(best_c, best_q, r, m, g);
-    const ThresholdChoice c = choose_thresholds(r, m, g, margin);
     double Cg = kInf, Qg = 0;
     for (size_t i = 0; i < n; ++i)
       if (good[i] && con(i) >= best_c && riv(i) <= best_q && rms[i] <= c.rms_max && mse[i] <= c.mse_max)
@@ -252,7 +251,7 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
     }
   }
   subset(cmin, qmax, r, m, g);
-  ThresholdChoice c = choose_thresholds(r, m, g, margin);
+  c = choose_thresholds(r, m, g, margin);
   c.contrast_min = cmin;
   c.rival_max = qmax;
   c.trusted_good = 0;
@@ -311,14 +310,10 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       q.push_back(opt.use_rival ? s.rival[a] : kNaN);
       g.push_back(s.good[a]);
     }
-    auto any_finite = [](const std::vector<double>& v) {
-      return std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
-    };
-    const bool with_more = any_finite(k) || any_finite(q);
     st.learn_samples = r.size();
     st.learn_good = static_cast<size_t>(std::count(g.begin(), g.end(), true));
-    const ThresholdChoice c =
-        with_more ? choose_thresholds(r, m, k, q, g, opt.margin) : choose_thresholds(r, m, g, opt.margin);
+    // without contrasts and rivals (all NaN) this is the two-threshold search
+    const ThresholdChoice c = choose_thresholds(r, m, k, q, g, opt.margin);
     AxisCredibilityParams& p = axis_params(res.params, a);
     p.rms_max = c.rms_max;
     p.mse_max = c.mse_max;

@@ -228,16 +228,13 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, doub
                             const AxisCredibilityParams& p) {
   AxisCredibility a;
   a.contrast = contrast;
-  if (p.baseline == CredibilityBaseline::none) {
-    a.rms = credibility_rms(f, peak_index);
-    a.mse = credibility_mse(f, peak_index);
-    if (f.period > 0) a.rival = credibility_rival(f, peak_index, kRivalSeparation);
-  } else {
-    const ConfidenceFunction g = subtract_baseline(f, p.baseline);
-    a.rms = credibility_rms(g, peak_index);
-    a.mse = credibility_mse(g, peak_index);
-    if (g.period > 0) a.rival = credibility_rival(g, peak_index, kRivalSeparation);
-  }
+  // scored after the baseline is removed (without one, f itself: no copy)
+  ConfidenceFunction without_baseline;
+  const ConfidenceFunction* g = &f;
+  if (p.baseline != CredibilityBaseline::none) g = &(without_baseline = subtract_baseline(f, p.baseline));
+  a.rms = credibility_rms(*g, peak_index);
+  a.mse = credibility_mse(*g, peak_index);
+  if (g->period > 0) a.rival = credibility_rival(*g, peak_index, kRivalSeparation);
   a.trusted = passes_thresholds(a.rms, a.mse, contrast, a.rival, p);
   if (a.trusted) a.variance = p.variance;
   return a;
