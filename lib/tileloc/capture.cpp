@@ -13,7 +13,6 @@
 #include <system_error>
 #include <thread>
 
-
 #include "tileloc/capture_dc1394.hpp"
 #include "tileloc/capture_replay.hpp"
 #include "tileloc/capture_v4l2.hpp"
@@ -188,16 +187,6 @@ void copy_file_atomic(const fs::path& from, const fs::path& to) {
   out.commit();
 }
 
-cv::Mat read_frame_file(const fs::path& file) {
-  cv::Mat img;
-  if (const std::string why = read_image_file(file, img); !why.empty()) throw InputError(file.string() + ": " + why);
-  if (img.depth() != CV_8U) throw InputError(file.string() + ": image is not 8-bit");
-  if (img.channels() != 1)
-    throw InputError(file.string() + ": image has " + std::to_string(img.channels()) +
-                     " channels; expected a gray or raw Bayer image");
-  return img;
-}
-
 class ProgressLine {
  public:
   explicit ProgressLine(bool on)
@@ -313,7 +302,7 @@ void capture_loop(FrameSource& src, const CaptureOptions& opt, RecordWriter& out
       } else {
         if (opt.out_dir.empty())
           throw UsageError("converting " + f.file.string() + " to gray needs --out-dir DIR (or --raw)");
-        cv::Mat m = f.image.empty() ? read_frame_file(f.file) : f.image;
+        cv::Mat m = f.image.empty() ? load_mono8(f.file) : f.image;
         if (convert) {
           bayer_rggb_to_gray(m, gray, opt.bayer_method);
           m = gray;
