@@ -24,7 +24,7 @@ using namespace tileloc;
 namespace {
 
 struct AxisOverride {
-  std::optional<double> rms_max, mse_max, contrast_min, rival_max, variance;
+  std::optional<double> rms_max, mse_max, contrast_min, rival_max, variance, variance_scale;
 };
 
 void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o, const std::string& unit2,
@@ -48,6 +48,11 @@ void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o,
   app.add_option("--" + axis + "-variance", o.variance, "Variance of a trusted " + axis + " (" + unit2 + ")")
       ->type_name("VAR")
       ->check(CLI::PositiveNumber);
+  app.add_option("--" + axis + "-variance-scale", o.variance_scale,
+                 "Variance of a trusted " + axis + ": this times the square of the match's fit sigma (0 = the constant "
+                 "variance)")
+      ->type_name("K")
+      ->check(CLI::NonNegativeNumber);
 }
 
 void apply_override(AxisCredibilityParams& p, const AxisOverride& o) {
@@ -56,6 +61,7 @@ void apply_override(AxisCredibilityParams& p, const AxisOverride& o) {
   if (o.contrast_min) p.contrast_min = *o.contrast_min;
   if (o.rival_max) p.rival_max = *o.rival_max;
   if (o.variance) p.variance = *o.variance;
+  if (o.variance_scale) p.variance_scale = *o.variance_scale;
 }
 
 CredibilityParams load_params(const std::string& path) {
@@ -158,13 +164,14 @@ std::map<long long, Pose2> read_truth(const std::string& path, const CommonOptio
 void print_summary(const LearnResult& r) {
   log_info("learned on " + std::to_string(r.samples) + " measurements (" + std::to_string(r.not_ok) +
            " without a result)");
-  log_info("axis   rms_max    mse_max      contrast_min rival_max  variance     trusted good/bad  untrusted good/bad");
+  log_info("axis   rms_max    mse_max      contrast_min rival_max  variance     var_scale  trusted good/bad  untrusted good/bad");
   for (int a = 0; a < 3; ++a) {
     const AxisLearnStats& s = r.axes[a];
     const AxisCredibilityParams& p = a == kAxisX ? r.params.x : a == kAxisY ? r.params.y : r.params.theta;
     char buf[256];
-    std::snprintf(buf, sizeof buf, "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %-12.4g %6zu/%-6zu        %6zu/%-6zu",
-                  kCredAxisNames[a], p.rms_max, p.mse_max, p.contrast_min, p.rival_max, p.variance, s.trusted_good,
+    std::snprintf(buf, sizeof buf, "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %-12.4g %-10.4g %6zu/%-6zu        %6zu/%-6zu",
+                  kCredAxisNames[a], p.rms_max, p.mse_max, p.contrast_min, p.rival_max, p.variance, p.variance_scale,
+                  s.trusted_good,
                   s.trusted_bad, s.untrusted_good, s.untrusted_bad);
     log_info(buf);
     for (const auto& n : s.notes) {
@@ -293,6 +300,8 @@ int main(int argc, char** argv) {
                   "Do not learn a contrast bound (contrast_min 0 on every axis)");
   learn->add_flag("--no-rival", [&lc](std::int64_t) { lc.opt.use_rival = false; },
                   "Do not learn a rival-peak bound (rival_max 1 on x and y)");
+  learn->add_flag("--constant-variance", [&lc](std::int64_t) { lc.opt.scaled_variance = false; },
+                  "Learn only the constant variances (variance_scale 0), not the scale of the fit's own sigma");
   learn->add_option("--bins", lc.bins, "Histogram bins (default 40)")->type_name("N");
   learn->add_option("--min-variance-samples", lc.opt.min_variance_samples,
                     "Estimate a variance only from at least N good trusted measurements (default 5)")

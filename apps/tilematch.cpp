@@ -251,9 +251,7 @@ int main(int argc, char** argv) {
           if (!j.prior) j.prior = tracker->prior_at(t, j.where.file + ":" + std::to_string(j.where.line) + ": t");
           m.run(j, ws[0]);
           if (!j.error && j.result.ok) {
-            const LineContrast contrast{j.result.contrast_x, j.result.contrast_y};
-            const CredibilityResult c =
-                assess_credibility(j.result.conf_theta, j.result.conf_x, j.result.conf_y, contrast, cred);
+            const CredibilityResult c = assess_match_result(j.result, cred);
             const bool ok = match_trusted(c);
             tracker->update(t, j.result.pose, ok);
             trusted += ok;

@@ -143,8 +143,7 @@ int cmd_match(const std::vector<std::string>& args) {
     }
     const MatchResult m = match_frame(pe, prior, mo, &ws);
     if (tracker && !has_prior) {
-      const CredibilityResult c = m.has_conf ? assess_credibility(m.conf_theta, m.conf_x, m.conf_y, LineContrast{m.contrast_x, m.contrast_y}, cred)
-                                             : untrusted_credibility();
+      const CredibilityResult c = assess_match_result(m, cred);
       tracker->update(t, m.pose, m.ok && match_trusted(c));
     }
     r["match"] = to_json(m, mo);

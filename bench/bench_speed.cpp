@@ -218,7 +218,7 @@ OurResult our_frame(const Frame& f, const CalibTable& calib, const OurConfig& cf
   const PlanEdges pe = plan_edges(*g, calib, cfg.plan);
   r.points = pe.points.size();
   r.m = match_frame(pe, f.prior, cfg.match, &ws);
-  r.c = r.m.has_conf ? assess_credibility(r.m.conf_theta, r.m.conf_x, r.m.conf_y, LineContrast{r.m.contrast_x, r.m.contrast_y}, cfg.cred) : untrusted_credibility();
+  r.c = assess_match_result(r.m, cfg.cred);
   return r;
 }
 
@@ -633,8 +633,7 @@ int main(int argc, char** argv) {
         s_mod.add(m.time.modspace);
         s_refine.add(m.time.refine);
         t0 = thread_cpu_ms();
-        const CredibilityResult c = m.has_conf ? assess_credibility(m.conf_theta, m.conf_x, m.conf_y, LineContrast{m.contrast_x, m.contrast_y}, cfg.cred)
-                                               : untrusted_credibility();
+        const CredibilityResult c = assess_match_result(m, cfg.cred);
         t1 = thread_cpu_ms();
         s_cred.add(t1 - t0);
         (void)c;

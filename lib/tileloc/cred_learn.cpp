@@ -43,6 +43,15 @@ MatchView read_match(const Json& rec, const Where& w) {
     if (!(value >= 0)) throw_field_error(w, path, "must be a non-negative number");
     *target = value;
   }
+  // the fit's standard errors (tilematch with refinement); absent = NaN (constant variance)
+  for (auto [path, target] : {std::pair{"match.refine.sigma_x", &v.sigma.x}, std::pair{"match.refine.sigma_y", &v.sigma.y},
+                              std::pair{"match.refine.sigma_theta", &v.sigma.theta}}) {
+    const Json* c = find_field(rec, path);
+    if (!c || c->is_null()) continue;
+    const double value = require_number(rec, path, w);
+    if (!(value >= 0) || !std::isfinite(value)) throw_field_error(w, path, "must be a non-negative number");
+    *target = value;
+  }
   if (v.ok) {
     v.pose.x = require_number(rec, "match.pose.x", w);
     v.pose.y = require_number(rec, "match.pose.y", w);
@@ -53,7 +62,7 @@ MatchView read_match(const Json& rec, const Where& w) {
 
 CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
   if (!m.has_conf) return untrusted_credibility();
-  CredibilityResult r = assess_credibility(m.theta, m.x, m.y, m.contrast, p);
+  CredibilityResult r = assess_credibility(m.theta, m.x, m.y, m.contrast, p, m.sigma);
   if (!m.ok) {
     for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) {
       a->trusted = false;
@@ -84,6 +93,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.mse.fill(kNaN);
   s.contrast = {m.contrast.x, m.contrast.y, m.contrast.theta()};
   s.rival.fill(kNaN);
+  s.sigma = {m.sigma.x, m.sigma.y, m.sigma.theta};
   s.est.fill(kNaN);
   s.err.fill(kNaN);
   s.world_err.fill(kNaN);
@@ -360,7 +370,7 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
   // final assessment with the learned thresholds, confusion, variances
   res.assessed.resize(samples.size());
   const double tol[3] = {opt.label.good_x, opt.label.good_y, opt.label.good_theta};
-  std::array<std::vector<double>, 3> errs;
+  std::array<std::vector<double>, 3> errs, sigmas;
   for (size_t i = 0; i < samples.size(); ++i) {
     const auto& s = samples[i];
     CredibilityResult& cr = res.assessed[i];
@@ -380,9 +390,10 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       if (!s.ok) continue;
       const bool marginal = !s.good[a] && !s.bad[a];
       (s.good[a] ? st.good : s.bad[a] ? st.bad : st.marginal)++;
-      if (t && s.good[a]) ++st.trusted_good, errs[a].push_back(s.err[a]);
+      if (t && (s.good[a] || marginal)) errs[a].push_back(s.err[a]), sigmas[a].push_back(s.sigma[a]);
+      if (t && s.good[a]) ++st.trusted_good;
       if (t && s.bad[a]) ++st.trusted_bad;
-      if (t && marginal) ++st.trusted_marginal, errs[a].push_back(s.err[a]);
+      if (t && marginal) ++st.trusted_marginal;
       if (!t && s.good[a]) ++st.untrusted_good;
       if (!t && s.bad[a]) ++st.untrusted_bad;
       if (!t && marginal) ++st.untrusted_marginal;
@@ -408,9 +419,21 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       p.variance = st.err_rms * st.err_rms;
       st.variance_estimated = true;
     }
+    // The scale of the fit's own variance sigma^2: the one that makes the assigned variances
+    // add up to the squared errors of the same measurements (sum e^2 / sum sigma^2), as the
+    // constant variance is their mean. Only when every one of them carries a sigma.
+    p.variance_scale = 0;
+    const auto& sg = sigmas[a];
+    const bool all_sigmas = !sg.empty() && std::all_of(sg.begin(), sg.end(), [](double v) { return std::isfinite(v) && v > 0; });
+    if (opt.scaled_variance && st.variance_estimated && all_sigmas) {
+      double se = 0, ss = 0;
+      for (size_t i = 0; i < e.size(); ++i) se += e[i] * e[i], ss += sg[i] * sg[i];
+      p.variance_scale = se / ss;
+      st.sigma_rms = std::sqrt(ss / static_cast<double>(sg.size()));
+    }
     for (size_t i = 0; i < samples.size(); ++i) {
       AxisCredibility& ac = axis_result(res.assessed[i], a);
-      if (ac.trusted) ac.variance = p.variance;
+      if (ac.trusted) ac.variance = trusted_variance(p, samples[i].sigma[a]);
     }
     // findings
     const std::string name = kCredAxisNames[a];
@@ -429,6 +452,9 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
                          " good measurements are untrusted because their theta is");
     if (!st.variance_estimated && !e.empty() && e.size() >= opt.min_variance_samples)
       st.notes.push_back("the good trusted measurements have no error at all; kept the variance " + fmt(p.variance));
+    if (opt.scaled_variance && st.variance_estimated && !all_sigmas)
+      st.notes.push_back("some good trusted measurements carry no fit sigma (match.refine.sigma_*): the variance "
+                         "stays constant");
     else if (!st.variance_estimated)
       st.notes.push_back("too few good trusted measurements (" + std::to_string(e.size()) +
                          ") to estimate the variance; kept " + fmt(p.variance));
@@ -491,6 +517,8 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
     const AxisCredibilityParams& p = axis_params(r.params, a);
     x["variance"] = p.variance;
     x["variance_estimated"] = s.variance_estimated;
+    x["variance_scale"] = p.variance_scale;
+    x["sigma_rms"] = num_or_null(s.sigma_rms);
     x["notes"] = s.notes;
     axes[kCredAxisNames[a]] = x;
   }

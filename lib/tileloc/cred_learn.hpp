@@ -31,6 +31,7 @@ struct MatchView {
   Pose2 pose;  // world pose (when ok)
   ConfidenceFunction theta, x, y;
   LineContrast contrast;  // match.refine.contrast_x/y (NaN when absent)
+  FitSigmas sigma;        // match.refine.sigma_x/y/theta (NaN when absent)
 };
 // Parses rec["match"]; throws InputError naming the field (no "match", malformed confidence
 // functions, an ok match without "pose"/"conf").
@@ -68,6 +69,7 @@ struct CredSample {
   std::array<double, 3> rms{}, mse{};   // per axis (x, y, theta); NaN when absent
   std::array<double, 3> contrast{};      // grid-line contrast per axis (theta: the smaller); NaN when absent
   std::array<double, 3> rival{};         // rival peak (x, y; NaN for theta and when absent)
+  std::array<double, 3> sigma{};         // the fit's standard error per axis; NaN when absent
   std::array<double, 3> est{}, truth{};  // world pose estimate and truth
   std::array<double, 3> err{};           // labelling error (mod-space unless world_error)
   std::array<double, 3> world_err{};     // plain world error (theta wrapped to [-pi, pi))
@@ -89,6 +91,8 @@ struct LearnOptions {
                            // ones the samples were scored with)
   bool use_contrast = true;  // learn contrast_min too (off, or no sample with a contrast: 0)
   bool use_rival = true;     // learn rival_max too for x and y (off: 1)
+  bool scaled_variance = true;  // learn variance_scale too (off, or a good trusted sample without
+                                // a sigma: 0, the constant variance only)
 };
 
 struct AxisLearnStats {
@@ -113,6 +117,7 @@ struct AxisLearnStats {
   size_t variance_samples = 0;
   double err_mean = 0, err_std = 0, err_rms = 0;
   bool variance_estimated = false;
+  double sigma_rms = std::numeric_limits<double>::quiet_NaN();  // of the fit's sigmas behind variance_scale
   std::vector<std::string> notes;  // human-readable findings (overlap, no bad data, ...)
 };
 

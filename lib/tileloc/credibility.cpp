@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <tuple>
 
 #include "tileloc/errors.hpp"
 #include "tileloc/geometry.hpp"
@@ -168,6 +169,7 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
   num("contrast_min", def.contrast_min, false);
   num("rival_max", def.rival_max, false);
   num("variance", def.variance, true);
+  num("variance_scale", def.variance_scale, false);
   if (auto k = it->find("baseline"); k != it->end() && !k->is_null()) {
     const std::string field = std::string(axis) + ".baseline";
     if (!k->is_string()) throw InputError(name, 0, field, "expected \"none\", \"min\" or \"median\"");
@@ -182,7 +184,8 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
 
 Json axis_to_json(const AxisCredibilityParams& p) {
   return Json{{"rms_max", p.rms_max}, {"mse_max", p.mse_max}, {"contrast_min", p.contrast_min},
-              {"rival_max", p.rival_max}, {"variance", p.variance}, {"baseline", to_string(p.baseline)}};
+              {"rival_max", p.rival_max}, {"variance", p.variance}, {"variance_scale", p.variance_scale},
+              {"baseline", to_string(p.baseline)}};
 }
 
 }  // namespace
@@ -244,13 +247,20 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const 
   return assess_axis(f, find_peak(f), contrast, p);
 }
 
+double trusted_variance(const AxisCredibilityParams& p, double sigma) {
+  return p.variance_scale > 0 && std::isfinite(sigma) && sigma > 0 ? p.variance_scale * sigma * sigma : p.variance;
+}
+
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
                                      const ConfidenceFunction& y, const LineContrast& contrast,
-                                     const CredibilityParams& params) {
+                                     const CredibilityParams& params, const FitSigmas& sigma) {
   CredibilityResult r;
   r.theta = assess_axis(theta, contrast.theta(), params.theta);
   r.x = assess_axis(x, contrast.x, params.x);
   r.y = assess_axis(y, contrast.y, params.y);
+  for (auto [a, p, s] : {std::tuple{&r.x, &params.x, sigma.x}, std::tuple{&r.y, &params.y, sigma.y},
+                         std::tuple{&r.theta, &params.theta, sigma.theta}})
+    if (a->trusted) a->variance = trusted_variance(*p, s);
   if (!r.theta.trusted) {
     r.x.trusted = r.y.trusted = false;
     r.x.variance.reset();

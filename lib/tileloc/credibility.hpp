@@ -68,7 +68,15 @@ struct AxisCredibilityParams {
   CredibilityBaseline baseline = CredibilityBaseline::none;
   double contrast_min = 0;  // 0 = the contrast is not tested (the thesis's two-value rule)
   double rival_max = 1;     // x, y: the rival peak at most this (1 = not tested; theta: never)
+  // > 0: a trusted axis gets variance_scale * sigma^2, sigma being the fit's own standard error
+  // (tilematch's match.refine.sigma_*), and `variance` only when the match carries none;
+  // 0: always the constant `variance` (the thesis).
+  double variance_scale = 0;
 };
+
+// The variance a trusted axis gets: variance_scale * sigma^2 when both are usable, else the
+// constant variance.
+double trusted_variance(const AxisCredibilityParams& p, double sigma);
 
 struct CredibilityParams {
   // Built-in defaults: the thesis variances (x 1e-5 m^2, y 2.25e-6 m^2, theta 0.0009 deg^2 in
@@ -81,7 +89,7 @@ struct CredibilityParams {
 
   // File format (JSON document, SI units):
   //   {"version":1, "x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..,
-  //                       "variance":..,"baseline":"none"|"min"|"median"},
+  //                       "variance":..,"variance_scale":..,"baseline":"none"|"min"|"median"},
   //    "y":{...}, "theta":{...},
   //    optional "learned":{...} (provenance written by tilecred learn, ignored on load)}
   // Missing axis fields keep their defaults. Throws InputError / IoError naming the file.
@@ -112,6 +120,14 @@ struct LineContrast {
   double theta() const;  // min(x, y); NaN when either is NaN
 };
 
+// The standard errors of a match's refined pose from its least-squares fit, points taken as
+// independent (tilematch's match.refine.sigma_x/y in m, sigma_theta in rad; NaN when absent).
+struct FitSigmas {
+  double x = std::numeric_limits<double>::quiet_NaN();
+  double y = std::numeric_limits<double>::quiet_NaN();
+  double theta = std::numeric_limits<double>::quiet_NaN();
+};
+
 // Whether the values pass an axis's thresholds (NaN rms or mse never passes; NaN contrast passes
 // only when contrast_min is 0, NaN rival only when rival_max is 1).
 bool passes_thresholds(double rms, double mse, double contrast, double rival, const AxisCredibilityParams& p);
@@ -121,10 +137,11 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const 
 AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, double contrast,
                             const AxisCredibilityParams& p);
 
-// All three axes; x and y are trusted only when theta is trusted too. Peaks = argmax.
+// All three axes; x and y are trusted only when theta is trusted too. Peaks = argmax. The
+// trusted variances are trusted_variance() of each axis's sigma.
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
                                      const ConfidenceFunction& y, const LineContrast& contrast,
-                                     const CredibilityParams& params);
+                                     const CredibilityParams& params, const FitSigmas& sigma = FitSigmas{});
 
 // A result with every axis untrusted and no values (a match that is not ok).
 CredibilityResult untrusted_credibility();

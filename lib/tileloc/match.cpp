@@ -52,6 +52,8 @@ struct Refined {
   double rms = 0;
   double hx = 0, hy = 0;  // edge-pair model: half-separation of each family's two edges
   double contrast_x = kNaN, contrast_y = kNaN;  // line_contrast(), set on the last pass
+  bool hold_hx = false, hold_hy = false;          // edge-pair model: h held (one-sided family)
+  double sigma_theta = kNaN, sigma_x = kNaN, sigma_y = kNaN;  // fit_sigmas(), set on the last pass
   size_t sel_x = 0, sel_all = 0;  // the pass's selected points: x family [0, sel_x), y [sel_x, sel_all)
 };
 
@@ -260,6 +262,8 @@ bool refine_pair(const std::vector<float>& X, const std::vector<float>& Y, const
     res.hy = B.w_abs / B.w;
     hold[0] = std::abs(A.w_s) > 0.8 * A.w;
     hold[1] = std::abs(B.w_s) > 0.8 * B.w;
+    res.hold_hx = hold[0];
+    res.hold_hy = hold[1];
   }
   using Mat5 = Eigen::Matrix<double, 5, 5>;
   using Vec5 = Eigen::Matrix<double, 5, 1>;
@@ -402,6 +406,63 @@ double line_contrast(const std::vector<float>& X, const std::vector<float>& Y, c
   return (on_edges / edge_width) / (std::max(background, 1.0) / background_width);
 }
 
+// Standard errors of the fitted heading and offsets, from the robust (sandwich) covariance of
+// the M-estimate: C = H^-1 B H^-1 with H = S W rho''(e) J J^T (the Newton matrix) and
+// B = S (W rho'(e))^2 J J^T (the spread of the points' pulls), over the points the final fit
+// weighs, each point taken as independent. Unlike residual_rms, which the Tukey band bounds,
+// this grows with clutter inside the band: a uniform scatter of noise points adds to B (they
+// pull both ways) but nothing to H on average (Tukey's rho'' integrates to zero over the band),
+// exactly as they add nothing to what the fit knows. The edge points of one stretch of a line
+// are not independent (the edge stage smooths over a few pixels, the plan view samples them
+// densely), so the values are a relative measure: tilecred scales them by a factor it learns.
+// Unknowns (heading, rx, ry, hx, hy); the single-line model has no h (e = d), the pair model
+// e = |d| - h with a held h fixed. NaN when H is not positive definite.
+void fit_sigmas(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W, size_t n_x,
+                size_t n_all, const MatchOptions& o, Refined& r) {
+  using Mat5 = Eigen::Matrix<double, 5, 5>;
+  using Vec5 = Eigen::Matrix<double, 5, 1>;
+  const bool pair = r.hx > 0 && r.hy > 0;
+  const double band = o.inlier_band, tb = pair ? o.pair_band : o.inlier_band;
+  const double cs = std::cos(r.theta), sn = std::sin(r.theta), itb = 1.0 / tb;
+  Mat5 H = Mat5::Zero(), B = Mat5::Zero();
+  for (size_t i = 0; i < n_all; ++i) {
+    const bool xf = i < n_x;
+    const double x = X[i], y = Y[i];
+    const double ux = x * cs - y * sn, uy = x * sn + y * cs;
+    const double P = xf ? o.grid.period_x : o.grid.period_y;
+    const double d = line_residual(xf ? ux : uy, xf ? r.rx : r.ry, P, 1.0 / P);
+    if (!(std::abs(d) < band)) continue;
+    const double sg = pair ? (d < 0 ? -1.0 : 1.0) : 1.0;
+    const double e = pair ? std::abs(d) - (xf ? r.hx : r.hy) : d;
+    const double u2 = e * itb * e * itb;
+    if (!(u2 < 1)) continue;
+    const double q = 1 - u2, psi = W[i] * q * q * e, dpsi = W[i] * q * (1 - 5 * u2);
+    Vec5 J = Vec5::Zero();
+    // x line point: de/d(heading, rx, hx) = (-sg uy, -sg, -1); y line point: (sg ux, -sg, -1) on ry, hy.
+    J(0) = xf ? -sg * uy : sg * ux;
+    J(xf ? 1 : 2) = -sg;
+    if (pair) J(xf ? 3 : 4) = -1;
+    H.selfadjointView<Eigen::Upper>().rankUpdate(J, dpsi);
+    B.selfadjointView<Eigen::Upper>().rankUpdate(J, psi * psi);
+  }
+  H = H.selfadjointView<Eigen::Upper>();
+  B = B.selfadjointView<Eigen::Upper>();
+  const int n = pair ? 5 : 3;
+  for (int k = 3; k < 5; ++k)
+    if (k >= n || (k == 3 && r.hold_hx) || (k == 4 && r.hold_hy)) {
+      H.row(k).setZero(), H.col(k).setZero(), B.row(k).setZero(), B.col(k).setZero();
+      H(k, k) = 1;
+    }
+  const Eigen::LDLT<Mat5> ldlt(H);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(ldlt.vectorD().minCoeff() > 0)) return;
+  const Mat5 Hi = ldlt.solve(Mat5::Identity());
+  const Mat5 C = Hi * B * Hi;
+  if (!C.allFinite()) return;
+  r.sigma_theta = std::sqrt(std::max(C(0, 0), 0.0));
+  r.sigma_x = std::sqrt(std::max(C(1, 1), 0.0));
+  r.sigma_y = std::sqrt(std::max(C(2, 2), 0.0));
+}
+
 // Least-squares fit of the rigid grid (heading + offsets) to the points near its lines.
 // Residual of an x-line inlier: d = (x cos t - y sin t) - rx - k Px; d/dt = -(x sin t + y cos t).
 // Residual of a y-line inlier: d = (x sin t + y cos t) - ry - k Py; d/dt = (x cos t - y sin t).
@@ -526,6 +587,7 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     const auto& W = ws.in_w;
     r.contrast_x = line_contrast<true>(X, Y, W, 0, r.sel_x, cs, sn, r.rx, r.hx, o.grid.period_x, band);
     r.contrast_y = line_contrast<false>(X, Y, W, r.sel_x, r.sel_all, cs, sn, r.ry, r.hy, o.grid.period_y, band);
+    fit_sigmas(X, Y, W, r.sel_x, r.sel_all, o, r);
   }
   return r;
 }
@@ -659,6 +721,9 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
     r.edge_offset_y = f.hy;
     r.contrast_x = f.contrast_x;
     r.contrast_y = f.contrast_y;
+    r.sigma_theta = f.sigma_theta;
+    r.sigma_x = f.sigma_x;
+    r.sigma_y = f.sigma_y;
     // The least-squares fit and the Hough peak are two readings of the same edges; when the fit
     // runs away from the peak they disagree. The coarse heading alone is only good to about a
     // degree (its peak is flat): on the loop run 7 of 100 coarse headings were 0.4-1.2 deg off
@@ -709,6 +774,12 @@ namespace {
 Json pose_json(const Pose2& p) { return Json{{"x", p.x}, {"y", p.y}, {"theta", p.theta}}; }
 }  // namespace
 
+CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params) {
+  if (!m.has_conf) return untrusted_credibility();
+  return assess_credibility(m.conf_theta, m.conf_x, m.conf_y, LineContrast{m.contrast_x, m.contrast_y}, params,
+                            FitSigmas{m.sigma_x, m.sigma_y, m.sigma_theta});
+}
+
 Json to_json(const MatchResult& r, const MatchOptions& o) {
   Json j = Json::object();
   j["ok"] = r.ok;
@@ -730,6 +801,11 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
     if (std::isfinite(r.contrast_x) && std::isfinite(r.contrast_y)) {
       j["refine"]["contrast_x"] = r.contrast_x;
       j["refine"]["contrast_y"] = r.contrast_y;
+    }
+    if (std::isfinite(r.sigma_theta) && std::isfinite(r.sigma_x) && std::isfinite(r.sigma_y)) {
+      j["refine"]["sigma_theta"] = r.sigma_theta;
+      j["refine"]["sigma_x"] = r.sigma_x;
+      j["refine"]["sigma_y"] = r.sigma_y;
     }
   }
   j["flags"] = r.flags;

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "tileloc/confidence.hpp"
+#include "tileloc/credibility.hpp"
 #include "tileloc/geometry.hpp"
 #include "tileloc/hough.hpp"
 #include "tileloc/modspace.hpp"
@@ -81,6 +82,11 @@ struct MatchResult {
   // fitted edges over that of the clutter beside the lines; NaN without refinement.
   double contrast_x = std::numeric_limits<double>::quiet_NaN();
   double contrast_y = std::numeric_limits<double>::quiet_NaN();
+  // Standard errors of the refined heading (rad) and offsets (m) from the fit's robust
+  // covariance, points taken as independent (match.cpp, fit_sigmas); NaN without refinement.
+  double sigma_theta = std::numeric_limits<double>::quiet_NaN();
+  double sigma_x = std::numeric_limits<double>::quiet_NaN();
+  double sigma_y = std::numeric_limits<double>::quiet_NaN();
   MatchTimes time;
   std::shared_ptr<ModSpace> modspace_x, modspace_y;  // when keep_modspace
 };
@@ -101,6 +107,10 @@ MatchResult match_frame(const PlanEdges& edges, const Pose2& prior, const MatchO
                         MatchWorkspace* ws = nullptr);
 
 // The "match" record object (tileloc-records(5), tilematch(1) RECORD FORMAT).
+// The credibility of a match (assess_credibility with its confidence functions, grid-line
+// contrasts and fit sigmas); every axis untrusted when it has no confidence functions.
+CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params);
+
 Json to_json(const MatchResult& r, const MatchOptions& opt);
 // A "no result" match object for a frame that could not be matched.
 MatchResult no_result(const Pose2& prior, const std::string& reason);

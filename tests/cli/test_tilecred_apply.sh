@@ -137,6 +137,33 @@ r = [json.loads(l)["cred"] for l in open("q.jsonl")]
 assert [c["x"]["trusted"] for c in r] == [True, True, False, False, False, True], [c["x"]["trusted"] for c in r]
 assert abs(r[2]["x"]["rival"] - 1.0) < 0.02 and r[0]["x"]["rival"] < 0.01 and r[0]["theta"]["rival"] is None
 PY
+# per-frame variances: with a variance scale, a trusted axis gets scale * sigma^2 from the
+# match's fit sigmas; a frame without sigmas keeps the constant variance
+python3 - <<'PY'
+import json
+with open("sig.jsonl", "w") as o:
+    for i, l in enumerate(open("match.jsonl")):
+        r = json.loads(l)
+        if i != 1: r["match"].setdefault("refine", {}).update(sigma_x=0.001 * (i + 1), sigma_y=0.0005, sigma_theta=2e-4)
+        o.write(json.dumps(r) + "\n")
+PY
+expect_exit 0 tilecred --params fixed.json --x-variance-scale 4 --x-variance 3e-6 sig.jsonl -o v.jsonl
+python3 - <<'PY' || fail "variance scale"
+import json
+r = [json.loads(l)["cred"]["x"] for l in open("v.jsonl")]
+assert r[0]["trusted"] and abs(r[0]["variance"] - 4e-6) < 1e-12, r[0]
+assert r[1]["trusted"] and abs(r[1]["variance"] - 3e-6) < 1e-12, r[1]
+assert all(c["variance"] is None for c in r if not c["trusted"])
+PY
+expect_exit 0 tilecred --params fixed.json sig.jsonl -o v0.jsonl
+[ "$(jq_py v0.jsonl 'recs[0]["cred"]["x"]["variance"]')" = 1e-05 ] || fail "no variance scale: constant variance"
+python3 -c "
+import json
+r=json.loads(open('sig.jsonl').readline()); r['match']['refine']['sigma_theta']='a'
+print(json.dumps(r))" > bads.jsonl
+expect_exit 3 tilecred bads.jsonl
+expect_err 'bads.jsonl:1: match.refine.sigma_theta'
+expect_exit 2 tilecred --y-variance-scale -1 match.jsonl
 expect_exit 2 tilecred --x-rival-max 1.5 match.jsonl
 expect_exit 2 tilecred --theta-rival-max 0.5 match.jsonl
 expect_exit 2 tilecred --theta-contrast-min -1 match.jsonl

@@ -273,3 +273,49 @@ TEST_CASE("cred_learn: marginal errors are left out of the threshold search") {
   const Json rep = learn_report(r, opt);
   CHECK(rep["axes"]["x"]["marginal"]["n"] == 5);
 }
+
+TEST_CASE("cred_learn: the variance scale of the fit's sigmas makes the assigned variances add up to the squared errors") {
+  // Every error is twice its frame's sigma (sigmas 1, 2 and 3 mm): the scale is 4, a trusted
+  // frame gets 4 sigma^2, and the constant variance stays the mean squared error.
+  const double P = 12 * kInch;
+  LearnOptions opt;
+  auto make = [&](bool all_sigmas) {
+    std::vector<CredSample> samples;
+    for (int f = 0; f < 30; ++f) {
+      const Pose2 truth{1.0 + 0.01 * f, 0.5, 0.02};
+      const double sigma = 0.001 * (1 + f % 3), ex = (f % 2 ? 2 : -2) * sigma;
+      const Pose2 est{truth.x + ex, truth.y, truth.theta};
+      Json rec = match_record(f, est, spike(-0.015, 0.00175, 21, 0, 11, 0.3), spike(0, P / 100, 100, P, 20, 0.05),
+                              spike(0, P / 100, 100, P, 60, 0.3));
+      if (all_sigmas || f != 7) {
+        rec["match"]["refine"]["sigma_x"] = sigma;
+        rec["match"]["refine"]["sigma_y"] = 0.0005;
+        rec["match"]["refine"]["sigma_theta"] = 1e-4;
+      }
+      samples.push_back(make_sample(rec, Where{"t.jsonl", f + 1}, truth, opt.label));
+    }
+    return samples;
+  };
+  const auto samples = make(true);
+  CHECK(samples[4].sigma[kAxisX] == doctest::Approx(0.002));
+  const LearnResult r = learn_credibility(samples, opt);
+  REQUIRE(r.axes[kAxisX].trusted_good == 30);
+  CHECK(r.params.x.variance_scale == doctest::Approx(4.0));
+  CHECK(r.params.x.variance == doctest::Approx(4 * (1 + 4 + 9) / 3.0 * 1e-6));
+  REQUIRE(r.assessed[5].x.variance);
+  CHECK(*r.assessed[5].x.variance == doctest::Approx(4 * 0.003 * 0.003));
+  CHECK(*r.assessed[6].x.variance == doctest::Approx(4 * 0.001 * 0.001));
+  // applied from the params file to a record: the same variance
+  CHECK(trusted_variance(r.params.x, 0.003) == doctest::Approx(4 * 0.003 * 0.003));
+  CHECK(trusted_variance(r.params.x, std::numeric_limits<double>::quiet_NaN()) == r.params.x.variance);
+  // one frame without sigmas: constant variance only, and a note says so
+  const LearnResult c = learn_credibility(make(false), opt);
+  CHECK(c.params.x.variance_scale == 0);
+  bool noted = false;
+  for (const auto& n : c.axes[kAxisX].notes) noted |= n.find("no fit sigma") != std::string::npos;
+  CHECK(noted);
+  // --constant-variance
+  LearnOptions constant = opt;
+  constant.scaled_variance = false;
+  CHECK(learn_credibility(samples, constant).params.x.variance_scale == 0);
+}

@@ -202,18 +202,22 @@ TEST_CASE("credibility: params round-trip through JSON and reject bad files") {
   p.x.rms_max = 0.31;
   p.theta.mse_max = 1.5e-6;
   p.y.variance = 4e-6;
+  p.x.variance_scale = 3.5;
   const Json j = p.to_json();
   CHECK(j.begin().key() == "version");
   auto q = CredibilityParams::from_json(j);
   CHECK(q.x.rms_max == 0.31);
   CHECK(q.theta.mse_max == 1.5e-6);
   CHECK(q.y.variance == 4e-6);
+  CHECK(q.x.variance_scale == 3.5);
+  CHECK(q.y.variance_scale == 0);
   // missing fields keep defaults
   auto d = CredibilityParams::from_json(Json::parse(R"({"x":{"rms_max":0.2}})"));
   CHECK(d.x.rms_max == 0.2);
   CHECK(d.x.variance == CredibilityParams{}.x.variance);
   CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"x":{"rms_max":"a"}})")), InputError);
   CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"y":{"variance":0}})")), InputError);
+  CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"y":{"variance_scale":-1}})")), InputError);
   CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"version":2})")), InputError);
   CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse("[1]")), InputError);
   const auto path = std::filesystem::temp_directory_path() / "tileloc_test_cred_params.json";

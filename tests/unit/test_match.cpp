@@ -219,6 +219,55 @@ TEST_CASE("match: the grid-line contrast is the density on the fitted edges over
   CHECK_FALSE(to_json(c, coarse).contains("refine"));
 }
 
+TEST_CASE("match: the fit's sigmas are the spread of its estimates over independent point sets") {
+  // The sandwich covariance assumes independent points, which line_plan() draws: over 40 plans
+  // of the same grid the standard deviation of each estimate must match the mean sigma (the
+  // 40-sample deviation itself is good to about 11%, so within 25%). Clutter inside the band
+  // tells the fit nothing and must widen its sigmas. With five clutter points to each line point
+  // the sigmas fall about 30% short (measured: x 0.26 against 0.42 mm, heading 0.70 of its
+  // spread): the points that enter and leave the band as the fit moves are not in the linearized
+  // covariance. That is one reason tilecred scales them by a learned factor.
+  MatchOptions o;
+  const Pose2 truth{0.61, 1.93, deg2rad(7.2)};
+  const Pose2 prior{truth.x + 0.02, truth.y - 0.03, truth.theta - deg2rad(0.5)};
+  auto spread = [&](int on_lines, double& sd_x, double& sd_y, double& sd_t, double& s_x, double& s_y, double& s_t) {
+    double ex = 0, ey = 0, et = 0, ex2 = 0, ey2 = 0, et2 = 0;
+    s_x = s_y = s_t = 0;
+    const int n = 40;
+    for (int k = 0; k < n; ++k) {
+      const PlanEdges e = line_plan(truth, o.grid, 100 + k, 6000, on_lines, 0.003,
+                                    [](bool, long, double, double coin) { return coin < 0.5 ? 0.008 : -0.008; });
+      const MatchResult m = match_frame(e, prior, o);
+      REQUIRE(m.ok);
+      REQUIRE(std::isfinite(m.sigma_x));
+      const double dx = m.pose.x - truth.x, dy = m.pose.y - truth.y, dt = angle_diff(m.pose.theta, truth.theta);
+      ex += dx, ey += dy, et += dt, ex2 += dx * dx, ey2 += dy * dy, et2 += dt * dt;
+      s_x += m.sigma_x / n, s_y += m.sigma_y / n, s_t += m.sigma_theta / n;
+    }
+    auto sd = [n](double a, double a2) { return std::sqrt((a2 - a * a / n) / (n - 1)); };
+    sd_x = sd(ex, ex2), sd_y = sd(ey, ey2), sd_t = sd(et, et2);
+  };
+  double dx, dy, dt, sx, sy, st;
+  spread(3000, dx, dy, dt, sx, sy, st);
+  CHECK(sx / dx == doctest::Approx(1).epsilon(0.25).scale(0));
+  CHECK(sy / dy == doctest::Approx(1).epsilon(0.25).scale(0));
+  CHECK(st / dt == doctest::Approx(1).epsilon(0.25).scale(0));
+  CHECK(sx < 0.0005);
+  double dx2, dy2, dt2, sx2, sy2, st2;
+  spread(1000, dx2, dy2, dt2, sx2, sy2, st2);  // a third of the line points, twice the clutter
+  CHECK(sx2 / dx2 == doctest::Approx(0.7).epsilon(0.25).scale(0));
+  CHECK(sy2 / dy2 == doctest::Approx(0.7).epsilon(0.25).scale(0));
+  CHECK(st2 / dt2 == doctest::Approx(0.7).epsilon(0.25).scale(0));
+  CHECK(sx2 > 1.5 * sx);
+  CHECK(st2 > 1.5 * st);
+  const Json j = to_json(match_frame(line_plan(truth, o.grid, 7, 6000, 3000, 0.003,
+                                               [](bool, long, double, double) { return 0.0; }),
+                                     prior, o),
+                         o);
+  CHECK(j["refine"]["sigma_x"].get<double>() > 0);
+  CHECK(j["refine"]["sigma_theta"].get<double>() > 0);
+}
+
 TEST_CASE("match: rectangular tiles and a grid origin") {
   MatchOptions o;
   o.grid.period_x = 0.40;
