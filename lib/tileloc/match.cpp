@@ -417,42 +417,71 @@ double line_contrast(const std::vector<float>& X, const std::vector<float>& Y, c
 // densely), so the values are a relative measure: tilecred scales them by a factor it learns.
 // Unknowns (heading, rx, ry, hx, hy); the single-line model has no h (e = d), the pair model
 // e = |d| - h with a held h fixed. NaN when H is not positive definite.
+// One family's sums for fit_sigmas(), with weight a = rho''(e) for H and rho'(e)^2 for B: the
+// entries of J J^T are v^2, v, sg v, 1 and sg (v = the along-line coordinate, sg = sign(d);
+// sg = 1 for the single-line model), as in PairFamilySums.
+struct SigmaSums {
+  double vv = 0, v = 0, sv = 0, one = 0, s = 0;
+};
+
+template <bool x_family>
+void sigma_sums(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W, size_t begin,
+                size_t end, double cs_d, double sn_d, double r_d, double h_d, double P_d, double band_d, double tb,
+                bool pair, SigmaSums& H, SigmaSums& B) {
+  // Single precision, four points per SSE register, as pair_sums (a standard error needs no more).
+  const float cs = static_cast<float>(cs_d), sn = static_cast<float>(sn_d), r = static_cast<float>(r_d);
+  const float h = pair ? static_cast<float>(h_d) : 0.0f, P = static_cast<float>(P_d), ip = 1.0f / P;
+  const float band = static_cast<float>(band_d), itb = static_cast<float>(1.0 / tb), fp = pair ? 1.0f : 0.0f;
+  float hvv = 0, hv = 0, hsv = 0, h1 = 0, hs = 0, bvv = 0, bv = 0, bsv = 0, b1 = 0, bs = 0;
+  const float* xs = X.data();
+  const float* ys = Y.data();
+  const float* ws = W.data();
+#pragma omp simd reduction(+ : hvv, hv, hsv, h1, hs, bvv, bv, bsv, b1, bs)
+  for (size_t i = begin; i < end; ++i) {
+    const float x = xs[i], y = ys[i];
+    const float ux = x * cs - y * sn, uy = x * sn + y * cs;
+    const float d = line_residual(x_family ? ux : uy, r, P, ip);
+    const float v = x_family ? uy : ux;
+    const float sg = fp * std::copysign(1.0f, d) + (1 - fp);  // 1 for the single-line model
+    const float e = fp * (std::abs(d) - h) + (1 - fp) * d;
+    const float u2 = e * itb * e * itb, q = 1 - u2;
+    const float in = static_cast<float>((std::abs(d) < band) & (u2 < 1.0f));
+    const float psi = ws[i] * q * q * e, a = in * ws[i] * q * (1 - 5 * u2), b = in * psi * psi;
+    hvv += a * v * v, hv += a * v, hsv += a * sg * v, h1 += a, hs += a * sg;
+    bvv += b * v * v, bv += b * v, bsv += b * sg * v, b1 += b, bs += b * sg;
+  }
+  H = SigmaSums{hvv, hv, hsv, h1, hs};
+  B = SigmaSums{bvv, bv, bsv, b1, bs};
+}
+
 void fit_sigmas(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W, size_t n_x,
                 size_t n_all, const MatchOptions& o, Refined& r) {
   using Mat5 = Eigen::Matrix<double, 5, 5>;
-  using Vec5 = Eigen::Matrix<double, 5, 1>;
   const bool pair = r.hx > 0 && r.hy > 0;
   const double band = o.inlier_band, tb = pair ? o.pair_band : o.inlier_band;
-  const double cs = std::cos(r.theta), sn = std::sin(r.theta), itb = 1.0 / tb;
-  Mat5 H = Mat5::Zero(), B = Mat5::Zero();
-  for (size_t i = 0; i < n_all; ++i) {
-    const bool xf = i < n_x;
-    const double x = X[i], y = Y[i];
-    const double ux = x * cs - y * sn, uy = x * sn + y * cs;
-    const double P = xf ? o.grid.period_x : o.grid.period_y;
-    const double d = line_residual(xf ? ux : uy, xf ? r.rx : r.ry, P, 1.0 / P);
-    if (!(std::abs(d) < band)) continue;
-    const double sg = pair ? (d < 0 ? -1.0 : 1.0) : 1.0;
-    const double e = pair ? std::abs(d) - (xf ? r.hx : r.hy) : d;
-    const double u2 = e * itb * e * itb;
-    if (!(u2 < 1)) continue;
-    const double q = 1 - u2, psi = W[i] * q * q * e, dpsi = W[i] * q * (1 - 5 * u2);
-    Vec5 J = Vec5::Zero();
-    // x line point: de/d(heading, rx, hx) = (-sg uy, -sg, -1); y line point: (sg ux, -sg, -1) on ry, hy.
-    J(0) = xf ? -sg * uy : sg * ux;
-    J(xf ? 1 : 2) = -sg;
-    if (pair) J(xf ? 3 : 4) = -1;
-    H.selfadjointView<Eigen::Upper>().rankUpdate(J, dpsi);
-    B.selfadjointView<Eigen::Upper>().rankUpdate(J, psi * psi);
-  }
-  H = H.selfadjointView<Eigen::Upper>();
-  B = B.selfadjointView<Eigen::Upper>();
-  const int n = pair ? 5 : 3;
-  for (int k = 3; k < 5; ++k)
-    if (k >= n || (k == 3 && r.hold_hx) || (k == 4 && r.hold_hy)) {
-      H.row(k).setZero(), H.col(k).setZero(), B.row(k).setZero(), B.col(k).setZero();
-      H(k, k) = 1;
+  const double cs = std::cos(r.theta), sn = std::sin(r.theta);
+  SigmaSums Hx, Bx, Hy, By;
+  sigma_sums<true>(X, Y, W, 0, n_x, cs, sn, r.rx, r.hx, o.grid.period_x, band, tb, pair, Hx, Bx);
+  sigma_sums<false>(X, Y, W, n_x, n_all, cs, sn, r.ry, r.hy, o.grid.period_y, band, tb, pair, Hy, By);
+  // Unknowns (heading, rx, ry, hx, hy). x line point: de/d(heading, rx, hx) = (-sg uy, -sg, -1);
+  // y line point: de/d(heading, ry, hy) = (sg ux, -sg, -1). Held or absent h: fixed.
+  const bool free_hx = pair && !r.hold_hx, free_hy = pair && !r.hold_hy;
+  auto matrix = [&](const SigmaSums& A, const SigmaSums& C, bool hessian) {
+    Mat5 m = Mat5::Zero();
+    m(0, 0) = A.vv + C.vv;
+    m(0, 1) = A.v;
+    m(0, 2) = -C.v;
+    m(1, 1) = A.one;
+    m(2, 2) = C.one;
+    if (free_hx) m(0, 3) = A.sv, m(1, 3) = A.s, m(3, 3) = A.one;
+    if (free_hy) m(0, 4) = -C.sv, m(2, 4) = C.s, m(4, 4) = C.one;
+    if (hessian) {
+      if (!free_hx) m(3, 3) = 1;
+      if (!free_hy) m(4, 4) = 1;
     }
+    return Mat5(m.selfadjointView<Eigen::Upper>());
+  };
+  const Mat5 H = matrix(Hx, Hy, true), B = matrix(Bx, By, false);
   const Eigen::LDLT<Mat5> ldlt(H);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(ldlt.vectorD().minCoeff() > 0)) return;
   const Mat5 Hi = ldlt.solve(Mat5::Identity());
