@@ -1,6 +1,7 @@
 #include "tileloc/image_io.hpp"
 
 #include <array>
+#include <cctype>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -58,6 +59,47 @@ std::string png_structure_error(const unsigned char* data, size_t size) {
   }
 }
 
+std::string pnm_structure_error(const unsigned char* data, size_t size) {
+  if (size < 2 || data[0] != 'P' || (data[1] != '5' && data[1] != '6')) return "not a binary PGM/PPM signature";
+  size_t at = 2;
+  // width, height, maxval: decimal numbers separated by whitespace and # comments
+  unsigned long long v[3] = {0, 0, 0};
+  for (int k = 0; k < 3; ++k) {
+    for (;;) {
+      while (at < size && std::isspace(data[at])) ++at;
+      if (at < size && data[at] == '#') {
+        while (at < size && data[at] != '\n' && data[at] != '\r') ++at;
+        continue;
+      }
+      break;
+    }
+    if (at >= size) return "truncated header";
+    if (!std::isdigit(data[at])) return "malformed header";
+    const size_t first = at;
+    while (at < size && std::isdigit(data[at])) {
+      if (at - first >= 9) return "malformed header (a number of more than 9 digits)";
+      v[k] = v[k] * 10 + (data[at++] - '0');
+    }
+  }
+  if (at >= size || !std::isspace(data[at])) return "malformed header";
+  ++at;  // the single whitespace character before the raster
+  if (v[0] == 0 || v[1] == 0 || v[2] == 0 || v[2] > 65535) return "malformed header (zero size or maxval)";
+  const unsigned long long need = v[0] * v[1] * (data[1] == '6' ? 3 : 1) * (v[2] > 255 ? 2 : 1);
+  if (size - at < need)
+    return "truncated raster (" + std::to_string(size - at) + " of " + std::to_string(need) + " bytes)";
+  return "";
+}
+
+std::string jpeg_structure_error(const unsigned char* data, size_t size) {
+  if (size < 3 || data[0] != 0xff || data[1] != 0xd8 || data[2] != 0xff) return "not a JPEG signature";
+  // libjpeg decodes a file cut short with a warning of its own on stderr and grey filler rows;
+  // the end-of-image marker (past any zero padding) tells that it is whole.
+  size_t end = size;
+  while (end > 4 && data[end - 1] == 0) --end;
+  if (end < 4 || data[end - 2] != 0xff || data[end - 1] != 0xd9) return "truncated (no end-of-image marker)";
+  return "";
+}
+
 std::string read_image_file(const fs::path& path, cv::Mat& img) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return "image not found";
@@ -71,6 +113,14 @@ std::string read_image_file(const fs::path& path, cv::Mat& img) {
   if (buf.size() >= 8 && std::memcmp(buf.data(), kPngSignature, 8) == 0) {
     const std::string why = png_structure_error(buf.data(), buf.size());
     if (!why.empty()) return "unreadable or corrupt image (PNG " + why + ")";
+  }
+  if (buf.size() >= 2 && buf[0] == 'P' && (buf[1] == '5' || buf[1] == '6')) {
+    const std::string why = pnm_structure_error(buf.data(), buf.size());
+    if (!why.empty()) return std::string("unreadable or corrupt image (") + (buf[1] == '5' ? "PGM " : "PPM ") + why + ")";
+  }
+  if (buf.size() >= 3 && buf[0] == 0xff && buf[1] == 0xd8 && buf[2] == 0xff) {
+    const std::string why = jpeg_structure_error(buf.data(), buf.size());
+    if (!why.empty()) return "unreadable or corrupt image (JPEG " + why + ")";
   }
   try {
     img = buf.empty() ? cv::Mat() : cv::imdecode(buf, cv::IMREAD_UNCHANGED);

@@ -188,13 +188,15 @@ for tool in $frame_tools; do
   done
 done
 
-# A damaged PNG is one line on stderr, the tool's (libpng, which would print its own, is never
-# reached); the sound file they were cut from is read.
-for f in trunc crc; do
-  printf '{"version":1,"frame":7,"t":0.5,"image":"bad/%s.png","pixel":"gray8"}\n' "$f" > png.jsonl
+# A damaged PNG or PGM is one line on stderr, the tool's (libpng and OpenCV's PNM reader, which
+# would print their own, are never reached); the sound file they were cut from is read.
+for f in trunc.png crc.png trunc.pgm header.pgm huge.pgm negative.pgm text.pgm; do
+  printf '{"version":1,"frame":7,"t":0.5,"image":"bad/%s","pixel":"gray8"}\n' "$f" > png.jsonl
   expect_exit 3 "${plan[@]}" png.jsonl
-  [ "$(wc -l < last.err)" -eq 1 ] || { cat last.err >&2; fail "bad/$f.png: not exactly one line on stderr"; }
+  [ "$(wc -l < last.err)" -eq 1 ] || { cat last.err >&2; fail "bad/$f: not exactly one line on stderr"; }
+  [ "$f" != trunc.pgm ] || expect_err 'bad/trunc.pgm: unreadable or corrupt image \(PGM truncated raster \(153592 of 307200 bytes'
 done
+
 printf '{"version":1,"frame":7,"t":0.5,"image":"bad/sound.png","pixel":"gray8"}\n' > png.jsonl
 expect_exit 0 "${plan[@]}" png.jsonl
 

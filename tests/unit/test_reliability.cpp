@@ -227,10 +227,16 @@ TEST_CASE("reliability: an image header past OpenCV's pixel limit is bad input, 
   fs::remove_all(dir);
 }
 
-TEST_CASE("reliability: a PNG's chunk structure is checked before libpng decodes it") {
+// A 64x48 gray ramp, the sound image the structure checks cut and flip.
+static cv::Mat ramp_image() {
   cv::Mat img(48, 64, CV_8UC1);
   for (int v = 0; v < img.rows; ++v)
     for (int u = 0; u < img.cols; ++u) img.at<uchar>(v, u) = static_cast<uchar>(u * 3 + v);
+  return img;
+}
+
+TEST_CASE("reliability: a PNG's chunk structure is checked before libpng decodes it") {
+  const cv::Mat img = ramp_image();
   std::vector<uchar> png;
   REQUIRE(cv::imencode(".png", img, png));
   CHECK(png_structure_error(png.data(), png.size()) == "");
@@ -265,4 +271,51 @@ TEST_CASE("reliability: a PNG's chunk structure is checked before libpng decodes
   CHECK(read_image_file(put("flipped.png", flipped), back).rfind("unreadable or corrupt image (PNG CRC error", 0) == 0);
   CHECK(read_image_file(dir / "missing.png", back) == "image not found");
   CHECK(read_image_file(put("empty.png", {}), back) == "unreadable or corrupt image");
+}
+
+TEST_CASE("reliability: a PGM's header and raster size and a JPEG's end marker are checked before decoding") {
+  const cv::Mat img = ramp_image();
+  std::vector<uchar> pgm;
+  REQUIRE(cv::imencode(".pgm", img, pgm));
+  CHECK(pnm_structure_error(pgm.data(), pgm.size()) == "");
+  CHECK(pnm_structure_error(pgm.data(), pgm.size() - 1) == "truncated raster (3071 of 3072 bytes)");
+  auto bytes = [](const std::string& s) { return std::vector<uchar>(s.begin(), s.end()); };
+  // comments between the fields, a 16-bit raster (two bytes per pixel), trailing bytes allowed
+  const auto commented = bytes("P5\n# made by hand\n2 # width\n2\n65535\n" + std::string(8, 'x') + "tail");
+  CHECK(pnm_structure_error(commented.data(), commented.size()) == "");
+  const auto short16 = bytes("P5 2 2 65535\n" + std::string(7, 'x'));
+  CHECK(pnm_structure_error(short16.data(), short16.size()) == "truncated raster (7 of 8 bytes)");
+  for (const std::string bad : {"P5\n640 480\n", "P5\n-640 480\n255\n", "P5\n640 480 255", "P5\n0 480\n255\n"}) {
+    CAPTURE(bad);
+    const auto b = bytes(bad);
+    const std::string why = pnm_structure_error(b.data(), b.size());
+    CHECK((why.rfind("truncated", 0) == 0 || why.rfind("malformed", 0) == 0));
+  }
+  const auto huge = bytes("P5\n100000 100000\n255\n" + std::string(64, 'x'));
+  CHECK(pnm_structure_error(huge.data(), huge.size()) == "truncated raster (64 of 10000000000 bytes)");
+  const auto ppm = bytes("P6\n2 1\n255\n" + std::string(6, 'x'));
+  CHECK(pnm_structure_error(ppm.data(), ppm.size()) == "");
+
+  std::vector<uchar> jpg;
+  REQUIRE(cv::imencode(".jpg", img, jpg));
+  CHECK(jpeg_structure_error(jpg.data(), jpg.size()) == "");
+  std::vector<uchar> padded = jpg;
+  padded.insert(padded.end(), 16, 0);
+  CHECK(jpeg_structure_error(padded.data(), padded.size()) == "");
+  CHECK(jpeg_structure_error(jpg.data(), jpg.size() / 2) == "truncated (no end-of-image marker)");
+
+  const fs::path dir = fresh_dir("pnm_jpeg_check");
+  auto put = [&](const std::string& name, const std::vector<uchar>& b, size_t n) {
+    std::ofstream(dir / name, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), std::streamsize(n));
+    return dir / name;
+  };
+  cv::Mat back;
+  REQUIRE(read_image_file(put("sound.pgm", pgm, pgm.size()), back) == "");
+  CHECK(cv::norm(back, img, cv::NORM_INF) == 0);
+  CHECK(read_image_file(put("cut.pgm", pgm, pgm.size() / 2), back) ==
+        "unreadable or corrupt image (PGM truncated raster (1529 of 3072 bytes))");
+  REQUIRE(read_image_file(put("sound.jpg", jpg, jpg.size()), back) == "");
+  CHECK(back.size() == img.size());
+  CHECK(read_image_file(put("cut.jpg", jpg, jpg.size() / 2), back) ==
+        "unreadable or corrupt image (JPEG truncated (no end-of-image marker))");
 }
