@@ -52,6 +52,15 @@ MatchView read_match(const Json& rec, const Where& w) {
     if (!(value >= 0) || !std::isfinite(value)) throw_field_error(w, path, "must be a non-negative number");
     *target = value;
   }
+  for (auto [path, target] : {std::pair{"match.refine.corr_xy", &v.sigma.xy},
+                              std::pair{"match.refine.corr_xtheta", &v.sigma.xtheta},
+                              std::pair{"match.refine.corr_ytheta", &v.sigma.ytheta}}) {
+    const Json* c = find_field(rec, path);
+    if (!c || c->is_null()) continue;
+    const double value = require_number(rec, path, w);
+    if (!(std::abs(value) < 1)) throw_field_error(w, path, "must be a correlation in (-1, 1)");
+    *target = value;
+  }
   if (v.ok) {
     v.pose.x = require_number(rec, "match.pose.x", w);
     v.pose.y = require_number(rec, "match.pose.y", w);

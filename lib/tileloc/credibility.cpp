@@ -261,6 +261,8 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
   for (auto [a, p, s] : {std::tuple{&r.x, &params.x, sigma.x}, std::tuple{&r.y, &params.y, sigma.y},
                          std::tuple{&r.theta, &params.theta, sigma.theta}})
     if (a->trusted) a->variance = trusted_variance(*p, s);
+  if (std::isfinite(sigma.xy) && std::isfinite(sigma.xtheta) && std::isfinite(sigma.ytheta))
+    r.correlation = std::array<double, 3>{sigma.xy, sigma.xtheta, sigma.ytheta};
   if (!r.theta.trusted) {
     r.x.trusted = r.y.trusted = false;
     r.x.variance.reset();
@@ -287,6 +289,9 @@ Json to_json(const CredibilityResult& r) {
   j["x"] = to_json(r.x);
   j["y"] = to_json(r.y);
   j["theta"] = to_json(r.theta);
+  j["correlation"] = r.correlation ? Json{{"xy", (*r.correlation)[0]}, {"xtheta", (*r.correlation)[1]},
+                                          {"ytheta", (*r.correlation)[2]}}
+                                   : Json(nullptr);
   return j;
 }
 

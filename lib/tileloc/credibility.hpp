@@ -8,10 +8,12 @@
 // Record object written by tilecred (tileloc-records(5)):
 //   "cred": {"x": {"rms":r, "mse":m, "contrast":c | null, "rival":q | null, "trusted":bool,
 //                  "variance":m^2 | null},
-//            "y": {...}, "theta": {..., "variance": rad^2 | null}}
+//            "y": {...}, "theta": {..., "variance": rad^2 | null},
+//            "correlation": {"xy": r, "xtheta": r, "ytheta": r} | null}
 // rms/mse are null when they could not be computed (e.g. a match that is not ok and has no
 // confidence functions), contrast when the match carries none. Units: mse in m^2 (x, y) and
 // rad^2 (theta); contrast is a ratio of densities.
+#include <array>
 #include <cstddef>
 #include <limits>
 #include <optional>
@@ -110,6 +112,9 @@ struct AxisCredibility {
 
 struct CredibilityResult {
   AxisCredibility x, y, theta;
+  // The fit's error correlations (xy, xtheta, ytheta), passed on for a filter to use between the
+  // trusted axes; absent when the match carries none.
+  std::optional<std::array<double, 3>> correlation;
 };
 
 // The grid-line contrast of a match's two line families (tilematch's match.refine.contrast_x/y;
@@ -126,6 +131,10 @@ struct FitSigmas {
   double x = std::numeric_limits<double>::quiet_NaN();
   double y = std::numeric_limits<double>::quiet_NaN();
   double theta = std::numeric_limits<double>::quiet_NaN();
+  // correlation coefficients of the x, y, theta errors (match.refine.corr_xy/xtheta/ytheta)
+  double xy = std::numeric_limits<double>::quiet_NaN();
+  double xtheta = std::numeric_limits<double>::quiet_NaN();
+  double ytheta = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Whether the values pass an axis's thresholds (NaN rms or mse never passes; NaN contrast passes

@@ -36,7 +36,27 @@ VisionMeasurement parse_measurement(const Json& rec, const Where& w, double late
       m.variance[a] = v;
     }
   }
+  if (const Json* c = find_field(rec, "cred.correlation"); c && !c->is_null()) {
+    if (!c->is_object()) throw_field_error(w, "cred.correlation", "expected an object or null");
+    const char* names[3] = {"xy", "xtheta", "ytheta"};
+    for (int k = 0; k < 3; ++k) {
+      const std::string path = std::string("cred.correlation.") + names[k];
+      const double r = require_number(rec, path, w);
+      if (!(std::abs(r) < 1)) throw_field_error(w, path, "must be a correlation in (-1, 1)");
+      m.correlation[k] = r;
+    }
+    // the three must form a positive definite correlation matrix
+    const double a = m.correlation[0], b = m.correlation[1], c2 = m.correlation[2];
+    if (!(1 + 2 * a * b * c2 - a * a - b * b - c2 * c2 > 0))
+      throw_field_error(w, "cred.correlation", "the three correlations are not those of a covariance matrix");
+  }
   return m;
+}
+
+double VisionMeasurement::covariance(int a, int b) const {
+  if (a == b) return variance[a];
+  const int k = (a + b == 1) ? 0 : (a + b == 2) ? 1 : 2;  // (0,1) xy, (0,2) xtheta, (1,2) ytheta
+  return correlation[k] * std::sqrt(variance[a] * variance[b]);
 }
 
 Json fused_record(const FusedState& s) {
@@ -141,8 +161,9 @@ bool Fusion::update(Eigen::Vector3d& x, Eigen::Matrix3d& P, const VisionMeasurem
     const int a = axes[i];
     H(i, a) = 1;
     y(i) = a == kAxisTheta ? angle_diff(z[a], x(a)) : z[a] - x(a);
-    R(i, i) = m.variance[a];
   }
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) R(i, j) = m.covariance(axes[i], axes[j]);
   const MatXX S = H * P * H.transpose() + R;
   const Eigen::LDLT<MatXX> ldlt(S);
   const double dist2 = y.dot(ldlt.solve(y));
@@ -198,7 +219,8 @@ void Fusion::process(std::size_t k) {
     if (!start_pose_ && m.all_trusted()) {
       e.has_state = true;
       e.x = Eigen::Vector3d(m.pose.x, m.pose.y, wrap_angle(m.pose.theta));
-      e.P = Eigen::Vector3d(m.variance[0], m.variance[1], m.variance[2]).asDiagonal();
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) e.P(a, b) = m.covariance(a, b);
       world_from_odom_ = m.pose.compose(e.odom.inverse());
       set_status(e, Status::applied, {true, true, true});
     } else {

@@ -50,9 +50,14 @@ struct VisionMeasurement {
   Pose2 pose;        // match.pose (world)
   std::array<bool, 3> trusted{false, false, false};  // x, y, theta
   std::array<double, 3> variance{0, 0, 0};           // m^2, m^2, rad^2 (trusted axes)
+  // error correlation of (x, y), (x, theta), (y, theta) from cred.correlation (0 when absent):
+  // the measurement covariance between two trusted axes a, b is rho_ab sqrt(variance_a variance_b)
+  std::array<double, 3> correlation{0, 0, 0};
   long long frame = -1;                              // frame number when the record has one
   bool any_trusted() const { return ok && (trusted[0] || trusted[1] || trusted[2]); }
   bool all_trusted() const { return ok && trusted[0] && trusted[1] && trusted[2]; }
+  // Measurement covariance between axes a and b (variance on the diagonal).
+  double covariance(int a, int b) const;
 };
 
 // Parses a measurement record (frame record with "match" and "cred"); capture time = t - latency.

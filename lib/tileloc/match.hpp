@@ -87,6 +87,10 @@ struct MatchResult {
   double sigma_theta = std::numeric_limits<double>::quiet_NaN();
   double sigma_x = std::numeric_limits<double>::quiet_NaN();
   double sigma_y = std::numeric_limits<double>::quiet_NaN();
+  // Correlation coefficients of the world x, y and theta errors from the same covariance.
+  double corr_xy = std::numeric_limits<double>::quiet_NaN();
+  double corr_xtheta = std::numeric_limits<double>::quiet_NaN();
+  double corr_ytheta = std::numeric_limits<double>::quiet_NaN();
   MatchTimes time;
   std::shared_ptr<ModSpace> modspace_x, modspace_y;  // when keep_modspace
 };

@@ -144,7 +144,8 @@ import json
 with open("sig.jsonl", "w") as o:
     for i, l in enumerate(open("match.jsonl")):
         r = json.loads(l)
-        if i != 1: r["match"].setdefault("refine", {}).update(sigma_x=0.001 * (i + 1), sigma_y=0.0005, sigma_theta=2e-4)
+        if i != 1: r["match"].setdefault("refine", {}).update(sigma_x=0.001 * (i + 1), sigma_y=0.0005, sigma_theta=2e-4,
+                                                          corr_xy=0.05, corr_xtheta=-0.1, corr_ytheta=-0.8)
         o.write(json.dumps(r) + "\n")
 PY
 expect_exit 0 tilecred --params fixed.json --x-variance-scale 4 --x-variance 3e-6 sig.jsonl -o v.jsonl
@@ -154,6 +155,8 @@ r = [json.loads(l)["cred"]["x"] for l in open("v.jsonl")]
 assert r[0]["trusted"] and abs(r[0]["variance"] - 4e-6) < 1e-12, r[0]
 assert r[1]["trusted"] and abs(r[1]["variance"] - 3e-6) < 1e-12, r[1]
 assert all(c["variance"] is None for c in r if not c["trusted"])
+c = [json.loads(l)["cred"]["correlation"] for l in open("v.jsonl")]
+assert c[0] == {"xy": 0.05, "xtheta": -0.1, "ytheta": -0.8} and c[1] is None, c[:2]
 PY
 expect_exit 0 tilecred --params fixed.json sig.jsonl -o v0.jsonl
 [ "$(jq_py v0.jsonl 'recs[0]["cred"]["x"]["variance"]')" = 1e-05 ] || fail "no variance scale: constant variance"
@@ -163,6 +166,12 @@ r=json.loads(open('sig.jsonl').readline()); r['match']['refine']['sigma_theta']=
 print(json.dumps(r))" > bads.jsonl
 expect_exit 3 tilecred bads.jsonl
 expect_err 'bads.jsonl:1: match.refine.sigma_theta'
+python3 -c "
+import json
+r=json.loads(open('sig.jsonl').readline()); r['match']['refine']['corr_ytheta']=1.5
+print(json.dumps(r))" > badr.jsonl
+expect_exit 3 tilecred badr.jsonl
+expect_err 'badr.jsonl:1: match.refine.corr_ytheta'
 expect_exit 2 tilecred --y-variance-scale -1 match.jsonl
 expect_exit 2 tilecred --x-rival-max 1.5 match.jsonl
 expect_exit 2 tilecred --theta-rival-max 0.5 match.jsonl

@@ -52,6 +52,12 @@ expect_err "nocred.jsonl:1: cred"
 echo '{"version":1,"t":0.5,"match":{"ok":true,"pose":{"x":1,"y":2,"theta":0}},"cred":{"x":{"trusted":true,"variance":null},"y":{"trusted":false},"theta":{"trusted":false}}}' > novar.jsonl
 expect_exit 3 tilefuse --odom odom.jsonl novar.jsonl
 expect_err "novar.jsonl:1: cred.x.variance"
+# error correlations: each in (-1, 1), and the three together those of a covariance matrix
+for c in '{"xy":1.5,"xtheta":0,"ytheta":0}' '{"xy":0.9,"xtheta":0.9,"ytheta":-0.9}' '"high"'; do
+  echo '{"version":1,"t":0.5,"match":{"ok":true,"pose":{"x":1,"y":2,"theta":0}},"cred":{"x":{"trusted":true,"variance":1e-6},"y":{"trusted":true,"variance":1e-6},"theta":{"trusted":true,"variance":1e-6},"correlation":'"$c"'}}' > corr.jsonl
+  expect_exit 3 tilefuse --odom odom.jsonl corr.jsonl
+  expect_err "corr.jsonl:1: cred.correlation"
+done
 expect_exit 0 tilefuse --odom odom.jsonl --skip-invalid --start 1,2,0 novar.jsonl -o o.jsonl
 [ "$(wc -l < o.jsonl)" -eq 200 ] || fail "odometry alone after the skipped record"
 

@@ -6,6 +6,8 @@
 #include <random>
 #include <sstream>
 
+#include <Eigen/Dense>
+
 #include "tileloc/errors.hpp"
 #include "tileloc/fusion.hpp"
 
@@ -285,4 +287,68 @@ TEST_CASE("fusion: measurement records and malformed or out-of-order odometry") 
   opt.skip_invalid = false;
   CHECK_THROWS_WITH_AS(fuse_streams(odom, "", wr3, opt), doctest::Contains((odom + ":2: x").c_str()), InputError);
   std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("fusion: correlated measurement errors enter the update as a full covariance") {
+  // The update of a prior N(x0, P) by z with covariance R is the information-form mean
+  // (P^-1 + R^-1)^-1 (P^-1 x0 + R^-1 z). With y and theta errors correlated at -0.85 (the lever
+  // arm of offsets extrapolated from lines ahead of the robot), a measurement whose heading sits
+  // above the prior says that its y reads low: the update moves y up, where the diagonal update
+  // leaves it alone.
+  VisionMeasurement m = meas(0, Pose2{1.0, 2.0, 0.01}, 4e-6, 1e-6);
+  m.correlation = {0.1, 0.2, -0.85};
+  Eigen::Matrix3d R;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) R(a, b) = m.covariance(a, b);
+  CHECK(R(1, 2) == doctest::Approx(-0.85 * std::sqrt(4e-6 * 1e-6)));
+  CHECK(R(2, 1) == R(1, 2));
+  CHECK(R(0, 0) == 4e-6);
+  const Eigen::Vector3d x0(1.0, 2.0, 0.0);
+  const Eigen::Matrix3d P = diag(1e-5, 1e-5, 1e-5);
+  Eigen::Vector3d x = x0;
+  Eigen::Matrix3d Pn = P;
+  REQUIRE(Fusion::update(x, Pn, m, 0, nullptr));
+  const Eigen::Vector3d z(1.0, 2.0, 0.01);
+  const Eigen::Matrix3d info = P.inverse() + R.inverse();
+  const Eigen::Vector3d expect = info.inverse() * (P.inverse() * x0 + R.inverse() * z);
+  for (int a = 0; a < 3; ++a) CHECK(x(a) == doctest::Approx(expect(a)).epsilon(1e-9));
+  CHECK((Pn - info.inverse()).cwiseAbs().maxCoeff() < 1e-15);
+  CHECK(x(1) > 2.0 + 1e-4);  // moved by the correlated heading
+  VisionMeasurement d = m;
+  d.correlation = {0, 0, 0};
+  Eigen::Vector3d xd = x0;
+  Eigen::Matrix3d Pd = P;
+  REQUIRE(Fusion::update(xd, Pd, d, 0, nullptr));
+  CHECK(xd(1) == doctest::Approx(2.0).epsilon(1e-12));
+  // only x and y trusted: their own 2x2 block
+  VisionMeasurement two = m;
+  two.trusted = {true, true, false};
+  Eigen::Vector3d x2 = x0;
+  Eigen::Matrix3d P2 = P;
+  REQUIRE(Fusion::update(x2, P2, two, 0, nullptr));
+  CHECK(x2(2) == doctest::Approx(0.0));
+}
+
+TEST_CASE("fusion: cred.correlation is read and checked") {
+  auto rec = [](const std::string& corr) {
+    return Json::parse(R"({"version":1,"t":1,"match":{"ok":true,"pose":{"x":1,"y":2,"theta":0}},"cred":{)"
+                       R"("x":{"trusted":true,"variance":1e-6},"y":{"trusted":true,"variance":1e-6},)"
+                       R"("theta":{"trusted":true,"variance":1e-6},"correlation":)" +
+                       corr + "}}");
+  };
+  const Where w{"m.jsonl", 4};
+  CHECK(parse_measurement(rec("null"), w).correlation[2] == 0);
+  const VisionMeasurement m = parse_measurement(rec(R"({"xy":0.1,"xtheta":-0.2,"ytheta":-0.8})"), w);
+  CHECK(m.correlation[0] == 0.1);
+  CHECK(m.correlation[2] == -0.8);
+  for (const std::string bad : {R"({"xy":1.0,"xtheta":0,"ytheta":0})", R"({"xy":0,"xtheta":0})", R"([0.1])",
+                                R"({"xy":0.9,"xtheta":0.9,"ytheta":-0.9})"}) {
+    CAPTURE(bad);
+    try {
+      (void)parse_measurement(rec(bad), w);
+      FAIL("expected an InputError");
+    } catch (const InputError& e) {
+      CHECK(std::string(e.what()).find("m.jsonl:4: cred.correlation") != std::string::npos);
+    }
+  }
 }

@@ -230,9 +230,11 @@ TEST_CASE("match: the fit's sigmas are the spread of its estimates over independ
   MatchOptions o;
   const Pose2 truth{0.61, 1.93, deg2rad(7.2)};
   const Pose2 prior{truth.x + 0.02, truth.y - 0.03, truth.theta - deg2rad(0.5)};
+  double corr_yt = 0, corr_xt = 0, emp_yt = 0, emp_xt = 0;
   auto spread = [&](int on_lines, double& sd_x, double& sd_y, double& sd_t, double& s_x, double& s_y, double& s_t) {
-    double ex = 0, ey = 0, et = 0, ex2 = 0, ey2 = 0, et2 = 0;
+    double ex = 0, ey = 0, et = 0, ex2 = 0, ey2 = 0, et2 = 0, eyt = 0, ext = 0;
     s_x = s_y = s_t = 0;
+    corr_yt = corr_xt = 0;
     const int n = 40;
     for (int k = 0; k < n; ++k) {
       const PlanEdges e = line_plan(truth, o.grid, 100 + k, 6000, on_lines, 0.003,
@@ -241,11 +243,14 @@ TEST_CASE("match: the fit's sigmas are the spread of its estimates over independ
       REQUIRE(m.ok);
       REQUIRE(std::isfinite(m.sigma_x));
       const double dx = m.pose.x - truth.x, dy = m.pose.y - truth.y, dt = angle_diff(m.pose.theta, truth.theta);
-      ex += dx, ey += dy, et += dt, ex2 += dx * dx, ey2 += dy * dy, et2 += dt * dt;
+      ex += dx, ey += dy, et += dt, ex2 += dx * dx, ey2 += dy * dy, et2 += dt * dt, eyt += dy * dt, ext += dx * dt;
       s_x += m.sigma_x / n, s_y += m.sigma_y / n, s_t += m.sigma_theta / n;
+      corr_yt += m.corr_ytheta / n, corr_xt += m.corr_xtheta / n;
     }
     auto sd = [n](double a, double a2) { return std::sqrt((a2 - a * a / n) / (n - 1)); };
     sd_x = sd(ex, ex2), sd_y = sd(ey, ey2), sd_t = sd(et, et2);
+    emp_yt = (eyt - ey * et / n) / (n - 1) / (sd_y * sd_t);
+    emp_xt = (ext - ex * et / n) / (n - 1) / (sd_x * sd_t);
   };
   double dx, dy, dt, sx, sy, st;
   spread(3000, dx, dy, dt, sx, sy, st);
@@ -253,6 +258,12 @@ TEST_CASE("match: the fit's sigmas are the spread of its estimates over independ
   CHECK(sy / dy == doctest::Approx(1).epsilon(0.25).scale(0));
   CHECK(st / dt == doctest::Approx(1).epsilon(0.25).scale(0));
   CHECK(sx < 0.0005);
+  // The offsets at the robot's origin are extrapolated from lines ahead of it (heading 7 deg):
+  // y moves with the heading, x barely. The fit's correlations match those of its errors to
+  // within the 40-sample scatter (about 0.1 at these values).
+  CHECK(corr_yt < -0.6);
+  CHECK(corr_yt == doctest::Approx(emp_yt).epsilon(0.2).scale(0));
+  CHECK(std::abs(corr_xt - emp_xt) < 0.3);
   double dx2, dy2, dt2, sx2, sy2, st2;
   spread(1000, dx2, dy2, dt2, sx2, sy2, st2);  // a third of the line points, twice the clutter
   CHECK(sx2 / dx2 == doctest::Approx(0.7).epsilon(0.25).scale(0));
