@@ -459,11 +459,11 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
     if (a != kAxisTheta && st.untrusted_good > st.lost_good)
       st.notes.push_back(std::to_string(st.untrusted_good - std::min(st.untrusted_good, st.lost_good)) +
                          " good measurements are untrusted because their theta is");
-    if (!st.variance_estimated && !e.empty() && e.size() >= opt.min_variance_samples)
-      st.notes.push_back("the good trusted measurements have no error at all; kept the variance " + fmt(p.variance));
     if (opt.scaled_variance && st.variance_estimated && !all_sigmas)
       st.notes.push_back("some good trusted measurements carry no fit sigma (match.refine.sigma_*): the variance "
                          "stays constant");
+    if (!st.variance_estimated && !e.empty() && e.size() >= opt.min_variance_samples)
+      st.notes.push_back("the good trusted measurements have no error at all; kept the variance " + fmt(p.variance));
     else if (!st.variance_estimated)
       st.notes.push_back("too few good trusted measurements (" + std::to_string(e.size()) +
                          ") to estimate the variance; kept " + fmt(p.variance));

@@ -279,11 +279,11 @@ TEST_CASE("cred_learn: the variance scale of the fit's sigmas makes the assigned
   // frame gets 4 sigma^2, and the constant variance stays the mean squared error.
   const double P = 12 * kInch;
   LearnOptions opt;
-  auto make = [&](bool all_sigmas) {
+  auto make = [&](bool all_sigmas, double error_factor = 2) {
     std::vector<CredSample> samples;
     for (int f = 0; f < 30; ++f) {
       const Pose2 truth{1.0 + 0.01 * f, 0.5, 0.02};
-      const double sigma = 0.001 * (1 + f % 3), ex = (f % 2 ? 2 : -2) * sigma;
+      const double sigma = 0.001 * (1 + f % 3), ex = (f % 2 ? error_factor : -error_factor) * sigma;
       const Pose2 est{truth.x + ex, truth.y, truth.theta};
       Json rec = match_record(f, est, spike(-0.015, 0.00175, 21, 0, 11, 0.3), spike(0, P / 100, 100, P, 20, 0.05),
                               spike(0, P / 100, 100, P, 60, 0.3));
@@ -318,4 +318,14 @@ TEST_CASE("cred_learn: the variance scale of the fit's sigmas makes the assigned
   LearnOptions constant = opt;
   constant.scaled_variance = false;
   CHECK(learn_credibility(samples, constant).params.x.variance_scale == 0);
+  // too few samples for a variance, or no error at all: no scale either, and one note says why
+  LearnOptions few = opt;
+  few.min_variance_samples = 1000;
+  for (const LearnResult& f : {learn_credibility(samples, few), learn_credibility(make(true, 0), opt)}) {
+    CHECK(f.params.x.variance_scale == 0);
+    int variance_notes = 0;
+    for (const auto& n : f.axes[kAxisX].notes)
+      variance_notes += n.find("variance") != std::string::npos || n.find("sigma") != std::string::npos;
+    CHECK(variance_notes == 1);
+  }
 }
