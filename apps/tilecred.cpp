@@ -164,7 +164,9 @@ std::map<long long, Pose2> read_truth(const std::string& path, const CommonOptio
 void print_summary(const LearnResult& r) {
   log_info("learned on " + std::to_string(r.samples) + " measurements (" + std::to_string(r.not_ok) +
            " without a result)");
-  log_info("axis   rms_max    mse_max      contrast_min rival_max  variance     var_scale  trusted good/bad  untrusted good/bad");
+  log_info(
+      "axis   rms_max    mse_max      contrast_min rival_max  variance     var_scale  trusted good/bad  untrusted "
+      "good/bad");
   for (int a = 0; a < 3; ++a) {
     const AxisLearnStats& s = r.axes[a];
     const AxisCredibilityParams& p = a == kAxisX ? r.params.x : a == kAxisY ? r.params.y : r.params.theta;

@@ -44,7 +44,8 @@ MatchView read_match(const Json& rec, const Where& w) {
     *target = value;
   }
   // the fit's standard errors (tilematch with refinement); absent = NaN (constant variance)
-  for (auto [path, target] : {std::pair{"match.refine.sigma_x", &v.sigma.x}, std::pair{"match.refine.sigma_y", &v.sigma.y},
+  for (auto [path, target] : {std::pair{"match.refine.sigma_x", &v.sigma.x},
+                              std::pair{"match.refine.sigma_y", &v.sigma.y},
                               std::pair{"match.refine.sigma_theta", &v.sigma.theta}}) {
     const Json* c = find_field(rec, path);
     if (!c || c->is_null()) continue;
@@ -433,7 +434,8 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
     // constant variance is their mean. Only when every one of them carries a sigma.
     p.variance_scale = 0;
     const auto& sg = sigmas[a];
-    const bool all_sigmas = !sg.empty() && std::all_of(sg.begin(), sg.end(), [](double v) { return std::isfinite(v) && v > 0; });
+    const bool all_sigmas =
+        !sg.empty() && std::all_of(sg.begin(), sg.end(), [](double v) { return std::isfinite(v) && v > 0; });
     if (opt.scaled_variance && st.variance_estimated && all_sigmas) {
       double se = 0, ss = 0;
       for (size_t i = 0; i < e.size(); ++i) se += e[i] * e[i], ss += sg[i] * sg[i];

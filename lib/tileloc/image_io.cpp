@@ -116,7 +116,8 @@ std::string read_image_file(const fs::path& path, cv::Mat& img) {
   }
   if (buf.size() >= 2 && buf[0] == 'P' && (buf[1] == '5' || buf[1] == '6')) {
     const std::string why = pnm_structure_error(buf.data(), buf.size());
-    if (!why.empty()) return std::string("unreadable or corrupt image (") + (buf[1] == '5' ? "PGM " : "PPM ") + why + ")";
+    if (!why.empty())
+      return std::string("unreadable or corrupt image (") + (buf[1] == '5' ? "PGM " : "PPM ") + why + ")";
   }
   if (buf.size() >= 3 && buf[0] == 0xff && buf[1] == 0xd8 && buf[2] == 0xff) {
     const std::string why = jpeg_structure_error(buf.data(), buf.size());

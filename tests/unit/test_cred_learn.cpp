@@ -274,7 +274,7 @@ TEST_CASE("cred_learn: marginal errors are left out of the threshold search") {
   CHECK(rep["axes"]["x"]["marginal"]["n"] == 5);
 }
 
-TEST_CASE("cred_learn: the variance scale of the fit's sigmas makes the assigned variances add up to the squared errors") {
+TEST_CASE("cred_learn: the variance scale of the sigmas makes the assigned variances add up to the squared errors") {
   // Every error is twice its frame's sigma (sigmas 1, 2 and 3 mm): the scale is 4, a trusted
   // frame gets 4 sigma^2, and the constant variance stays the mean squared error.
   const double P = 12 * kInch;
