@@ -44,18 +44,18 @@ MatchView read_match(const Json& rec, const Where& w) {
     *target = value;
   }
   // the fit's standard errors (tilematch with refinement); absent = NaN (constant variance)
-  for (auto [path, target] : {std::pair{"match.refine.sigma_x", &v.sigma.x},
-                              std::pair{"match.refine.sigma_y", &v.sigma.y},
-                              std::pair{"match.refine.sigma_theta", &v.sigma.theta}}) {
+  for (auto [path, target] : {std::pair{"match.refine.sigma_x", &v.fit.x},
+                              std::pair{"match.refine.sigma_y", &v.fit.y},
+                              std::pair{"match.refine.sigma_theta", &v.fit.theta}}) {
     const Json* c = find_field(rec, path);
     if (!c || c->is_null()) continue;
     const double value = require_number(rec, path, w);
     if (!(value >= 0) || !std::isfinite(value)) throw_field_error(w, path, "must be a non-negative number");
     *target = value;
   }
-  for (auto [path, target] : {std::pair{"match.refine.corr_xy", &v.sigma.xy},
-                              std::pair{"match.refine.corr_xtheta", &v.sigma.xtheta},
-                              std::pair{"match.refine.corr_ytheta", &v.sigma.ytheta}}) {
+  for (auto [path, target] : {std::pair{"match.refine.corr_xy", &v.fit.xy},
+                              std::pair{"match.refine.corr_xtheta", &v.fit.xtheta},
+                              std::pair{"match.refine.corr_ytheta", &v.fit.ytheta}}) {
     const Json* c = find_field(rec, path);
     if (!c || c->is_null()) continue;
     const double value = require_number(rec, path, w);
@@ -72,7 +72,7 @@ MatchView read_match(const Json& rec, const Where& w) {
 
 CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
   if (!m.has_conf) return untrusted_credibility();
-  CredibilityResult r = assess_credibility(m.theta, m.x, m.y, m.contrast, p, m.sigma);
+  CredibilityResult r = assess_credibility(m.theta, m.x, m.y, m.contrast, p, m.fit);
   if (!m.ok) {
     for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) {
       a->trusted = false;
@@ -103,7 +103,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.mse.fill(kNaN);
   s.contrast = {m.contrast.x, m.contrast.y, m.contrast.theta()};
   s.rival.fill(kNaN);
-  s.sigma = {m.sigma.x, m.sigma.y, m.sigma.theta};
+  s.sigma = {m.fit.x, m.fit.y, m.fit.theta};
   s.est.fill(kNaN);
   s.err.fill(kNaN);
   s.world_err.fill(kNaN);

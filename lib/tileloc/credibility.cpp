@@ -253,16 +253,16 @@ double trusted_variance(const AxisCredibilityParams& p, double sigma) {
 
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
                                      const ConfidenceFunction& y, const LineContrast& contrast,
-                                     const CredibilityParams& params, const FitSigmas& sigma) {
+                                     const CredibilityParams& params, const FitUncertainty& fit) {
   CredibilityResult r;
   r.theta = assess_axis(theta, contrast.theta(), params.theta);
   r.x = assess_axis(x, contrast.x, params.x);
   r.y = assess_axis(y, contrast.y, params.y);
-  for (auto [a, p, s] : {std::tuple{&r.x, &params.x, sigma.x}, std::tuple{&r.y, &params.y, sigma.y},
-                         std::tuple{&r.theta, &params.theta, sigma.theta}})
+  for (auto [a, p, s] : {std::tuple{&r.x, &params.x, fit.x}, std::tuple{&r.y, &params.y, fit.y},
+                         std::tuple{&r.theta, &params.theta, fit.theta}})
     if (a->trusted) a->variance = trusted_variance(*p, s);
-  if (std::isfinite(sigma.xy) && std::isfinite(sigma.xtheta) && std::isfinite(sigma.ytheta))
-    r.correlation = std::array<double, 3>{sigma.xy, sigma.xtheta, sigma.ytheta};
+  if (std::isfinite(fit.xy) && std::isfinite(fit.xtheta) && std::isfinite(fit.ytheta))
+    r.correlation = std::array<double, 3>{fit.xy, fit.xtheta, fit.ytheta};
   if (!r.theta.trusted) {
     r.x.trusted = r.y.trusted = false;
     r.x.variance.reset();

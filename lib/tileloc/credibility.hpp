@@ -125,9 +125,11 @@ struct LineContrast {
   double theta() const;  // min(x, y); NaN when either is NaN
 };
 
-// The standard errors of a match's refined pose from its least-squares fit, points taken as
-// independent (tilematch's match.refine.sigma_x/y in m, sigma_theta in rad; NaN when absent).
-struct FitSigmas {
+// The uncertainty of a match's refined pose from its least-squares fit, points taken as
+// independent: standard errors (tilematch's match.refine.sigma_x/y in m, sigma_theta in rad)
+// and error correlations; NaN when absent.
+struct FitUncertainty {
+  // standard errors
   double x = std::numeric_limits<double>::quiet_NaN();
   double y = std::numeric_limits<double>::quiet_NaN();
   double theta = std::numeric_limits<double>::quiet_NaN();
@@ -150,7 +152,7 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, doub
 // trusted variances are trusted_variance() of each axis's sigma.
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
                                      const ConfidenceFunction& y, const LineContrast& contrast,
-                                     const CredibilityParams& params, const FitSigmas& sigma = FitSigmas{});
+                                     const CredibilityParams& params, const FitUncertainty& fit = FitUncertainty{});
 
 // A result with every axis untrusted and no values (a match that is not ok).
 CredibilityResult untrusted_credibility();

@@ -818,7 +818,7 @@ Json pose_json(const Pose2& p) { return Json{{"x", p.x}, {"y", p.y}, {"theta", p
 CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params) {
   if (!m.has_conf) return untrusted_credibility();
   return assess_credibility(m.conf_theta, m.conf_x, m.conf_y, LineContrast{m.contrast_x, m.contrast_y}, params,
-                            FitSigmas{m.sigma_x, m.sigma_y, m.sigma_theta, m.corr_xy, m.corr_xtheta, m.corr_ytheta});
+                            FitUncertainty{m.sigma_x, m.sigma_y, m.sigma_theta, m.corr_xy, m.corr_xtheta, m.corr_ytheta});
 }
 
 Json to_json(const MatchResult& r, const MatchOptions& o) {
