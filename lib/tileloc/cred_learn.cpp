@@ -44,18 +44,18 @@ MatchView read_match(const Json& rec, const Where& w) {
     *target = value;
   }
   // the fit's standard errors (tilematch with refinement); absent = NaN (constant variance)
-  for (auto [path, target] : {std::pair{"match.refine.sigma_x", &v.fit.x},
-                              std::pair{"match.refine.sigma_y", &v.fit.y},
-                              std::pair{"match.refine.sigma_theta", &v.fit.theta}}) {
+  for (auto [path, target] : {std::pair{"match.refine.sigma_x", &v.uncertainty.x},
+                              std::pair{"match.refine.sigma_y", &v.uncertainty.y},
+                              std::pair{"match.refine.sigma_theta", &v.uncertainty.theta}}) {
     const Json* c = find_field(rec, path);
     if (!c || c->is_null()) continue;
     const double value = require_number(rec, path, w);
     if (!(value >= 0) || !std::isfinite(value)) throw_field_error(w, path, "must be a non-negative number");
     *target = value;
   }
-  for (auto [path, target] : {std::pair{"match.refine.corr_xy", &v.fit.xy},
-                              std::pair{"match.refine.corr_xtheta", &v.fit.xtheta},
-                              std::pair{"match.refine.corr_ytheta", &v.fit.ytheta}}) {
+  for (auto [path, target] : {std::pair{"match.refine.corr_xy", &v.uncertainty.xy},
+                              std::pair{"match.refine.corr_xtheta", &v.uncertainty.xtheta},
+                              std::pair{"match.refine.corr_ytheta", &v.uncertainty.ytheta}}) {
     const Json* c = find_field(rec, path);
     if (!c || c->is_null()) continue;
     const double value = require_number(rec, path, w);
@@ -72,7 +72,7 @@ MatchView read_match(const Json& rec, const Where& w) {
 
 CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
   if (!m.has_conf) return untrusted_credibility();
-  CredibilityResult r = assess_credibility(m.theta, m.x, m.y, m.contrast, p, m.fit);
+  CredibilityResult r = assess_credibility(m.theta, m.x, m.y, m.contrast, p, m.uncertainty);
   if (!m.ok) {
     for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) {
       a->trusted = false;
@@ -103,7 +103,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.mse.fill(kNaN);
   s.contrast = {m.contrast.x, m.contrast.y, m.contrast.theta()};
   s.rival.fill(kNaN);
-  s.sigma = {m.fit.x, m.fit.y, m.fit.theta};
+  s.sigma = {m.uncertainty.x, m.uncertainty.y, m.uncertainty.theta};
   s.est.fill(kNaN);
   s.err.fill(kNaN);
   s.world_err.fill(kNaN);

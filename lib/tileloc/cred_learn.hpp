@@ -31,7 +31,7 @@ struct MatchView {
   Pose2 pose;  // world pose (when ok)
   ConfidenceFunction theta, x, y;
   LineContrast contrast;  // match.refine.contrast_x/y (NaN when absent)
-  FitUncertainty fit;     // match.refine.sigma_* and corr_* (NaN when absent)
+  FitUncertainty uncertainty;  // match.refine.sigma_* and corr_* (NaN when absent)
 };
 // Parses rec["match"]; throws InputError naming the field (no "match", malformed confidence
 // functions, an ok match without "pose"/"conf").

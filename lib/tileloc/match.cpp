@@ -53,8 +53,7 @@ struct Refined {
   double hx = 0, hy = 0;  // edge-pair model: half-separation of each family's two edges
   double contrast_x = kNaN, contrast_y = kNaN;  // line_contrast(), set on the last pass
   bool hold_hx = false, hold_hy = false;          // edge-pair model: h held (one-sided family)
-  double sigma_theta = kNaN, sigma_x = kNaN, sigma_y = kNaN;  // fit_sigmas(), set on the last pass
-  double corr_xy = kNaN, corr_xtheta = kNaN, corr_ytheta = kNaN;  // fit_sigmas(): world x, y, theta
+  FitUncertainty uncertainty{};  // fit_sigmas(), set on the last pass
   size_t sel_x = 0, sel_all = 0;  // the pass's selected points: x family [0, sel_x), y [sel_x, sel_all)
 };
 
@@ -488,16 +487,17 @@ void fit_sigmas(const std::vector<float>& X, const std::vector<float>& Y, const 
   const Mat5 Hi = ldlt.solve(Mat5::Identity());
   const Mat5 C = Hi * B * Hi;
   if (!C.allFinite()) return;
-  r.sigma_theta = std::sqrt(std::max(C(0, 0), 0.0));
-  r.sigma_x = std::sqrt(std::max(C(1, 1), 0.0));
-  r.sigma_y = std::sqrt(std::max(C(2, 2), 0.0));
+  FitUncertainty& u = r.uncertainty;
+  u.theta = std::sqrt(std::max(C(0, 0), 0.0));
+  u.x = std::sqrt(std::max(C(1, 1), 0.0));
+  u.y = std::sqrt(std::max(C(2, 2), 0.0));
   // The offsets are the lines' positions at the robot's origin, extrapolated from points 0.5 to
   // 3.5 m ahead, so they move with the heading: on the straight run the lateral error's
   // correlation with the heading error is -0.9. World x = origin - rx (y likewise), theta = t.
-  if (r.sigma_theta > 0 && r.sigma_x > 0 && r.sigma_y > 0) {
-    r.corr_xy = C(1, 2) / (r.sigma_x * r.sigma_y);
-    r.corr_xtheta = -C(0, 1) / (r.sigma_x * r.sigma_theta);
-    r.corr_ytheta = -C(0, 2) / (r.sigma_y * r.sigma_theta);
+  if (u.theta > 0 && u.x > 0 && u.y > 0) {
+    u.xy = C(1, 2) / (u.x * u.y);
+    u.xtheta = -C(0, 1) / (u.x * u.theta);
+    u.ytheta = -C(0, 2) / (u.y * u.theta);
   }
 }
 
@@ -759,12 +759,7 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
     r.edge_offset_y = f.hy;
     r.contrast_x = f.contrast_x;
     r.contrast_y = f.contrast_y;
-    r.sigma_theta = f.sigma_theta;
-    r.sigma_x = f.sigma_x;
-    r.sigma_y = f.sigma_y;
-    r.corr_xy = f.corr_xy;
-    r.corr_xtheta = f.corr_xtheta;
-    r.corr_ytheta = f.corr_ytheta;
+    r.uncertainty = f.uncertainty;
     // The least-squares fit and the Hough peak are two readings of the same edges; when the fit
     // runs away from the peak they disagree. The coarse heading alone is only good to about a
     // degree (its peak is flat): on the loop run 7 of 100 coarse headings were 0.4-1.2 deg off
@@ -818,7 +813,7 @@ Json pose_json(const Pose2& p) { return Json{{"x", p.x}, {"y", p.y}, {"theta", p
 CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params) {
   if (!m.has_conf) return untrusted_credibility();
   return assess_credibility(m.conf_theta, m.conf_x, m.conf_y, LineContrast{m.contrast_x, m.contrast_y}, params,
-                            FitUncertainty{m.sigma_x, m.sigma_y, m.sigma_theta, m.corr_xy, m.corr_xtheta, m.corr_ytheta});
+                            m.uncertainty);
 }
 
 Json to_json(const MatchResult& r, const MatchOptions& o) {
@@ -843,15 +838,16 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
       j["refine"]["contrast_x"] = r.contrast_x;
       j["refine"]["contrast_y"] = r.contrast_y;
     }
-    if (std::isfinite(r.sigma_theta) && std::isfinite(r.sigma_x) && std::isfinite(r.sigma_y)) {
-      j["refine"]["sigma_theta"] = r.sigma_theta;
-      j["refine"]["sigma_x"] = r.sigma_x;
-      j["refine"]["sigma_y"] = r.sigma_y;
+    const FitUncertainty& u = r.uncertainty;
+    if (std::isfinite(u.theta) && std::isfinite(u.x) && std::isfinite(u.y)) {
+      j["refine"]["sigma_theta"] = u.theta;
+      j["refine"]["sigma_x"] = u.x;
+      j["refine"]["sigma_y"] = u.y;
     }
-    if (std::isfinite(r.corr_xy) && std::isfinite(r.corr_xtheta) && std::isfinite(r.corr_ytheta)) {
-      j["refine"]["corr_xy"] = r.corr_xy;
-      j["refine"]["corr_xtheta"] = r.corr_xtheta;
-      j["refine"]["corr_ytheta"] = r.corr_ytheta;
+    if (std::isfinite(u.xy) && std::isfinite(u.xtheta) && std::isfinite(u.ytheta)) {
+      j["refine"]["corr_xy"] = u.xy;
+      j["refine"]["corr_xtheta"] = u.xtheta;
+      j["refine"]["corr_ytheta"] = u.ytheta;
     }
   }
   j["flags"] = r.flags;

@@ -82,15 +82,10 @@ struct MatchResult {
   // fitted edges over that of the clutter beside the lines; NaN without refinement.
   double contrast_x = std::numeric_limits<double>::quiet_NaN();
   double contrast_y = std::numeric_limits<double>::quiet_NaN();
-  // Standard errors of the refined heading (rad) and offsets (m) from the fit's robust
-  // covariance, points taken as independent (match.cpp, fit_sigmas); NaN without refinement.
-  double sigma_theta = std::numeric_limits<double>::quiet_NaN();
-  double sigma_x = std::numeric_limits<double>::quiet_NaN();
-  double sigma_y = std::numeric_limits<double>::quiet_NaN();
-  // Correlation coefficients of the world x, y and theta errors from the same covariance.
-  double corr_xy = std::numeric_limits<double>::quiet_NaN();
-  double corr_xtheta = std::numeric_limits<double>::quiet_NaN();
-  double corr_ytheta = std::numeric_limits<double>::quiet_NaN();
+  // Standard errors of the refined heading (rad) and offsets (m) and the correlations of the
+  // world x, y, theta errors, from the fit's robust covariance with the points taken as
+  // independent (match.cpp, fit_sigmas); NaN without refinement.
+  FitUncertainty uncertainty;
   MatchTimes time;
   std::shared_ptr<ModSpace> modspace_x, modspace_y;  // when keep_modspace
 };

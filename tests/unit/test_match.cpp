@@ -241,11 +241,11 @@ TEST_CASE("match: the fit's sigmas are the spread of its estimates over independ
                                     [](bool, long, double, double coin) { return coin < 0.5 ? 0.008 : -0.008; });
       const MatchResult m = match_frame(e, prior, o);
       REQUIRE(m.ok);
-      REQUIRE(std::isfinite(m.sigma_x));
+      REQUIRE(std::isfinite(m.uncertainty.x));
       const double dx = m.pose.x - truth.x, dy = m.pose.y - truth.y, dt = angle_diff(m.pose.theta, truth.theta);
       ex += dx, ey += dy, et += dt, ex2 += dx * dx, ey2 += dy * dy, et2 += dt * dt, eyt += dy * dt, ext += dx * dt;
-      s_x += m.sigma_x / n, s_y += m.sigma_y / n, s_t += m.sigma_theta / n;
-      corr_yt += m.corr_ytheta / n, corr_xt += m.corr_xtheta / n;
+      s_x += m.uncertainty.x / n, s_y += m.uncertainty.y / n, s_t += m.uncertainty.theta / n;
+      corr_yt += m.uncertainty.ytheta / n, corr_xt += m.uncertainty.xtheta / n;
     }
     auto sd = [n](double a, double a2) { return std::sqrt((a2 - a * a / n) / (n - 1)); };
     sd_x = sd(ex, ex2), sd_y = sd(ey, ey2), sd_t = sd(et, et2);
