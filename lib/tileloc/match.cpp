@@ -139,7 +139,10 @@ double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y,
 // (sg ux, -sg, -1) for a y line point (v = uy or ux, the along-line coordinate: the heading's
 // lever); sg^2 = 1 collapses the products to the sums S a v^2, S a v, S a sg v, S a, S a sg with
 // a = the Newton curvature rho''(e) (or, for the fallback step, the reweighting weight
-// rho'(e) / e), and the gradient S w sg v e, S w sg e, S w e.
+// rho'(e) / e, and for fit_sigmas() the squared pull rho'(e)^2), and the gradient S w sg v e,
+// S w sg e, S w e. With h = 0 and the Tukey band tb = the inlier band, e = |d| and the a-sums
+// are the single-line model's (whose J J^T has the same v^2, v and 1 entries).
+enum class SumWeight { reweight, newton, pull_spread };
 struct PairFamilySums {
   double a_vv = 0, a_v = 0, a_sv = 0, a = 0, a_s = 0;
   double g_sve = 0, g_se = 0, g_e = 0;
@@ -148,7 +151,7 @@ struct PairFamilySums {
 // One pass over a family's points: eight sums, so that they stay in registers (with the Newton
 // and the reweighting sums in one loop, fourteen, the loop ran at the speed of a spilled
 // accumulator: perf showed one addsd from the stack taking 12% of the matcher).
-template <bool x_family, bool newton>
+template <bool x_family, SumWeight weight>
 PairFamilySums pair_sums(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
                          size_t begin, size_t end, double cs_d, double sn_d, double r_d, double h_d, double P_d,
                          double band_d, double tb) {
@@ -172,7 +175,9 @@ PairFamilySums pair_sums(const std::vector<float>& X, const std::vector<float>& 
     const float u2 = e * itb * e * itb, q = 1 - u2;
     const float in = static_cast<float>((std::abs(d) < band) & (u2 < 1.0f));
     const float w = in * ws[i] * q * q;
-    const float c = newton ? in * ws[i] * q * (1 - 5 * u2) : w;
+    const float c = weight == SumWeight::newton        ? in * ws[i] * q * (1 - 5 * u2)
+                    : weight == SumWeight::pull_spread ? w * w * e * e
+                                                       : w;
     const float csg = c * sg, wsg = w * sg;
     a_vv += c * v * v;
     a_v += c * v;
@@ -308,11 +313,12 @@ bool refine_pair(const std::vector<float>& X, const std::vector<float>& Y, const
   Vec5 b, step;
   for (int it = 0; it < o.refine_iterations; ++it) {
     const double cs = std::cos(res.theta), sn = std::sin(res.theta);
-    system(pair_sums<true, true>(X, Y, W, 0, n_x, cs, sn, res.rx, res.hx, Px, band, tb),
-           pair_sums<false, true>(X, Y, W, n_x, n_all, cs, sn, res.ry, res.hy, Py, band, tb), m, b);
+    system(pair_sums<true, SumWeight::newton>(X, Y, W, 0, n_x, cs, sn, res.rx, res.hx, Px, band, tb),
+           pair_sums<false, SumWeight::newton>(X, Y, W, n_x, n_all, cs, sn, res.ry, res.hy, Py, band, tb), m, b);
     if (!solve(m, b, step) || step.cwiseAbs().sum() > kMaxNewtonStep) {
-      system(pair_sums<true, false>(X, Y, W, 0, n_x, cs, sn, res.rx, res.hx, Px, band, tb),
-             pair_sums<false, false>(X, Y, W, n_x, n_all, cs, sn, res.ry, res.hy, Py, band, tb), m, b);
+      system(pair_sums<true, SumWeight::reweight>(X, Y, W, 0, n_x, cs, sn, res.rx, res.hx, Px, band, tb),
+             pair_sums<false, SumWeight::reweight>(X, Y, W, n_x, n_all, cs, sn, res.ry, res.hy, Py, band, tb), m,
+             b);
       if (!solve(m, b, step)) return false;
     }
     res.theta += step(0);
@@ -417,64 +423,30 @@ double line_contrast(const std::vector<float>& X, const std::vector<float>& Y, c
 // densely), so the values are a relative measure: tilecred scales them by a factor it learns.
 // Unknowns (heading, rx, ry, hx, hy); the single-line model has no h (e = d), the pair model
 // e = |d| - h with a held h fixed. NaN when H is not positive definite.
-// One family's sums for fit_sigmas(), with weight a = rho''(e) for H and rho'(e)^2 for B: the
-// entries of J J^T are v^2, v, sg v, 1 and sg (v = the along-line coordinate, sg = sign(d);
-// sg = 1 for the single-line model), as in PairFamilySums.
-struct SigmaSums {
-  double vv = 0, v = 0, sv = 0, one = 0, s = 0;
-};
-
-template <bool x_family>
-void sigma_sums(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W, size_t begin,
-                size_t end, double cs_d, double sn_d, double r_d, double h_d, double P_d, double band_d, double tb,
-                bool pair, SigmaSums& H, SigmaSums& B) {
-  // Single precision, four points per SSE register, as pair_sums (a standard error needs no more).
-  const float cs = static_cast<float>(cs_d), sn = static_cast<float>(sn_d), r = static_cast<float>(r_d);
-  const float h = pair ? static_cast<float>(h_d) : 0.0f, P = static_cast<float>(P_d), ip = 1.0f / P;
-  const float band = static_cast<float>(band_d), itb = static_cast<float>(1.0 / tb), fp = pair ? 1.0f : 0.0f;
-  float hvv = 0, hv = 0, hsv = 0, h1 = 0, hs = 0, bvv = 0, bv = 0, bsv = 0, b1 = 0, bs = 0;
-  const float* xs = X.data();
-  const float* ys = Y.data();
-  const float* ws = W.data();
-#pragma omp simd reduction(+ : hvv, hv, hsv, h1, hs, bvv, bv, bsv, b1, bs)
-  for (size_t i = begin; i < end; ++i) {
-    const float x = xs[i], y = ys[i];
-    const float ux = x * cs - y * sn, uy = x * sn + y * cs;
-    const float d = line_residual(x_family ? ux : uy, r, P, ip);
-    const float v = x_family ? uy : ux;
-    const float sg = fp * std::copysign(1.0f, d) + (1 - fp);  // 1 for the single-line model
-    const float e = fp * (std::abs(d) - h) + (1 - fp) * d;
-    const float u2 = e * itb * e * itb, q = 1 - u2;
-    const float in = static_cast<float>((std::abs(d) < band) & (u2 < 1.0f));
-    const float psi = ws[i] * q * q * e, a = in * ws[i] * q * (1 - 5 * u2), b = in * psi * psi;
-    hvv += a * v * v, hv += a * v, hsv += a * sg * v, h1 += a, hs += a * sg;
-    bvv += b * v * v, bv += b * v, bsv += b * sg * v, b1 += b, bs += b * sg;
-  }
-  H = SigmaSums{hvv, hv, hsv, h1, hs};
-  B = SigmaSums{bvv, bv, bsv, b1, bs};
-}
-
 void fit_sigmas(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W, size_t n_x,
                 size_t n_all, const MatchOptions& o, Refined& r) {
   using Mat5 = Eigen::Matrix<double, 5, 5>;
   const bool pair = r.hx > 0 && r.hy > 0;
   const double band = o.inlier_band, tb = pair ? o.pair_band : o.inlier_band;
   const double cs = std::cos(r.theta), sn = std::sin(r.theta);
-  SigmaSums Hx, Bx, Hy, By;
-  sigma_sums<true>(X, Y, W, 0, n_x, cs, sn, r.rx, r.hx, o.grid.period_x, band, tb, pair, Hx, Bx);
-  sigma_sums<false>(X, Y, W, n_x, n_all, cs, sn, r.ry, r.hy, o.grid.period_y, band, tb, pair, Hy, By);
+  const double hx = pair ? r.hx : 0, hy = pair ? r.hy : 0, Px = o.grid.period_x, Py = o.grid.period_y;
+  const PairFamilySums Hx = pair_sums<true, SumWeight::newton>(X, Y, W, 0, n_x, cs, sn, r.rx, hx, Px, band, tb);
+  const PairFamilySums Hy = pair_sums<false, SumWeight::newton>(X, Y, W, n_x, n_all, cs, sn, r.ry, hy, Py, band, tb);
+  const PairFamilySums Bx = pair_sums<true, SumWeight::pull_spread>(X, Y, W, 0, n_x, cs, sn, r.rx, hx, Px, band, tb);
+  const PairFamilySums By =
+      pair_sums<false, SumWeight::pull_spread>(X, Y, W, n_x, n_all, cs, sn, r.ry, hy, Py, band, tb);
   // Unknowns (heading, rx, ry, hx, hy). x line point: de/d(heading, rx, hx) = (-sg uy, -sg, -1);
   // y line point: de/d(heading, ry, hy) = (sg ux, -sg, -1). Held or absent h: fixed.
   const bool free_hx = pair && !r.hold_hx, free_hy = pair && !r.hold_hy;
-  auto matrix = [&](const SigmaSums& A, const SigmaSums& C, bool hessian) {
+  auto matrix = [&](const PairFamilySums& A, const PairFamilySums& C, bool hessian) {
     Mat5 m = Mat5::Zero();
-    m(0, 0) = A.vv + C.vv;
-    m(0, 1) = A.v;
-    m(0, 2) = -C.v;
-    m(1, 1) = A.one;
-    m(2, 2) = C.one;
-    if (free_hx) m(0, 3) = A.sv, m(1, 3) = A.s, m(3, 3) = A.one;
-    if (free_hy) m(0, 4) = -C.sv, m(2, 4) = C.s, m(4, 4) = C.one;
+    m(0, 0) = A.a_vv + C.a_vv;
+    m(0, 1) = A.a_v;
+    m(0, 2) = -C.a_v;
+    m(1, 1) = A.a;
+    m(2, 2) = C.a;
+    if (free_hx) m(0, 3) = A.a_sv, m(1, 3) = A.a_s, m(3, 3) = A.a;
+    if (free_hy) m(0, 4) = -C.a_sv, m(2, 4) = C.a_s, m(4, 4) = C.a;
     if (hessian) {
       if (!free_hx) m(3, 3) = 1;
       if (!free_hy) m(4, 4) = 1;
