@@ -19,6 +19,20 @@ Json num_or_null(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); 
 
 // ---- apply -------------------------------------------------------------------------------
 
+namespace {
+// An optional number of a match record: absent or null leaves target as it is; otherwise it must
+// be a number that valid() accepts, or the record is an input error naming the field.
+template <class Valid>
+void read_optional(const Json& rec, const Where& w, const char* path, double& target, Valid valid,
+                   const char* why) {
+  const Json* c = find_field(rec, path);
+  if (!c || c->is_null()) return;
+  const double value = require_number(rec, path, w);
+  if (!valid(value)) throw_field_error(w, path, why);
+  target = value;
+}
+}  // namespace
+
 MatchView read_match(const Json& rec, const Where& w) {
   require_object(rec, "match", w);
   MatchView v;
@@ -36,32 +50,19 @@ MatchView read_match(const Json& rec, const Where& w) {
   // the grid-line contrast (tilematch with refinement); absent = NaN (untrusted when a params
   // file asks for a contrast)
   for (auto [path, target] :
-       {std::pair{"match.refine.contrast_x", &v.contrast.x}, std::pair{"match.refine.contrast_y", &v.contrast.y}}) {
-    const Json* c = find_field(rec, path);
-    if (!c || c->is_null()) continue;
-    const double value = require_number(rec, path, w);
-    if (!(value >= 0)) throw_field_error(w, path, "must be a non-negative number");
-    *target = value;
-  }
-  // the fit's standard errors (tilematch with refinement); absent = NaN (constant variance)
+       {std::pair{"match.refine.contrast_x", &v.contrast.x}, std::pair{"match.refine.contrast_y", &v.contrast.y}})
+    read_optional(rec, w, path, *target, [](double x) { return x >= 0; }, "must be a non-negative number");
+  // the fit's standard errors and error correlations (tilematch with refinement); absent = NaN
+  // (constant variance, no correlation)
   for (auto [path, target] : {std::pair{"match.refine.sigma_x", &v.uncertainty.x},
                               std::pair{"match.refine.sigma_y", &v.uncertainty.y},
-                              std::pair{"match.refine.sigma_theta", &v.uncertainty.theta}}) {
-    const Json* c = find_field(rec, path);
-    if (!c || c->is_null()) continue;
-    const double value = require_number(rec, path, w);
-    if (!(value >= 0) || !std::isfinite(value)) throw_field_error(w, path, "must be a non-negative number");
-    *target = value;
-  }
+                              std::pair{"match.refine.sigma_theta", &v.uncertainty.theta}})
+    read_optional(rec, w, path, *target, [](double x) { return x >= 0 && std::isfinite(x); },
+                  "must be a non-negative number");
   for (auto [path, target] : {std::pair{"match.refine.corr_xy", &v.uncertainty.xy},
                               std::pair{"match.refine.corr_xtheta", &v.uncertainty.xtheta},
-                              std::pair{"match.refine.corr_ytheta", &v.uncertainty.ytheta}}) {
-    const Json* c = find_field(rec, path);
-    if (!c || c->is_null()) continue;
-    const double value = require_number(rec, path, w);
-    if (!(std::abs(value) < 1)) throw_field_error(w, path, "must be a correlation in (-1, 1)");
-    *target = value;
-  }
+                              std::pair{"match.refine.corr_ytheta", &v.uncertainty.ytheta}})
+    read_optional(rec, w, path, *target, [](double x) { return std::abs(x) < 1; }, "must be a correlation in (-1, 1)");
   if (v.ok) {
     v.pose.x = require_number(rec, "match.pose.x", w);
     v.pose.y = require_number(rec, "match.pose.y", w);
