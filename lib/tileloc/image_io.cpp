@@ -40,10 +40,15 @@ uint32_t png_crc(const unsigned char* p, size_t n) {
 
 constexpr unsigned char kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
 
+// The signatures the structure checks know (file format sniffing, as OpenCV does).
+bool png_signature(const unsigned char* d, size_t n) { return n >= 8 && std::memcmp(d, kPngSignature, 8) == 0; }
+bool pnm_signature(const unsigned char* d, size_t n) { return n >= 2 && d[0] == 'P' && (d[1] == '5' || d[1] == '6'); }
+bool jpeg_signature(const unsigned char* d, size_t n) { return n >= 3 && d[0] == 0xff && d[1] == 0xd8 && d[2] == 0xff; }
+
 }  // namespace
 
 std::string png_structure_error(const unsigned char* data, size_t size) {
-  if (size < 8 || std::memcmp(data, kPngSignature, 8) != 0) return "not a PNG signature";
+  if (!png_signature(data, size)) return "not a PNG signature";
   size_t at = 8;
   for (int index = 0;; ++index) {
     if (size - at < 12) return "truncated (no IEND chunk)";
@@ -60,7 +65,7 @@ std::string png_structure_error(const unsigned char* data, size_t size) {
 }
 
 std::string pnm_structure_error(const unsigned char* data, size_t size) {
-  if (size < 2 || data[0] != 'P' || (data[1] != '5' && data[1] != '6')) return "not a binary PGM/PPM signature";
+  if (!pnm_signature(data, size)) return "not a binary PGM/PPM signature";
   size_t at = 2;
   // width, height, maxval: decimal numbers separated by whitespace and # comments
   unsigned long long v[3] = {0, 0, 0};
@@ -91,7 +96,7 @@ std::string pnm_structure_error(const unsigned char* data, size_t size) {
 }
 
 std::string jpeg_structure_error(const unsigned char* data, size_t size) {
-  if (size < 3 || data[0] != 0xff || data[1] != 0xd8 || data[2] != 0xff) return "not a JPEG signature";
+  if (!jpeg_signature(data, size)) return "not a JPEG signature";
   // libjpeg decodes a file cut short with a warning of its own on stderr and grey filler rows;
   // the end-of-image marker (past any zero padding) tells that it is whole.
   size_t end = size;
@@ -110,19 +115,16 @@ std::string read_image_file(const fs::path& path, cv::Mat& img) {
   if (!in) return "unreadable image (cannot open it)";
   if (size > 0 && !in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(size)))
     return "unreadable image (read error)";
-  if (buf.size() >= 8 && std::memcmp(buf.data(), kPngSignature, 8) == 0) {
-    const std::string why = png_structure_error(buf.data(), buf.size());
-    if (!why.empty()) return "unreadable or corrupt image (PNG " + why + ")";
-  }
-  if (buf.size() >= 2 && buf[0] == 'P' && (buf[1] == '5' || buf[1] == '6')) {
-    const std::string why = pnm_structure_error(buf.data(), buf.size());
-    if (!why.empty())
-      return std::string("unreadable or corrupt image (") + (buf[1] == '5' ? "PGM " : "PPM ") + why + ")";
-  }
-  if (buf.size() >= 3 && buf[0] == 0xff && buf[1] == 0xd8 && buf[2] == 0xff) {
-    const std::string why = jpeg_structure_error(buf.data(), buf.size());
-    if (!why.empty()) return "unreadable or corrupt image (JPEG " + why + ")";
-  }
+  const unsigned char* d = buf.data();
+  const size_t n = buf.size();
+  std::string format, why;
+  if (png_signature(d, n))
+    format = "PNG", why = png_structure_error(d, n);
+  else if (pnm_signature(d, n))
+    format = d[1] == '5' ? "PGM" : "PPM", why = pnm_structure_error(d, n);
+  else if (jpeg_signature(d, n))
+    format = "JPEG", why = jpeg_structure_error(d, n);
+  if (!why.empty()) return "unreadable or corrupt image (" + format + " " + why + ")";
   try {
     img = buf.empty() ? cv::Mat() : cv::imdecode(buf, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {  // e.g. a header claiming more pixels than OpenCV allows
