@@ -94,7 +94,9 @@ void CalibTable::save(const fs::path& json_path) const {
 CalibTable CalibTable::load(const fs::path& json_path) {
   const Json doc = read_json_file(json_path);
   const Where w{json_path.string(), 0};
-  if (!doc.is_object() || doc.value("format", std::string()) != "tileloc-calib")
+  // (a "format" of another type is the same error, not a JSON type exception escaping)
+  const auto format = doc.is_object() ? doc.find("format") : doc.end();
+  if (format == doc.end() || !format->is_string() || format->get<std::string>() != "tileloc-calib")
     throw InputError(w.file, 0, "format", "not a tileloc calibration file (expected \"tileloc-calib\")");
   const long long ver = require_int(doc, "version", w);
   if (ver != kCalibFormatVersion)

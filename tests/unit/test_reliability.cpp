@@ -210,6 +210,23 @@ TEST_CASE("reliability: a calibration whose sidecar is shorter than its JSON cla
   fs::remove_all(dir);
 }
 
+TEST_CASE("reliability: a calibration whose format field is not a string is rejected, not a JSON exception") {
+  // Regression (fuzz_calib_table): doc.value("format", string) threw nlohmann's type_error for
+  // {"format": {}}, which escaped the loader's InputError contract.
+  const fs::path dir = fresh_dir("calib_format");
+  for (const std::string format : {"{}", "[1]", "7", "null", "\"other\""}) {
+    CAPTURE(format);
+    std::ofstream(dir / "calib.json") << R"({"format":)" << format << R"(,"version":1})";
+    try {
+      (void)CalibTable::load(dir / "calib.json");
+      FAIL("expected an InputError");
+    } catch (const InputError& e) {
+      CHECK(std::string(e.what()).find("not a tileloc calibration file") != std::string::npos);
+    }
+  }
+  fs::remove_all(dir);
+}
+
 TEST_CASE("reliability: an image header past OpenCV's pixel limit is bad input, not an internal error") {
   // Regression (tests/cli/test_reliability_badinput.sh): cv::imread throws cv::Exception for a
   // header of more than 2^30 pixels; it escaped the loaders and tileplan/tilematch exited 6.
