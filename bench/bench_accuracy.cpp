@@ -11,7 +11,7 @@
 //   bench_accuracy table STATS.json...        Markdown table of the accuracy statistics.
 //   bench_accuracy rss -o FILE.json -- CMD ARGS...
 //       runs CMD, writes {"max_rss_kb", "wall_s", "exit"} (getrusage of the child).
-//   bench_accuracy summary --speed S.json --stats-dir DIR --fuse F.json --calib NAME=REPORT...
+//   bench_accuracy summary --speed S.json --stats-dir DIR [--fresh-dir DIR] --fuse F.json --calib NAME=REPORT...
 //                          --pipe P.json --rss R.json...
 //       the README block: targets against measured values.
 #include <sys/resource.h>
@@ -377,7 +377,7 @@ double getd(const Json& j, std::initializer_list<const char*> path) {
 std::string verdict(bool ok) { return ok ? "yes" : "**no**"; }
 
 int cmd_summary(const std::vector<std::string>& args) {
-  std::string speed, stats_dir, fuse, pipe;
+  std::string speed, stats_dir, fresh_dir, fuse, pipe;
   std::vector<std::pair<std::string, std::string>> calib, rss;
   for (size_t i = 0; i < args.size(); ++i) {
     auto val = [&]() {
@@ -391,6 +391,7 @@ int cmd_summary(const std::vector<std::string>& args) {
     };
     if (args[i] == "--speed") speed = val();
     else if (args[i] == "--stats-dir") stats_dir = val();
+    else if (args[i] == "--fresh-dir") fresh_dir = val();
     else if (args[i] == "--fuse") fuse = val();
     else if (args[i] == "--pipe") pipe = val();
     else if (args[i] == "--calib") calib.push_back(pair(val()));
@@ -431,36 +432,59 @@ int cmd_summary(const std::vector<std::string>& args) {
     }
   }
   // accuracy over all presets' trusted frames
-  if (!stats_dir.empty() && fs::exists(stats_dir)) {
-    std::vector<fs::path> files;
-    for (const auto& e : fs::directory_iterator(stats_dir))
-      if (e.path().extension() == ".json") files.push_back(e.path());
-    std::sort(files.begin(), files.end());
+  struct Aggregate {
     double worst_pos = 0, worst_th = 0;
     std::string wp, wt;
     long falses = 0, frames = 0, trusted = 0;
+    size_t runs = 0;
+  };
+  auto aggregate = [](const std::string& dir) {
+    Aggregate a;
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().extension() == ".json") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
     for (const auto& f : files) {
       const Json s = read_json_file(f);
       const double p = getd(s, {"trusted_err", "pos_mm", "rms"}), t = getd(s, {"trusted_err", "theta_deg", "rms"});
-      if (std::isfinite(p) && p > worst_pos) {
-        worst_pos = p;
-        wp = s["name"].get<std::string>();
+      if (std::isfinite(p) && p > a.worst_pos) {
+        a.worst_pos = p;
+        a.wp = s["name"].get<std::string>();
       }
-      if (std::isfinite(t) && t > worst_th) {
-        worst_th = t;
-        wt = s["name"].get<std::string>();
+      if (std::isfinite(t) && t > a.worst_th) {
+        a.worst_th = t;
+        a.wt = s["name"].get<std::string>();
       }
-      falses += s["false_trusts"]["total"].get<long>();
-      frames += s["frames"].get<long>();
-      trusted += s["trusted"]["all"].get<long>();
+      a.falses += s["false_trusts"]["total"].get<long>();
+      a.frames += s["frames"].get<long>();
+      a.trusted += s["trusted"]["all"].get<long>();
     }
-    o << "| trusted position error RMS, worst preset | <= 3 mm | " << fmt(worst_pos, 2) << " mm (" << (wp.empty() ? "–" : wp)
-      << ") | " << verdict(!wp.empty() && worst_pos <= 3.0) << " |\n";
-    o << "| trusted heading error RMS, worst preset | <= 0.1 deg | " << fmt(worst_th, 3) << " deg (" << (wt.empty() ? "–" : wt)
-      << ") | " << verdict(!wt.empty() && worst_th <= 0.1) << " |\n";
-    o << "| false trusts (error > 1/2 in or 0.5 deg), all presets | 0 | " << falses << " (of " << trusted
-      << " fully trusted frames, " << frames << " frames, " << files.size() << " presets; thresholds learned on the other presets) | "
-      << verdict(falses == 0) << " |\n";
+    a.runs = files.size();
+    return a;
+  };
+  if (!stats_dir.empty() && fs::exists(stats_dir)) {
+    const Aggregate a = aggregate(stats_dir);
+    o << "| trusted position error RMS, worst preset | <= 3 mm | " << fmt(a.worst_pos, 2) << " mm ("
+      << (a.wp.empty() ? "–" : a.wp) << ") | " << verdict(!a.wp.empty() && a.worst_pos <= 3.0) << " |\n";
+    o << "| trusted heading error RMS, worst preset | <= 0.1 deg | " << fmt(a.worst_th, 3) << " deg ("
+      << (a.wt.empty() ? "–" : a.wt) << ") | " << verdict(!a.wt.empty() && a.worst_th <= 0.1) << " |\n";
+    o << "| false trusts (error > 1/2 in or 0.5 deg), all presets | 0 | " << a.falses << " (of " << a.trusted
+      << " fully trusted frames, " << a.frames << " frames, " << a.runs
+      << " presets; thresholds learned on the other presets) | " << verdict(a.falses == 0) << " |\n";
+  }
+  // The same on runs rendered with other seeds than the ones anything was learned on, judged with
+  // the shipped thresholds: what a user of share/tileloc/credibility.json meets on new data.
+  if (!fresh_dir.empty() && fs::exists(fresh_dir)) {
+    const Aggregate a = aggregate(fresh_dir);
+    if (a.runs > 0) {
+      o << "| false trusts on unseen seeds, shipped thresholds | 0 | " << a.falses << " (of " << a.trusted
+        << " fully trusted frames, " << a.frames << " frames, " << a.runs << " runs) | " << verdict(a.falses == 0)
+        << " |\n";
+      o << "| trusted position / heading error RMS on unseen seeds, worst run | <= 3 mm / <= 0.1 deg | "
+        << fmt(a.worst_pos, 2) << " mm (" << (a.wp.empty() ? "–" : a.wp) << ") / " << fmt(a.worst_th, 3) << " deg ("
+        << (a.wt.empty() ? "–" : a.wt) << ") | "
+        << verdict(!a.wp.empty() && a.worst_pos <= 3.0 && a.worst_th <= 0.1) << " |\n";
+    }
   }
   if (const auto fu = try_read(fuse)) {
     o << "| fused `loop` trajectory: RMS / final error | – | " << fmt(1000 * getd(*fu, {"fused", "rms"}), 1) << " / "

@@ -14,6 +14,7 @@
 #   BENCH_QUICK=1       small frame counts and one pass (a smoke run, numbers are noisier)
 #   BENCH_LONG=0|1      also measure tilematch's peak RSS at 20,000 frames (default 1, 0 with QUICK)
 #   BENCH_NO_README=1   do not touch README.md
+#   BENCH_FRESH_SEEDS="4 5"  tilesim seeds of the unseen-data check (default 4 5; 4 with QUICK)
 #   BENCH_REUSE=1       with BENCH_SCRATCH: keep the tilesim runs and the speed results already
 #                       there (development only: the published numbers come from a full run)
 set -euo pipefail
@@ -136,6 +137,36 @@ for p in "${names[@]}"; do
     -o "$S/acc/$p.json"
 done
 
+# ------------------------------------------------------------------ unseen seeds, shipped thresholds
+# The shipped share/tileloc/credibility.json is learned on seeds 2 and 3 (learn_shipped_credibility.sh),
+# the folds above on seed 1; these runs use other seeds, so neither set of thresholds has seen them.
+FRESH_SEEDS=${BENCH_FRESH_SEEDS:-}
+[[ -z $FRESH_SEEDS ]] && { [[ $QUICK == 1 ]] && FRESH_SEEDS="4" || FRESH_SEEDS="4 5"; }
+mkdir -p "$S/fresh" "$S/fresh-fold"
+rm -f "$S"/fresh/*.json "$S"/fresh-fold/*.json
+fresh_names=()
+for seed in $FRESH_SEEDS; do
+  for pf in "${PRESETS[@]}"; do
+    p=${pf%%:*} n=${pf##*:} r=$S/runs-s$seed/$p
+    args=(--preset "$p" --bayer --seed "$seed" --out "$r")
+    [[ $n != -1 ]] && args+=(--frames "$n")
+    [[ $p == loop ]] && args+=(--rate "$LOOP_RATE")
+    if [[ ${BENCH_REUSE:-0} != 1 || ! -f $r/truth.jsonl ]]; then
+      log "tilesim ${args[*]}"
+      tilesim "${args[@]}" 2>>"$S/tilesim.log"
+    fi
+    log "matching $p seed $seed"
+    match_run "$r"
+    tilecred --params "$SRC/share/tileloc/credibility.json" -o "$r/cred.jsonl" "$r/match.jsonl"
+    "$BB/bench_accuracy" stats --name "$p s$seed" --records "$r/cred.jsonl" --truth "$r/truth.jsonl" \
+      -o "$S/fresh/$p-s$seed.json"
+    tilecred --params "$S/learn/params-$p.json" -o "$r/cred-fold.jsonl" "$r/match.jsonl"
+    "$BB/bench_accuracy" stats --name "$p s$seed" --records "$r/cred-fold.jsonl" --truth "$r/truth.jsonl" \
+      -o "$S/fresh-fold/$p-s$seed.json"
+    fresh_names+=("$p-s$seed")
+  done
+done
+
 # ------------------------------------------------------------------ fused loop
 L=$S/runs/loop
 rm -f "$RESULTS/loop_fused.svg"
@@ -199,7 +230,7 @@ if [[ $HAVE_TILEMATCH == 1 && $HAVE_TILECAP == 1 ]]; then
 fi
 
 # ------------------------------------------------------------------ results
-"$BB/bench_accuracy" summary --speed "$S/speed.json" --stats-dir "$S/acc" --fuse "$S/fuse.json" \
+"$BB/bench_accuracy" summary --speed "$S/speed.json" --stats-dir "$S/acc" --fresh-dir "$S/fresh" --fuse "$S/fuse.json" \
   "${calib_args[@]}" --pipe "$S/pipe.json" "${rss_args[@]}" >"$S/block.md"
 
 acc_files=()
@@ -235,6 +266,21 @@ for p in "${names[@]}"; do acc_files+=("$S/acc/$p.json"); done
     jq -r --arg p "$p" '"| \($p) | \(.x.rms_max|tostring|.[0:6]) / \(.x.mse_max|tostring|.[0:8]) | \(.y.rms_max|tostring|.[0:6]) / \(.y.mse_max|tostring|.[0:8]) | \(.theta.rms_max|tostring|.[0:6]) / \(.theta.mse_max|tostring|.[0:8]) |"' \
       "$S/learn/params-$p.json"
   done
+  echo
+  echo "## Unseen seeds"
+  echo
+  echo "The same presets rendered with seed(s) $FRESH_SEEDS, which no threshold was learned on. First with the"
+  echo "shipped \`share/tileloc/credibility.json\` (learned on seeds 2 and 3 by"
+  echo "\`bench/learn_shipped_credibility.sh\`, with the band between 1/2 and 1 in, or 0.5 and 1 deg, as a marginal"
+  echo "zone the thresholds need not separate), which is what a user meets on new data:"
+  echo
+  fresh_files=(); fold_files=()
+  for f in "${fresh_names[@]}"; do fresh_files+=("$S/fresh/$f.json"); fold_files+=("$S/fresh-fold/$f.json"); done
+  "$BB/bench_accuracy" table "${fresh_files[@]}"
+  echo
+  echo "Then with each preset's leave-one-out fold from seed 1 (the thresholds of the first table above):"
+  echo
+  "$BB/bench_accuracy" table "${fold_files[@]}"
   echo
   echo "## Fused \`loop\` trajectory"
   echo
