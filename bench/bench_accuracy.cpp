@@ -437,6 +437,14 @@ int cmd_summary(const std::vector<std::string>& args) {
     std::string wp, wt;
     long falses = 0, frames = 0, trusted = 0;
     size_t runs = 0;
+    // issue 7's trusted-fraction targets: the worst axis of any run, per floor class (the
+    // distracter and noise presets are held to 80%, the clean and mildly dirty ones to 95%)
+    double worst_frac[2] = {2, 2};
+    std::string wf[2];
+    // assigned variance / trusted error variance per axis and run: how many within [1/2, 2]
+    long ratios = 0, ratios_in = 0;
+    double worst_ratio = 1;
+    std::string wr;
   };
   auto aggregate = [](const std::string& dir) {
     Aggregate a;
@@ -455,12 +463,41 @@ int cmd_summary(const std::vector<std::string>& args) {
         a.worst_th = t;
         a.wt = s["name"].get<std::string>();
       }
+      const std::string name = s["name"].get<std::string>();
+      const std::string preset = name.substr(0, name.find(' '));
+      const int cls = preset == "distracters" || preset == "noise" ? 1 : 0;
+      const double nf = s["frames"].get<double>();
+      for (const char* ax : {"x", "y", "theta"}) {
+        const double f = nf > 0 ? s["trusted"][ax].get<double>() / nf : 0.0;
+        if (f < a.worst_frac[cls]) a.worst_frac[cls] = f, a.wf[cls] = name + " " + ax;
+      }
+      for (const char* ax : {"x_mm2", "y_mm2", "theta_deg2"}) {
+        const double r = getd(s, {"variance", ax, "ratio"});
+        if (!std::isfinite(r) || !(r > 0)) continue;
+        ++a.ratios;
+        a.ratios_in += r >= 0.5 && r <= 2.0;
+        if (std::abs(std::log(r)) > std::abs(std::log(a.worst_ratio)))
+          a.worst_ratio = r, a.wr = name + " " + std::string(ax).substr(0, std::string(ax).find('_'));
+      }
       a.falses += s["false_trusts"]["total"].get<long>();
       a.frames += s["frames"].get<long>();
       a.trusted += s["trusted"]["all"].get<long>();
     }
     a.runs = files.size();
     return a;
+  };
+  auto trust_rows = [&o](const Aggregate& a, const std::string& where) {
+    const char* cls_name[2] = {"clean and mildly dirty floors", "distracter and noise floors"};
+    const double goal[2] = {0.95, 0.80};
+    for (int c = 0; c < 2; ++c) {
+      if (a.wf[c].empty()) continue;
+      o << "| trusted fraction, worst axis, " << cls_name[c] << where << " | >= " << fmt(100 * goal[c], 0) << "% | "
+        << fmt(100 * a.worst_frac[c], 0) << "% (" << a.wf[c] << ") | " << verdict(a.worst_frac[c] >= goal[c]) << " |\n";
+    }
+    if (a.ratios > 0)
+      o << "| assigned variance / trusted error variance within 2x" << where << " | all | " << a.ratios_in << " of "
+        << a.ratios << " axis ratios (furthest " << fmt(a.worst_ratio, 2) << ", " << a.wr << ") | "
+        << verdict(a.ratios_in == a.ratios) << " |\n";
   };
   if (!stats_dir.empty() && fs::exists(stats_dir)) {
     const Aggregate a = aggregate(stats_dir);
@@ -471,6 +508,7 @@ int cmd_summary(const std::vector<std::string>& args) {
     o << "| false trusts (error > 1/2 in or 0.5 deg), all presets | 0 | " << a.falses << " (of " << a.trusted
       << " fully trusted frames, " << a.frames << " frames, " << a.runs
       << " presets; thresholds learned on the other presets) | " << verdict(a.falses == 0) << " |\n";
+    trust_rows(a, "");
   }
   // The same on runs rendered with other seeds than the ones anything was learned on, judged with
   // the shipped thresholds: what a user of share/tileloc/credibility.json meets on new data.
@@ -484,6 +522,7 @@ int cmd_summary(const std::vector<std::string>& args) {
         << fmt(a.worst_pos, 2) << " mm (" << (a.wp.empty() ? "–" : a.wp) << ") / " << fmt(a.worst_th, 3) << " deg ("
         << (a.wt.empty() ? "–" : a.wt) << ") | "
         << verdict(!a.wp.empty() && a.worst_pos <= 3.0 && a.worst_th <= 0.1) << " |\n";
+      trust_rows(a, " (unseen seeds, shipped thresholds)");
     }
   }
   if (const auto fu = try_read(fuse)) {
