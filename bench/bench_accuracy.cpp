@@ -454,16 +454,10 @@ int cmd_summary(const std::vector<std::string>& args) {
     std::sort(files.begin(), files.end());
     for (const auto& f : files) {
       const Json s = read_json_file(f);
-      const double p = getd(s, {"trusted_err", "pos_mm", "rms"}), t = getd(s, {"trusted_err", "theta_deg", "rms"});
-      if (std::isfinite(p) && p > a.worst_pos) {
-        a.worst_pos = p;
-        a.wp = s["name"].get<std::string>();
-      }
-      if (std::isfinite(t) && t > a.worst_th) {
-        a.worst_th = t;
-        a.wt = s["name"].get<std::string>();
-      }
       const std::string name = s["name"].get<std::string>();
+      const double p = getd(s, {"trusted_err", "pos_mm", "rms"}), t = getd(s, {"trusted_err", "theta_deg", "rms"});
+      if (std::isfinite(p) && p > a.worst_pos) a.worst_pos = p, a.wp = name;
+      if (std::isfinite(t) && t > a.worst_th) a.worst_th = t, a.wt = name;
       const std::string preset = name.substr(0, name.find(' '));
       const int cls = preset == "distracters" || preset == "noise" ? 1 : 0;
       const double nf = s["frames"].get<double>();
@@ -471,13 +465,12 @@ int cmd_summary(const std::vector<std::string>& args) {
         const double f = nf > 0 ? s["trusted"][ax].get<double>() / nf : 0.0;
         if (f < a.worst_frac[cls]) a.worst_frac[cls] = f, a.wf[cls] = name + " " + ax;
       }
-      for (const char* ax : {"x_mm2", "y_mm2", "theta_deg2"}) {
-        const double r = getd(s, {"variance", ax, "ratio"});
+      for (auto [key, axis] : {std::pair{"x_mm2", "x"}, std::pair{"y_mm2", "y"}, std::pair{"theta_deg2", "theta"}}) {
+        const double r = getd(s, {"variance", key, "ratio"});
         if (!std::isfinite(r) || !(r > 0)) continue;
         ++a.ratios;
         a.ratios_in += r >= 0.5 && r <= 2.0;
-        if (std::abs(std::log(r)) > std::abs(std::log(a.worst_ratio)))
-          a.worst_ratio = r, a.wr = name + " " + std::string(ax).substr(0, std::string(ax).find('_'));
+        if (std::abs(std::log(r)) > std::abs(std::log(a.worst_ratio))) a.worst_ratio = r, a.wr = name + " " + axis;
       }
       a.falses += s["false_trusts"]["total"].get<long>();
       a.frames += s["frames"].get<long>();

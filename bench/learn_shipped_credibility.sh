@@ -23,11 +23,8 @@ source "$SRC/bench/lib.sh"
 pairs=()
 for seed in 2 3; do
   for pf in loop:-1 straight:-1 static:20 noise:20 distracters:24 blur:10 metric:20; do
-    p=${pf%%:*} n=${pf##*:} r=$S/s$seed/$p
-    args=(--preset "$p" --bayer --seed "$seed" --out "$r" -q)
-    [[ $n != -1 ]] && args+=(--frames "$n")
-    [[ $p == loop ]] && args+=(--rate 1)
-    [[ -f $r/truth.jsonl ]] || tilesim "${args[@]}"
+    p=${pf%%:*} r=$S/s$seed/$p
+    [[ -f $r/truth.jsonl ]] || render_preset "$pf" "$r" 1 --seed "$seed" -q
     tilematch_run "$r" "$r/match.jsonl" -q
     pairs+=("$r/match.jsonl" "$r/truth.jsonl")
   done

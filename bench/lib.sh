@@ -8,6 +8,16 @@ start_of() {
 tile_args() {
   jq -r '.grid | "--tile-x=\(.period_x)m --tile-y=\(.period_y)m"' "$1/run.json"
 }
+# render_preset PRESET:FRAMES OUT LOOP_RATE [tilesim options...]: a tilesim run of one benchmark
+# preset as Bayer frames (FRAMES -1 = the preset's default; LOOP_RATE frames/s for the loop).
+render_preset() {
+  local p=${1%%:*} n=${1##*:} out=$2 rate=$3
+  shift 3
+  local args=(--preset "$p" --bayer --out "$out")
+  [[ $n != -1 ]] && args+=(--frames "$n")
+  [[ $p == loop ]] && args+=(--rate "$rate")
+  tilesim "${args[@]}" "$@"
+}
 has_prior() { jq -en 'first(inputs) | has("prior")' "$1/frames.jsonl" >/dev/null; }
 
 # tilematch_run RUN_DIR OUT [tilematch options...]: match a tilesim run through its exact

@@ -82,13 +82,10 @@ else
 fi
 [[ -z $LONG ]] && { [[ $QUICK == 1 ]] && LONG=0 || LONG=1; }
 for pf in "${PRESETS[@]}"; do
-  p=${pf%%:*} n=${pf##*:}
-  args=(--preset "$p" --bayer --out "$S/runs/$p")
-  [[ $n != -1 ]] && args+=(--frames "$n")
-  [[ $p == loop ]] && args+=(--rate "$LOOP_RATE")
+  p=${pf%%:*}
   if [[ ${BENCH_REUSE:-0} == 1 && -f $S/runs/$p/truth.jsonl ]]; then continue; fi
-  log "tilesim ${args[*]}"
-  tilesim "${args[@]}" 2>>"$S/tilesim.log"
+  log "tilesim $pf"
+  render_preset "$pf" "$S/runs/$p" "$LOOP_RATE" 2>>"$S/tilesim.log"
 done
 if [[ ${BENCH_REUSE:-0} != 1 || ! -f $S/runs/calib/picks.jsonl ]]; then
   tilesim --preset calib --out "$S/runs/calib" 2>>"$S/tilesim.log"
@@ -147,22 +144,20 @@ rm -f "$S"/fresh/*.json "$S"/fresh-fold/*.json
 fresh_names=()
 for seed in $FRESH_SEEDS; do
   for pf in "${PRESETS[@]}"; do
-    p=${pf%%:*} n=${pf##*:} r=$S/runs-s$seed/$p
-    args=(--preset "$p" --bayer --seed "$seed" --out "$r")
-    [[ $n != -1 ]] && args+=(--frames "$n")
-    [[ $p == loop ]] && args+=(--rate "$LOOP_RATE")
+    p=${pf%%:*} r=$S/runs-s$seed/$p
     if [[ ${BENCH_REUSE:-0} != 1 || ! -f $r/truth.jsonl ]]; then
-      log "tilesim ${args[*]}"
-      tilesim "${args[@]}" 2>>"$S/tilesim.log"
+      log "tilesim $pf seed $seed"
+      render_preset "$pf" "$r" "$LOOP_RATE" --seed "$seed" 2>>"$S/tilesim.log"
     fi
     log "matching $p seed $seed"
     match_run "$r"
-    tilecred --params "$SRC/share/tileloc/credibility.json" -o "$r/cred.jsonl" "$r/match.jsonl"
-    "$BB/bench_accuracy" stats --name "$p s$seed" --records "$r/cred.jsonl" --truth "$r/truth.jsonl" \
-      -o "$S/fresh/$p-s$seed.json"
-    tilecred --params "$S/learn/params-$p.json" -o "$r/cred-fold.jsonl" "$r/match.jsonl"
-    "$BB/bench_accuracy" stats --name "$p s$seed" --records "$r/cred-fold.jsonl" --truth "$r/truth.jsonl" \
-      -o "$S/fresh-fold/$p-s$seed.json"
+    # judged twice: shipped thresholds -> fresh/, the preset's seed-1 fold -> fresh-fold/
+    for judge in "fresh=$SRC/share/tileloc/credibility.json" "fresh-fold=$S/learn/params-$p.json"; do
+      d=${judge%%=*}
+      tilecred --params "${judge#*=}" -o "$r/cred-$d.jsonl" "$r/match.jsonl"
+      "$BB/bench_accuracy" stats --name "$p s$seed" --records "$r/cred-$d.jsonl" --truth "$r/truth.jsonl" \
+        -o "$S/$d/$p-s$seed.json"
+    done
     fresh_names+=("$p-s$seed")
   done
 done
