@@ -165,15 +165,16 @@ void print_summary(const LearnResult& r) {
   log_info("learned on " + std::to_string(r.samples) + " measurements (" + std::to_string(r.not_ok) +
            " without a result)");
   log_info(
-      "axis   rms_max    mse_max      contrast_min rival_max  variance     var_scale  trusted good/bad  untrusted "
-      "good/bad");
+      "axis   rms_max    mse_max      contrast_min rival_max  variance     var_scale  var_p  var_q  trusted good/bad  "
+      "untrusted good/bad");
   for (int a = 0; a < 3; ++a) {
     const AxisLearnStats& s = r.axes[a];
     const AxisCredibilityParams& p = a == kAxisX ? r.params.x : a == kAxisY ? r.params.y : r.params.theta;
     char buf[256];
-    std::snprintf(buf, sizeof buf, "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %-12.4g %-10.4g %6zu/%-6zu        %6zu/%-6zu",
+    std::snprintf(buf, sizeof buf,
+                  "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %-12.4g %-10.4g %-6.3g %-6.3g %6zu/%-6zu        %6zu/%-6zu",
                   kCredAxisNames[a], p.rms_max, p.mse_max, p.contrast_min, p.rival_max, p.variance, p.variance_scale,
-                  s.trusted_good,
+                  p.variance_sigma_exponent, p.variance_contrast_exponent, s.trusted_good,
                   s.trusted_bad, s.untrusted_good, s.untrusted_bad);
     log_info(buf);
     for (const auto& n : s.notes) {
@@ -304,6 +305,8 @@ int main(int argc, char** argv) {
                   "Do not learn a rival-peak bound (rival_max 1 on x and y)");
   learn->add_flag("--constant-variance", [&lc](std::int64_t) { lc.opt.scaled_variance = false; },
                   "Learn only the constant variances (variance_scale 0), not the scale of the fit's own sigma");
+  learn->add_flag("--fixed-exponents", [&lc](std::int64_t) { lc.opt.fit_variance_exponents = false; },
+                  "Hold the variance model's exponents at 2 (sigma) and 0 (contrast): learn the scale of sigma^2 only");
   learn->add_option("--bins", lc.bins, "Histogram bins (default 40)")->type_name("N");
   learn->add_option("--min-variance-samples", lc.opt.min_variance_samples,
                     "Estimate a variance only from at least N good trusted measurements (default 5)")

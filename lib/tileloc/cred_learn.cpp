@@ -6,6 +6,8 @@
 #include <numeric>
 #include <sstream>
 
+#include <Eigen/Dense>
+
 #include "tileloc/errors.hpp"
 #include "tileloc/svg_plot.hpp"
 
@@ -306,6 +308,95 @@ std::string fmt(double v) {
   return o.str();
 }
 
+struct VarianceModel {
+  double scale = 0, sigma_exponent = 2, contrast_exponent = 0;
+  std::string note;  // why an exponent was kept, if one was
+};
+
+// The variance model var = scale * sigma^p * contrast^q, fitted to the errors e of the good
+// trusted measurements by maximum likelihood (e ~ N(0, var)): log var is linear in
+// (1, log sigma, log contrast), the Gaussian log-likelihood is concave in those coefficients,
+// and Fisher scoring (step I^-1 g with I = S x x^T, g = S x (e^2 / var - 1)) converges in a few
+// steps. Why exponents and not only a scale of sigma^2: on the tilesim presets the errors grow
+// faster than the fit's sigma between floors (noise: squared errors 7-23 times sigma^2, blur 2-4
+// times), and a low grid-line contrast (faint or hidden grout) means larger errors for the same
+// sigma. Learned on seeds 2 and 3 and scored on seeds 1, 4 and 5, the log-likelihood per frame
+// (x, y, theta summed) rose by 0.21 nats over the scale alone, and 42 instead of 31 of the 63
+// per-run ratios of assigned variance to squared error came within 2x. With fit_exponents off,
+// or when sigma (the contrast) does not vary over the measurements, its exponent is held at 2
+// (0); with both held the scale is sum e^2 / sum sigma^2, the assigned variances adding up to
+// the squared errors. A fit that does not converge or leaves +-kMaxVarianceExponent holds both.
+VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector<double>& sigma,
+                                 const std::vector<double>& contrast, bool fit_exponents) {
+  VarianceModel m;
+  const size_t n = e.size();
+  double se = 0, ss = 0;
+  for (size_t i = 0; i < n; ++i) se += e[i] * e[i], ss += sigma[i] * sigma[i];
+  m.scale = se / ss;
+  if (!fit_exponents || n < 3) return m;
+  std::vector<double> ls(n), lc(n);
+  bool contrasts = true;
+  for (size_t i = 0; i < n; ++i) {
+    ls[i] = std::log(sigma[i]);
+    contrasts &= std::isfinite(contrast[i]) && contrast[i] > 0;
+    lc[i] = contrasts ? std::log(contrast[i]) : 0.0;
+  }
+  auto spread = [n](const std::vector<double>& v) {
+    const double mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(n);
+    double s2 = 0;
+    for (double x : v) s2 += (x - mean) * (x - mean);
+    return std::sqrt(s2 / static_cast<double>(n));
+  };
+  const bool free_p = spread(ls) > 1e-3, free_q = contrasts && spread(lc) > 1e-3;  // 0.1% relative
+  if (!free_p && !free_q) return m;
+  // coefficients b = (log scale, p, q); a held one keeps its value
+  Eigen::Vector3d b(std::log(m.scale), 2.0, 0.0);
+  const std::array<bool, 3> free{true, free_p, free_q};
+  auto nll = [&](const Eigen::Vector3d& c) {
+    double s = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const double lv = c[0] + c[1] * ls[i] + c[2] * lc[i];
+      s += lv + e[i] * e[i] * std::exp(-lv);
+    }
+    return s;
+  };
+  double f = nll(b);
+  bool converged = false;
+  for (int it = 0; it < 100 && !converged; ++it) {
+    Eigen::Matrix3d I = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d x(1.0, ls[i], lc[i]);
+      const double lv = b.dot(x);
+      g += x * (e[i] * e[i] * std::exp(-lv) - 1);
+      I += x * x.transpose();
+    }
+    for (int k = 0; k < 3; ++k)
+      if (!free[k]) I.row(k).setZero(), I.col(k).setZero(), I(k, k) = 1, g[k] = 0;
+    const Eigen::Vector3d step = I.ldlt().solve(g);
+    if (!step.allFinite()) break;
+    double t = 1;  // halve the step until the likelihood rises
+    for (; t > 1e-6; t *= 0.5) {
+      const double ft = nll(b + t * step);
+      if (ft <= f) {
+        b += t * step;
+        f = ft;
+        break;
+      }
+    }
+    converged = (t * step).cwiseAbs().maxCoeff() < 1e-9;
+  }
+  if (!converged || !b.allFinite() || std::abs(b[1]) > kMaxVarianceExponent || std::abs(b[2]) > kMaxVarianceExponent) {
+    m.note = "the variance model's exponents did not fit (sigma " + fmt(b[1]) + ", contrast " + fmt(b[2]) +
+             "): kept the scale of sigma^2";
+    return m;
+  }
+  m.scale = std::exp(b[0]);
+  m.sigma_exponent = b[1];
+  m.contrast_exponent = b[2];
+  return m;
+}
+
 }  // namespace
 
 LearnResult learn_credibility(const std::vector<CredSample>& samples, const LearnOptions& opt) {
@@ -381,7 +472,7 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
   // final assessment with the learned thresholds, confusion, variances
   res.assessed.resize(samples.size());
   const double tol[3] = {opt.label.good_x, opt.label.good_y, opt.label.good_theta};
-  std::array<std::vector<double>, 3> errs, sigmas;
+  std::array<std::vector<double>, 3> errs, sigmas, contrasts;
   for (size_t i = 0; i < samples.size(); ++i) {
     const auto& s = samples[i];
     CredibilityResult& cr = res.assessed[i];
@@ -401,7 +492,8 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       if (!s.ok) continue;
       const bool marginal = !s.good[a] && !s.bad[a];
       (s.good[a] ? st.good : s.bad[a] ? st.bad : st.marginal)++;
-      if (t && (s.good[a] || marginal)) errs[a].push_back(s.err[a]), sigmas[a].push_back(s.sigma[a]);
+      if (t && (s.good[a] || marginal))
+        errs[a].push_back(s.err[a]), sigmas[a].push_back(s.sigma[a]), contrasts[a].push_back(s.contrast[a]);
       if (t && s.good[a]) ++st.trusted_good;
       if (t && s.bad[a]) ++st.trusted_bad;
       if (t && marginal) ++st.trusted_marginal;
@@ -430,22 +522,27 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       p.variance = st.err_rms * st.err_rms;
       st.variance_estimated = true;
     }
-    // The scale of the fit's own variance sigma^2: the one that makes the assigned variances
-    // add up to the squared errors of the same measurements (sum e^2 / sum sigma^2), as the
-    // constant variance is their mean. Only when every one of them carries a sigma.
+    // The variance model over the fit's own sigma (and the axis's contrast): see
+    // fit_variance_model(). Only when every one of the measurements carries a sigma.
     p.variance_scale = 0;
+    p.variance_sigma_exponent = 2;
+    p.variance_contrast_exponent = 0;
     const auto& sg = sigmas[a];
     const bool all_sigmas =
         !sg.empty() && std::all_of(sg.begin(), sg.end(), [](double v) { return std::isfinite(v) && v > 0; });
     if (opt.scaled_variance && st.variance_estimated && all_sigmas) {
-      double se = 0, ss = 0;
-      for (size_t i = 0; i < e.size(); ++i) se += e[i] * e[i], ss += sg[i] * sg[i];
-      p.variance_scale = se / ss;
+      const VarianceModel m = fit_variance_model(e, sg, contrasts[a], opt.fit_variance_exponents);
+      p.variance_scale = m.scale;
+      p.variance_sigma_exponent = m.sigma_exponent;
+      p.variance_contrast_exponent = m.contrast_exponent;
+      if (!m.note.empty()) st.notes.push_back(m.note);
+      double ss = 0;
+      for (double v : sg) ss += v * v;
       st.sigma_rms = std::sqrt(ss / static_cast<double>(sg.size()));
     }
     for (size_t i = 0; i < samples.size(); ++i) {
       AxisCredibility& ac = axis_result(res.assessed[i], a);
-      if (ac.trusted) ac.variance = trusted_variance(p, samples[i].sigma[a]);
+      if (ac.trusted) ac.variance = trusted_variance(p, samples[i].sigma[a], samples[i].contrast[a]);
     }
     // findings
     const std::string name = kCredAxisNames[a];
@@ -530,6 +627,8 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
     x["variance"] = p.variance;
     x["variance_estimated"] = s.variance_estimated;
     x["variance_scale"] = p.variance_scale;
+    x["variance_sigma_exponent"] = p.variance_sigma_exponent;
+    x["variance_contrast_exponent"] = p.variance_contrast_exponent;
     x["sigma_rms"] = num_or_null(s.sigma_rms);
     x["notes"] = s.notes;
     axes[kCredAxisNames[a]] = x;

@@ -93,6 +93,8 @@ struct LearnOptions {
   bool use_rival = true;     // learn rival_max too for x and y (off: 1)
   bool scaled_variance = true;  // learn variance_scale too (off, or a good trusted sample without
                                 // a sigma: 0, the constant variance only)
+  bool fit_variance_exponents = true;  // and the variance model's exponents of sigma and contrast
+                                       // (off: 2 and 0, a scale of sigma^2)
 };
 
 struct AxisLearnStats {

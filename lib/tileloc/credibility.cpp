@@ -170,6 +170,19 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
   num("rival_max", def.rival_max, false);
   num("variance", def.variance, true);
   num("variance_scale", def.variance_scale, false);
+  auto exponent = [&](const char* key, double& target) {
+    auto k = it->find(key);
+    if (k == it->end() || k->is_null()) return;
+    const std::string field = std::string(axis) + "." + key;
+    if (!k->is_number()) throw InputError(name, 0, field, "expected a number");
+    const double v = k->get<double>();
+    // beyond +-8 a factor of 2 in sigma or contrast would change the variance 256-fold
+    if (!std::isfinite(v) || std::abs(v) > kMaxVarianceExponent)
+      throw InputError(name, 0, field, "must be a number in [-8, 8]");
+    target = v;
+  };
+  exponent("variance_sigma_exponent", def.variance_sigma_exponent);
+  exponent("variance_contrast_exponent", def.variance_contrast_exponent);
   if (auto k = it->find("baseline"); k != it->end() && !k->is_null()) {
     const std::string field = std::string(axis) + ".baseline";
     if (!k->is_string()) throw InputError(name, 0, field, "expected \"none\", \"min\" or \"median\"");
@@ -185,7 +198,8 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
 Json axis_to_json(const AxisCredibilityParams& p) {
   return Json{{"rms_max", p.rms_max}, {"mse_max", p.mse_max}, {"contrast_min", p.contrast_min},
               {"rival_max", p.rival_max}, {"variance", p.variance}, {"variance_scale", p.variance_scale},
-              {"baseline", to_string(p.baseline)}};
+              {"variance_sigma_exponent", p.variance_sigma_exponent},
+              {"variance_contrast_exponent", p.variance_contrast_exponent}, {"baseline", to_string(p.baseline)}};
 }
 
 }  // namespace
@@ -247,8 +261,13 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const 
   return assess_axis(f, find_peak(f), contrast, p);
 }
 
-double trusted_variance(const AxisCredibilityParams& p, double sigma) {
-  return p.variance_scale > 0 && std::isfinite(sigma) && sigma > 0 ? p.variance_scale * sigma * sigma : p.variance;
+double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast) {
+  const bool use_contrast = p.variance_contrast_exponent != 0;
+  if (!(p.variance_scale > 0 && std::isfinite(sigma) && sigma > 0)) return p.variance;
+  if (use_contrast && !(std::isfinite(contrast) && contrast > 0)) return p.variance;
+  const double v = p.variance_scale * std::pow(sigma, p.variance_sigma_exponent) *
+                   (use_contrast ? std::pow(contrast, p.variance_contrast_exponent) : 1.0);
+  return std::isfinite(v) && v > 0 ? v : p.variance;
 }
 
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
@@ -258,9 +277,10 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
   r.theta = assess_axis(theta, contrast.theta(), params.theta);
   r.x = assess_axis(x, contrast.x, params.x);
   r.y = assess_axis(y, contrast.y, params.y);
-  for (auto [a, p, s] : {std::tuple{&r.x, &params.x, fit.x}, std::tuple{&r.y, &params.y, fit.y},
-                         std::tuple{&r.theta, &params.theta, fit.theta}})
-    if (a->trusted) a->variance = trusted_variance(*p, s);
+  for (auto [a, p, s, c] :
+       {std::tuple{&r.x, &params.x, fit.x, contrast.x}, std::tuple{&r.y, &params.y, fit.y, contrast.y},
+        std::tuple{&r.theta, &params.theta, fit.theta, contrast.theta()}})
+    if (a->trusted) a->variance = trusted_variance(*p, s, c);
   if (std::isfinite(fit.xy) && std::isfinite(fit.xtheta) && std::isfinite(fit.ytheta))
     r.correlation = std::array<double, 3>{fit.xy, fit.xtheta, fit.ytheta};
   if (!r.theta.trusted) {

@@ -45,6 +45,8 @@ double credibility_rival(const ConfidenceFunction& f, size_t peak_index, double 
 // The separation credibility_rival() uses for the offset functions: beyond the peak's own
 // shoulders (the confidence functions are smoothed over +-18 mm by default).
 inline constexpr double kRivalSeparation = 0.03;  // m
+// Largest |exponent| of the variance model a parameter file may hold.
+inline constexpr double kMaxVarianceExponent = 8;
 
 // The default peak: the first index of the maximum value (argmax). Throws for an empty function.
 size_t find_peak(const ConfidenceFunction& f);
@@ -70,15 +72,18 @@ struct AxisCredibilityParams {
   CredibilityBaseline baseline = CredibilityBaseline::none;
   double contrast_min = 0;  // 0 = the contrast is not tested (the thesis's two-value rule)
   double rival_max = 1;     // x, y: the rival peak at most this (1 = not tested; theta: never)
-  // > 0: a trusted axis gets variance_scale * sigma^2, sigma being the fit's own standard error
-  // (tilematch's match.refine.sigma_*), and `variance` only when the match carries none;
-  // 0: always the constant `variance` (the thesis).
+  // > 0: a trusted axis gets variance_scale * sigma^p * contrast^q (p, q the two exponents),
+  // sigma being the fit's own standard error (tilematch's match.refine.sigma_*, in m or rad) and
+  // contrast the axis's grid-line contrast, and `variance` only when the match carries no sigma
+  // (or, with q != 0, no contrast); 0: always the constant `variance` (the thesis).
   double variance_scale = 0;
+  double variance_sigma_exponent = 2;     // p; 2: the variance is proportional to sigma^2
+  double variance_contrast_exponent = 0;  // q; 0: the contrast does not enter
 };
 
-// The variance a trusted axis gets: variance_scale * sigma^2 when both are usable, else the
-// constant variance.
-double trusted_variance(const AxisCredibilityParams& p, double sigma);
+// The variance a trusted axis gets: variance_scale * sigma^p * contrast^q when they are usable,
+// else the constant variance.
+double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast);
 
 struct CredibilityParams {
   // Built-in defaults: the thesis variances (x 1e-5 m^2, y 2.25e-6 m^2, theta 0.0009 deg^2 in
@@ -125,9 +130,9 @@ struct LineContrast {
   double theta() const;  // min(x, y); NaN when either is NaN
 };
 
-// The uncertainty of a match's refined pose from its least-squares fit, points taken as
-// independent: standard errors (tilematch's match.refine.sigma_x/y in m, sigma_theta in rad)
-// and error correlations; NaN when absent.
+// The uncertainty of a match's refined pose from its least-squares fit, each edge of a grout
+// line taken as one independent sample (match.cpp, fit_sigmas): standard errors (tilematch's
+// match.refine.sigma_x/y in m, sigma_theta in rad) and error correlations; NaN when absent.
 struct FitUncertainty {
   // standard errors
   double x = std::numeric_limits<double>::quiet_NaN();
@@ -149,7 +154,7 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, doub
                             const AxisCredibilityParams& p);
 
 // All three axes; x and y are trusted only when theta is trusted too. Peaks = argmax. The
-// trusted variances are trusted_variance() of each axis's sigma.
+// trusted variances are trusted_variance() of each axis's sigma and contrast.
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
                                      const ConfidenceFunction& y, const LineContrast& contrast,
                                      const CredibilityParams& params, const FitUncertainty& fit = FitUncertainty{});

@@ -139,10 +139,10 @@ double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y,
 // (sg ux, -sg, -1) for a y line point (v = uy or ux, the along-line coordinate: the heading's
 // lever); sg^2 = 1 collapses the products to the sums S a v^2, S a v, S a sg v, S a, S a sg with
 // a = the Newton curvature rho''(e) (or, for the fallback step, the reweighting weight
-// rho'(e) / e, and for fit_sigmas() the squared pull rho'(e)^2), and the gradient S w sg v e,
+// rho'(e) / e), and the gradient S w sg v e,
 // S w sg e, S w e. With h = 0 and the Tukey band tb = the inlier band, e = |d| and the a-sums
 // are the single-line model's (whose J J^T has the same v^2, v and 1 entries).
-enum class SumWeight { reweight, newton, pull_spread };
+enum class SumWeight { reweight, newton };
 struct PairFamilySums {
   double a_vv = 0, a_v = 0, a_sv = 0, a = 0, a_s = 0;
   double g_sve = 0, g_se = 0, g_e = 0;
@@ -175,9 +175,7 @@ PairFamilySums pair_sums(const std::vector<float>& X, const std::vector<float>& 
     const float u2 = e * itb * e * itb, q = 1 - u2;
     const float in = static_cast<float>((std::abs(d) < band) & (u2 < 1.0f));
     const float w = in * ws[i] * q * q;
-    const float c = weight == SumWeight::newton        ? in * ws[i] * q * (1 - 5 * u2)
-                    : weight == SumWeight::pull_spread ? w * w * e * e
-                                                       : w;
+    const float c = weight == SumWeight::newton ? in * ws[i] * q * (1 - 5 * u2) : w;
     const float csg = c * sg, wsg = w * sg;
     a_vv += c * v * v;
     a_v += c * v;
@@ -412,15 +410,70 @@ double line_contrast(const std::vector<float>& X, const std::vector<float>& Y, c
   return (on_edges / edge_width) / (std::max(background, 1.0) / background_width);
 }
 
+// The spread of the points' pulls for fit_sigmas(): B = S_c g_c g_c^T, g_c the summed pull
+// W rho'(e) de/dp of the points of one edge c (one side of one grout line), over the points the
+// final fit weighs. Summing per edge before squaring makes the points of an edge one sample: their
+// errors are not independent. The edge stage smooths over a few pixels and the plan view samples
+// them densely, and a fleck, a tile's own brightness or a stretch that passes the thresholds on
+// one side only moves a whole run of them together. Measured on the tilesim presets (seeds 1-5,
+// frames within 1/2 in and 0.5 deg): with each point its own sample the errors' RMS was 3 to 11
+// times the sigmas' over the runs, with one sample per edge 1 to 5 times; and a scale of sigma^2
+// learned on seeds 2 and 3 fitted the errors of seeds 1, 4 and 5 better by 0.24 nats per frame
+// (log-likelihood summed over x, y, theta). Clusters of 0.3 m of an edge did as well, of 3 cm
+// hardly better than single points.
+// Unknowns (heading, rx, ry, hx, hy); J as in fit_sigmas(). Scaled by G / (G - 1) per family,
+// G its number of edges, the usual small-sample correction of a clustered covariance.
+template <bool x_family>
+void add_edge_pulls(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
+                    size_t begin, size_t end, double cs, double sn, double r, double h, double P, double band,
+                    double tb, bool free_h, std::vector<Eigen::Matrix<double, 5, 1>>& edges,
+                    Eigen::Matrix<double, 5, 5>& B) {
+  using Vec5 = Eigen::Matrix<double, 5, 1>;
+  if (end <= begin) return;
+  const double ip = 1.0 / P;
+  // line index k = round((u - r) / P): the points' u span fixes the range of k
+  double u_min = std::numeric_limits<double>::infinity(), u_max = -u_min;
+  for (size_t i = begin; i < end; ++i) {
+    const double u = x_family ? X[i] * cs - Y[i] * sn : X[i] * sn + Y[i] * cs;
+    u_min = std::min(u_min, u), u_max = std::max(u_max, u);
+  }
+  const long k_min = std::lround((u_min - r) * ip) - 1, k_max = std::lround((u_max - r) * ip) + 1;
+  edges.assign(static_cast<size_t>(2 * (k_max - k_min + 1)), Vec5::Zero());
+  std::vector<char> used(edges.size(), 0);
+  for (size_t i = begin; i < end; ++i) {
+    const double x = X[i], y = Y[i];
+    const double ux = x * cs - y * sn, uy = x * sn + y * cs;
+    const double u = x_family ? ux : uy;
+    const double d = line_residual(u, r, P, ip);
+    const double sg = std::copysign(1.0, d), e = std::abs(d) - h, u2 = (e / tb) * (e / tb);
+    if (!(std::abs(d) < band && u2 < 1)) continue;
+    const double pull = W[i] * (1 - u2) * (1 - u2) * e;  // W rho'(e)
+    // x line point: de/d(heading, rx, hx) = (-sg uy, -sg, -1); y line point (sg ux, -sg, -1)
+    Vec5 J = Vec5::Zero();
+    J(0) = x_family ? -sg * uy : sg * ux;
+    J(x_family ? 1 : 2) = -sg;
+    if (free_h) J(x_family ? 3 : 4) = -1;
+    const long k = std::lround((u - d - r) * ip);
+    const size_t c = static_cast<size_t>(2 * (k - k_min) + (sg > 0));
+    edges[c] += pull * J;
+    used[c] = 1;
+  }
+  Eigen::Matrix<double, 5, 5> Bf = Eigen::Matrix<double, 5, 5>::Zero();
+  double G = 0;
+  for (size_t c = 0; c < edges.size(); ++c)
+    if (used[c]) Bf += edges[c] * edges[c].transpose(), ++G;
+  if (G > 1) B += Bf * (G / (G - 1));
+}
+
 // Standard errors of the fitted heading and offsets, from the robust (sandwich) covariance of
-// the M-estimate: C = H^-1 B H^-1 with H = S W rho''(e) J J^T (the Newton matrix) and
-// B = S (W rho'(e))^2 J J^T (the spread of the points' pulls), over the points the final fit
-// weighs, each point taken as independent. Unlike residual_rms, which the Tukey band bounds,
+// the M-estimate: C = H^-1 B H^-1 with H = S W rho''(e) J J^T (the Newton matrix) and B the
+// spread of the pulls W rho'(e) J, summed per edge (add_edge_pulls), over the points the final
+// fit weighs. Unlike residual_rms, which the Tukey band bounds,
 // this grows with clutter inside the band: a uniform scatter of noise points adds to B (they
 // pull both ways) but nothing to H on average (Tukey's rho'' integrates to zero over the band),
-// exactly as they add nothing to what the fit knows. The edge points of one stretch of a line
-// are not independent (the edge stage smooths over a few pixels, the plan view samples them
-// densely), so the values are a relative measure: tilecred scales them by a factor it learns.
+// exactly as they add nothing to what the fit knows. The errors of different edges are not
+// independent either (a heading error moves them all), so the values are still a relative
+// measure: tilecred's variance model is learned over them.
 // Unknowns (heading, rx, ry, hx, hy); the single-line model has no h (e = d), the pair model
 // e = |d| - h with a held h fixed. NaN when H is not positive definite.
 void fit_sigmas(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W, size_t n_x,
@@ -432,9 +485,6 @@ void fit_sigmas(const std::vector<float>& X, const std::vector<float>& Y, const 
   const double hx = pair ? r.hx : 0, hy = pair ? r.hy : 0, Px = o.grid.period_x, Py = o.grid.period_y;
   const PairFamilySums Hx = pair_sums<true, SumWeight::newton>(X, Y, W, 0, n_x, cs, sn, r.rx, hx, Px, band, tb);
   const PairFamilySums Hy = pair_sums<false, SumWeight::newton>(X, Y, W, n_x, n_all, cs, sn, r.ry, hy, Py, band, tb);
-  const PairFamilySums Bx = pair_sums<true, SumWeight::pull_spread>(X, Y, W, 0, n_x, cs, sn, r.rx, hx, Px, band, tb);
-  const PairFamilySums By =
-      pair_sums<false, SumWeight::pull_spread>(X, Y, W, n_x, n_all, cs, sn, r.ry, hy, Py, band, tb);
   // Unknowns (heading, rx, ry, hx, hy). x line point: de/d(heading, rx, hx) = (-sg uy, -sg, -1);
   // y line point: de/d(heading, ry, hy) = (sg ux, -sg, -1). Held or absent h: fixed.
   const bool free_hx = pair && !r.hold_hx, free_hy = pair && !r.hold_hy;
@@ -453,7 +503,11 @@ void fit_sigmas(const std::vector<float>& X, const std::vector<float>& Y, const 
     }
     return Mat5(m.selfadjointView<Eigen::Upper>());
   };
-  const Mat5 H = matrix(Hx, Hy, true), B = matrix(Bx, By, false);
+  const Mat5 H = matrix(Hx, Hy, true);
+  Mat5 B = Mat5::Zero();
+  std::vector<Eigen::Matrix<double, 5, 1>> edges;
+  add_edge_pulls<true>(X, Y, W, 0, n_x, cs, sn, r.rx, hx, Px, band, tb, free_hx, edges, B);
+  add_edge_pulls<false>(X, Y, W, n_x, n_all, cs, sn, r.ry, hy, Py, band, tb, free_hy, edges, B);
   const Eigen::LDLT<Mat5> ldlt(H);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(ldlt.vectorD().minCoeff() > 0)) return;
   const Mat5 Hi = ldlt.solve(Mat5::Identity());

@@ -158,6 +158,31 @@ assert all(c["variance"] is None for c in r if not c["trusted"])
 c = [json.loads(l)["cred"]["correlation"] for l in open("v.jsonl")]
 assert c[0] == {"xy": 0.05, "xtheta": -0.1, "ytheta": -0.8} and c[1] is None, c[:2]
 PY
+# the variance model's exponents from the parameter file: scale * sigma^1 * contrast^-1
+python3 - <<'PY'
+import json
+p = json.load(open("fixed.json"))
+p["x"].update(variance_scale=0.02, variance_sigma_exponent=1, variance_contrast_exponent=-1)
+json.dump(p, open("expo.json", "w"))
+with open("sigc.jsonl", "w") as o:
+    for i, l in enumerate(open("sig.jsonl")):
+        r = json.loads(l)
+        if i == 0: r["match"]["refine"].update(contrast_x=2.5, contrast_y=3.0)
+        o.write(json.dumps(r) + "\n")
+PY
+expect_exit 0 tilecred --params expo.json sigc.jsonl -o ve.jsonl
+python3 - <<'PY' || fail "variance exponents"
+import json
+r = [json.loads(l)["cred"]["x"] for l in open("ve.jsonl")]
+assert r[0]["trusted"] and abs(r[0]["variance"] - 0.02 * 0.001 / 2.5) < 1e-12, r[0]
+assert r[1]["trusted"] and abs(r[1]["variance"] - 1e-5) < 1e-12, r[1]  # no sigma, no contrast: the constant
+PY
+python3 -c "
+import json
+p=json.load(open('expo.json')); p['x']['variance_contrast_exponent']=9
+print(json.dumps(p))" > badexp.json
+expect_exit 3 tilecred --params badexp.json sigc.jsonl
+expect_err 'badexp.json: x.variance_contrast_exponent: must be a number in \[-8, 8\]'
 expect_exit 0 tilecred --params fixed.json sig.jsonl -o v0.jsonl
 [ "$(jq_py v0.jsonl 'recs[0]["cred"]["x"]["variance"]')" = 1e-05 ] || fail "no variance scale: constant variance"
 python3 -c "

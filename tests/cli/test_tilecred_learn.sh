@@ -66,6 +66,32 @@ expect_exit 0 tilecred --params params.json match.jsonl -o applied.jsonl
 [ "$(jq_py applied.jsonl 'sum(r["cred"]["x"]["trusted"] for r in recs if r["frame"] % 5 == 4)')" = 0 ] || fail "bad x trusted"
 [ "$(jq_py applied.jsonl 'sum(r["cred"]["theta"]["trusted"] for r in recs if r["frame"] % 10 == 7)')" = 0 ] || fail "bad theta trusted"
 
+# the variance model: with fit sigmas and contrasts in the records its exponents are fitted (the
+# constructed x errors do not depend on sigma: p far below 2); --fixed-exponents holds 2 and 0
+python3 - <<'PY'
+import json
+with open("msig.jsonl", "w") as o:
+    for l in open("match.jsonl"):
+        r = json.loads(l)
+        f = r["frame"]
+        if r["match"]["ok"]:
+            r["match"]["refine"] = {"sigma_x": 0.0005 * (1 + f % 4), "sigma_y": 0.0004 * (1 + f % 3),
+                                    "sigma_theta": 1e-4 * (1 + f % 2), "contrast_x": 1.5 + 0.5 * (f % 3),
+                                    "contrast_y": 2.0 + 0.5 * (f % 4)}
+        o.write(json.dumps(r) + "\n")
+PY
+expect_exit 0 tilecred learn --truth truth.jsonl -o pfit.json --report /dev/null msig.jsonl
+expect_exit 0 tilecred learn --fixed-exponents --truth truth.jsonl -o pfix.json --report /dev/null msig.jsonl
+python3 - <<'PY' || fail "variance model exponents"
+import json
+fit, fix = json.load(open("pfit.json")), json.load(open("pfix.json"))
+for a in ("x", "y", "theta"):
+    assert fix[a]["variance_sigma_exponent"] == 2 and fix[a]["variance_contrast_exponent"] == 0, fix[a]
+    assert fix[a]["variance_scale"] > 0 and fit[a]["variance_scale"] > 0, (fit[a], fix[a])
+assert abs(fit["x"]["variance_sigma_exponent"]) < 1, fit["x"]
+assert fit["x"]["variance_contrast_exponent"] != 0, fit["x"]
+PY
+
 # report to a file keeps stdout empty; deterministic
 expect_exit 0 tilecred learn --truth truth.jsonl -o params2.json --report rep2.json match.jsonl
 [ ! -s last.out ] || fail "stdout not empty with --report"

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 #include <filesystem>
 
 #include "tileloc/cred_learn.hpp"
@@ -274,6 +275,52 @@ TEST_CASE("cred_learn: marginal errors are left out of the threshold search") {
   CHECK(rep["axes"]["x"]["marginal"]["n"] == 5);
 }
 
+TEST_CASE("cred_learn: the variance model's exponents of sigma and contrast are fitted to the errors") {
+  // x errors drawn from N(0, var) with var = 2e-3 * sigma^1.5 * contrast^-1 (sigma 0.2-1.6 mm,
+  // contrast 1.2-4.8: errors of 0.3-1.8 mm): the fit recovers the exponents within about three
+  // of their standard errors (0.09 for sigma, 0.1 for the contrast over 600 samples).
+  const double P = 12 * kInch;
+  LearnOptions opt;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<CredSample> samples;
+  for (int f = 0; f < 600; ++f) {
+    const Pose2 truth{1.0 + 0.001 * f, 0.5, 0.02};
+    const double sigma = 0.0002 * std::pow(8.0, unit(rng)), contrast = 1.2 * std::pow(4.0, unit(rng));
+    const double var = 2e-3 * std::pow(sigma, 1.5) / contrast;
+    const Pose2 est{truth.x + std::sqrt(var) * normal(rng), truth.y, truth.theta};
+    Json rec = match_record(f, est, spike(-0.015, 0.00175, 21, 0, 11, 0.3), spike(0, P / 100, 100, P, 20, 0.05),
+                            spike(0, P / 100, 100, P, 60, 0.3));
+    rec["match"]["refine"] = Json{{"sigma_x", sigma}, {"sigma_y", 0.0005}, {"sigma_theta", 1e-4},
+                                  {"contrast_x", contrast}, {"contrast_y", 3.0}};
+    samples.push_back(make_sample(rec, Where{"t.jsonl", f + 1}, truth, opt.label));
+  }
+  const LearnResult r = learn_credibility(samples, opt);
+  REQUIRE(r.axes[kAxisX].trusted_good + r.axes[kAxisX].trusted_marginal == 600);
+  const AxisCredibilityParams& x = r.params.x;
+  CHECK(x.variance_sigma_exponent == doctest::Approx(1.5).epsilon(0.2));
+  CHECK(x.variance_contrast_exponent == doctest::Approx(-1.0).epsilon(0.3));
+  // the model's variance at the middle of the sample (sigma 0.57 mm, contrast 2.4) within 25% (its
+  // standard error there is about 6%, and the exponents' errors add a little)
+  const double s = 0.0002 * std::sqrt(8.0), c = 2.4;
+  CHECK(trusted_variance(x, s, c) == doctest::Approx(2e-3 * std::pow(s, 1.5) / c).epsilon(0.25));
+  // y: sigma and contrast the same in every sample: both exponents held (2 and 0)
+  CHECK(r.params.y.variance_sigma_exponent == 2);
+  CHECK(r.params.y.variance_contrast_exponent == 0);
+  // held exponents (tilecred learn --fixed-exponents): the scale of sigma^2 alone
+  LearnOptions fixed = opt;
+  fixed.fit_variance_exponents = false;
+  const LearnResult q = learn_credibility(samples, fixed);
+  CHECK(q.params.x.variance_sigma_exponent == 2);
+  CHECK(q.params.x.variance_contrast_exponent == 0);
+  double se = 0, ss = 0;
+  for (const auto& smp : samples) se += smp.err[kAxisX] * smp.err[kAxisX], ss += smp.sigma[kAxisX] * smp.sigma[kAxisX];
+  CHECK(q.params.x.variance_scale == doctest::Approx(se / ss));
+  // a contrast exponent makes a frame without a contrast fall back to the constant variance
+  CHECK(trusted_variance(x, s, std::numeric_limits<double>::quiet_NaN()) == x.variance);
+}
+
 TEST_CASE("cred_learn: the variance scale of the sigmas makes the assigned variances add up to the squared errors") {
   // Every error is twice its frame's sigma (sigmas 1, 2 and 3 mm): the scale is 4, a trusted
   // frame gets 4 sigma^2, and the constant variance stays the mean squared error.
@@ -306,8 +353,10 @@ TEST_CASE("cred_learn: the variance scale of the sigmas makes the assigned varia
   CHECK(*r.assessed[5].x.variance == doctest::Approx(4 * 0.003 * 0.003));
   CHECK(*r.assessed[6].x.variance == doctest::Approx(4 * 0.001 * 0.001));
   // applied from the params file to a record: the same variance
-  CHECK(trusted_variance(r.params.x, 0.003) == doctest::Approx(4 * 0.003 * 0.003));
-  CHECK(trusted_variance(r.params.x, std::numeric_limits<double>::quiet_NaN()) == r.params.x.variance);
+  CHECK(r.params.x.variance_sigma_exponent == doctest::Approx(2.0));
+  CHECK(r.params.x.variance_contrast_exponent == 0);  // every sample has the same contrast
+  CHECK(trusted_variance(r.params.x, 0.003, 1.5) == doctest::Approx(4 * 0.003 * 0.003));
+  CHECK(trusted_variance(r.params.x, std::numeric_limits<double>::quiet_NaN(), 1.5) == r.params.x.variance);
   // one frame without sigmas: constant variance only, and a note says so
   const LearnResult c = learn_credibility(make(false), opt);
   CHECK(c.params.x.variance_scale == 0);

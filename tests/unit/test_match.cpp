@@ -220,13 +220,14 @@ TEST_CASE("match: the grid-line contrast is the density on the fitted edges over
 }
 
 TEST_CASE("match: the fit's sigmas are the spread of its estimates over independent point sets") {
-  // The sandwich covariance assumes independent points, which line_plan() draws: over 40 plans
-  // of the same grid the standard deviation of each estimate must match the mean sigma (the
+  // The sandwich covariance takes the edges as independent samples (summing the pulls per edge);
+  // line_plan() draws independent points, so its edges are independent too: over 40 plans of
+  // the same grid the standard deviation of each estimate must match the mean sigma (the
   // 40-sample deviation itself is good to about 11%, so within 25%). Clutter inside the band
   // tells the fit nothing and must widen its sigmas. With five clutter points to each line point
-  // the sigmas fall about 30% short (measured: x 0.26 against 0.42 mm, heading 0.70 of its
+  // the sigmas fall about 30% short (measured: x 0.24 against 0.42 mm, heading 0.72 of its
   // spread): the points that enter and leave the band as the fit moves are not in the linearized
-  // covariance. That is one reason tilecred scales them by a learned factor.
+  // covariance. That is one reason tilecred learns a model over them.
   MatchOptions o;
   const Pose2 truth{0.61, 1.93, deg2rad(7.2)};
   const Pose2 prior{truth.x + 0.02, truth.y - 0.03, truth.theta - deg2rad(0.5)};
