@@ -1,6 +1,7 @@
 #include "tileloc/match.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -426,42 +427,51 @@ double line_contrast(const std::vector<float>& X, const std::vector<float>& Y, c
 template <bool x_family>
 void add_edge_pulls(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
                     size_t begin, size_t end, double cs, double sn, double r, double h, double P, double band,
-                    double tb, bool free_h, std::vector<Eigen::Matrix<double, 5, 1>>& edges,
+                    double tb, bool free_h, std::vector<std::array<double, 3>>& edges,
                     Eigen::Matrix<double, 5, 5>& B) {
-  using Vec5 = Eigen::Matrix<double, 5, 1>;
   if (end <= begin) return;
   const double ip = 1.0 / P;
-  // line index k = round((u - r) / P): the points' u span fixes the range of k
-  double u_min = std::numeric_limits<double>::infinity(), u_max = -u_min;
+  // line index k = round((u - r) / P); the points' span of (u - r) / P bounds it
+  float t_min = std::numeric_limits<float>::infinity(), t_max = -t_min;
+  const float csf = static_cast<float>(cs), snf = static_cast<float>(sn), rf = static_cast<float>(r);
+  const float ipf = static_cast<float>(ip);
   for (size_t i = begin; i < end; ++i) {
-    const double u = x_family ? X[i] * cs - Y[i] * sn : X[i] * sn + Y[i] * cs;
-    u_min = std::min(u_min, u), u_max = std::max(u_max, u);
+    const float u = x_family ? X[i] * csf - Y[i] * snf : X[i] * snf + Y[i] * csf;
+    const float t = (u - rf) * ipf;
+    t_min = std::min(t_min, t), t_max = std::max(t_max, t);
   }
-  const long k_min = std::lround((u_min - r) * ip) - 1, k_max = std::lround((u_max - r) * ip) + 1;
-  edges.assign(static_cast<size_t>(2 * (k_max - k_min + 1)), Vec5::Zero());
+  const long k_min = std::lround(t_min) - 1, k_max = std::lround(t_max) + 1;
+  // per edge (line k, side): the sums of pull * sg * v, pull * sg and pull, pull = W rho'(e); its
+  // summed pull vector is then (-+ S pull sg v, -S pull sg, -S pull) on (heading, offset, h)
+  edges.assign(static_cast<size_t>(2 * (k_max - k_min + 1)), {0.0, 0.0, 0.0});
   std::vector<char> used(edges.size(), 0);
   for (size_t i = begin; i < end; ++i) {
     const double x = X[i], y = Y[i];
-    const double ux = x * cs - y * sn, uy = x * sn + y * cs;
-    const double u = x_family ? ux : uy;
-    const double d = line_residual(u, r, P, ip);
-    const double sg = std::copysign(1.0, d), e = std::abs(d) - h, u2 = (e / tb) * (e / tb);
+    const double u = x_family ? x * cs - y * sn : x * sn + y * cs;
+    const double v = x_family ? x * sn + y * cs : x * cs - y * sn;  // along the line
+    const double kf = round_fast((u - r) * ip), d = u - r - P * kf;
+    const double e = std::abs(d) - h, u2 = (e / tb) * (e / tb);
     if (!(std::abs(d) < band && u2 < 1)) continue;
-    const double pull = W[i] * (1 - u2) * (1 - u2) * e;  // W rho'(e)
-    // x line point: de/d(heading, rx, hx) = (-sg uy, -sg, -1); y line point (sg ux, -sg, -1)
-    Vec5 J = Vec5::Zero();
-    J(0) = x_family ? -sg * uy : sg * ux;
-    J(x_family ? 1 : 2) = -sg;
-    if (free_h) J(x_family ? 3 : 4) = -1;
-    const long k = std::lround((u - d - r) * ip);
-    const size_t c = static_cast<size_t>(2 * (k - k_min) + (sg > 0));
-    edges[c] += pull * J;
+    const double pull = W[i] * (1 - u2) * (1 - u2) * e;
+    const bool plus = d > 0;
+    const double sp = plus ? pull : -pull;
+    const size_t c = static_cast<size_t>(2 * (static_cast<long>(kf) - k_min) + plus);
+    edges[c][0] += sp * v, edges[c][1] += sp, edges[c][2] += pull;
     used[c] = 1;
   }
+  // x line point: de/d(heading, rx, hx) = (-sg uy, -sg, -1); y line point (sg ux, -sg, -1)
+  const int off = x_family ? 1 : 2, hh = x_family ? 3 : 4;
   Eigen::Matrix<double, 5, 5> Bf = Eigen::Matrix<double, 5, 5>::Zero();
   double G = 0;
-  for (size_t c = 0; c < edges.size(); ++c)
-    if (used[c]) Bf += edges[c] * edges[c].transpose(), ++G;
+  for (size_t c = 0; c < edges.size(); ++c) {
+    if (!used[c]) continue;
+    Eigen::Matrix<double, 5, 1> g = Eigen::Matrix<double, 5, 1>::Zero();
+    g(0) = x_family ? -edges[c][0] : edges[c][0];
+    g(off) = -edges[c][1];
+    if (free_h) g(hh) = -edges[c][2];
+    Bf += g * g.transpose();
+    ++G;
+  }
   if (G > 1) B += Bf * (G / (G - 1));
 }
 
@@ -505,7 +515,7 @@ void fit_sigmas(const std::vector<float>& X, const std::vector<float>& Y, const 
   };
   const Mat5 H = matrix(Hx, Hy, true);
   Mat5 B = Mat5::Zero();
-  std::vector<Eigen::Matrix<double, 5, 1>> edges;
+  std::vector<std::array<double, 3>> edges;
   add_edge_pulls<true>(X, Y, W, 0, n_x, cs, sn, r.rx, hx, Px, band, tb, free_hx, edges, B);
   add_edge_pulls<false>(X, Y, W, n_x, n_all, cs, sn, r.ry, hy, Py, band, tb, free_hy, edges, B);
   const Eigen::LDLT<Mat5> ldlt(H);
