@@ -64,7 +64,15 @@ std::string png_structure_error(const unsigned char* data, size_t size) {
   }
 }
 
-std::string pnm_structure_error(const unsigned char* data, size_t size) {
+// A binary PGM/PPM header: the sizes and where the raster starts.
+struct PnmHeader {
+  unsigned long long width = 0, height = 0, maxval = 0;
+  size_t raster = 0;
+};
+
+namespace {
+
+std::string pnm_header(const unsigned char* data, size_t size, PnmHeader& header) {
   if (!pnm_signature(data, size)) return "not a binary PGM/PPM signature";
   size_t at = 2;
   // width, height, maxval: decimal numbers separated by whitespace and # comments
@@ -92,7 +100,15 @@ std::string pnm_structure_error(const unsigned char* data, size_t size) {
   const unsigned long long need = v[0] * v[1] * (data[1] == '6' ? 3 : 1) * (v[2] > 255 ? 2 : 1);
   if (size - at < need)
     return "truncated raster (" + std::to_string(size - at) + " of " + std::to_string(need) + " bytes)";
+  header = PnmHeader{v[0], v[1], v[2], at};
   return "";
+}
+
+}  // namespace
+
+std::string pnm_structure_error(const unsigned char* data, size_t size) {
+  PnmHeader header;
+  return pnm_header(data, size, header);
 }
 
 std::string jpeg_structure_error(const unsigned char* data, size_t size) {
@@ -110,7 +126,11 @@ std::string read_image_file(const fs::path& path, cv::Mat& img) {
   if (!fs::is_regular_file(path, ec)) return "image not found";
   const auto size = fs::file_size(path, ec);
   if (ec) return "unreadable image (" + ec.message() + ")";
-  std::vector<unsigned char> buf(static_cast<size_t>(size));
+  // One buffer per thread for the file's bytes: tools read an image per frame, and a fresh
+  // buffer of the file's size each time (900 KB for a plan view) cost more in page faults than
+  // the reading itself.
+  thread_local std::vector<unsigned char> buf;
+  buf.resize(static_cast<size_t>(size));
   std::ifstream in(path, std::ios::binary);
   if (!in) return "unreadable image (cannot open it)";
   if (size > 0 && !in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(size)))
@@ -118,13 +138,20 @@ std::string read_image_file(const fs::path& path, cv::Mat& img) {
   const unsigned char* d = buf.data();
   const size_t n = buf.size();
   std::string format, why;
+  PnmHeader pnm;
   if (png_signature(d, n))
     format = "PNG", why = png_structure_error(d, n);
   else if (pnm_signature(d, n))
-    format = d[1] == '5' ? "PGM" : "PPM", why = pnm_structure_error(d, n);
+    format = d[1] == '5' ? "PGM" : "PPM", why = pnm_header(d, n, pnm);
   else if (jpeg_signature(d, n))
     format = "JPEG", why = jpeg_structure_error(d, n);
   if (!why.empty()) return "unreadable or corrupt image (" + format + " " + why + ")";
+  if (format == "PGM" && pnm.maxval == 255) {  // 8-bit binary PGM (plan views, raw frames): as is
+    const int w = static_cast<int>(pnm.width), h = static_cast<int>(pnm.height);
+    img.create(h, w, CV_8UC1);
+    for (int r = 0; r < h; ++r) std::memcpy(img.ptr<uchar>(r), d + pnm.raster + static_cast<size_t>(r) * w, w);
+    return "";
+  }
   try {
     img = buf.empty() ? cv::Mat() : cv::imdecode(buf, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {  // e.g. a header claiming more pixels than OpenCV allows
@@ -147,9 +174,20 @@ cv::Mat load_mono8(const fs::path& path, const std::string& what) {
 }
 
 void write_image(const fs::path& path, const cv::Mat& img) {
-  std::vector<uchar> buf;
   std::string ext = path.extension().string();
   if (ext.empty()) ext = ".pgm";
+  if ((ext == ".pgm" || ext == ".PGM") && img.type() == CV_8UC1 && !img.empty()) {
+    // Binary PGM written row by row: cv::imencode builds the file in a fresh buffer of the
+    // image's size first, and for tileplan --save-plan (a 900 KB plan view per frame) the page
+    // faults of that buffer and of its copy were most of the 6 ms per frame that saving took.
+    AtomicFile f(path, std::ios::binary);
+    f.stream() << "P5\n" << img.cols << ' ' << img.rows << "\n255\n";
+    for (int r = 0; r < img.rows; ++r)
+      f.stream().write(reinterpret_cast<const char*>(img.ptr<uchar>(r)), static_cast<std::streamsize>(img.cols));
+    f.commit();
+    return;
+  }
+  std::vector<uchar> buf;
   if (!cv::imencode(ext, img, buf)) throw IoError(path.string() + ": cannot encode image as " + ext);
   AtomicFile f(path, std::ios::binary);
   f.stream().write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size()));

@@ -503,7 +503,8 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
   if (!opt_.save_plan_dir.empty()) {
     std::snprintf(name, sizeof name, "plan-%06lld.pgm", frame);
     const fs::path p = opt_.save_plan_dir / name;
-    write_image(p, plan_edges_to_image(edges));
+    plan_edges_to_image(edges, plan_image_);
+    write_image(p, plan_image_);
     image_rel = path_relative_to(p, base_dir);
   }
   if (!opt_.preview_dir.empty()) {

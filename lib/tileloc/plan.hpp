@@ -81,6 +81,7 @@ class PlanRunner {
  private:
   const CalibTable& calib_;
   PlanRunOptions opt_;
+  cv::Mat plan_image_;  // --save-plan: one buffer for every frame's image
 };
 
 // p relative to base when both are on the same root (lexically, after making them absolute),

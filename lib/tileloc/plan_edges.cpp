@@ -19,7 +19,14 @@ PlanEdges plan_edges_from_image(const cv::Mat& img, const PlanGeometry& plan) {
 }
 
 cv::Mat plan_edges_to_image(const PlanEdges& e) {
-  cv::Mat img = cv::Mat::zeros(e.plan.rows(), e.plan.cols(), CV_8UC1);
+  cv::Mat img;
+  plan_edges_to_image(e, img);
+  return img;
+}
+
+void plan_edges_to_image(const PlanEdges& e, cv::Mat& img) {
+  img.create(e.plan.rows(), e.plan.cols(), CV_8UC1);
+  img.setTo(0);
   for (const EdgePoint& p : e.points) {
     const int c = static_cast<int>(std::lround(e.plan.x_col(p.x)));
     const int r = static_cast<int>(std::lround(e.plan.y_row(p.y)));
@@ -28,7 +35,6 @@ cv::Mat plan_edges_to_image(const PlanEdges& e) {
     uchar& dst = img.at<uchar>(r, c);
     dst = static_cast<uchar>(std::max<int>(dst, v));
   }
-  return img;
 }
 
 }  // namespace tileloc

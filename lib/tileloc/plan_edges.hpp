@@ -26,5 +26,8 @@ struct PlanEdges {
 PlanEdges plan_edges_from_image(const cv::Mat& edge_image, const PlanGeometry& plan);
 // Points -> plan-view edge image (weights clamped to [0, 1], scaled to 1..255; max per cell).
 cv::Mat plan_edges_to_image(const PlanEdges& edges);
+// The same into img, whose buffer is reused when it already has the size (a tool writing one
+// image per frame then touches no fresh memory).
+void plan_edges_to_image(const PlanEdges& edges, cv::Mat& img);
 
 }  // namespace tileloc

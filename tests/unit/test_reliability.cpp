@@ -336,3 +336,40 @@ TEST_CASE("reliability: a PGM's header and raster size and a JPEG's end marker a
   CHECK(read_image_file(put("cut.jpg", jpg, jpg.size() / 2), back) ==
         "unreadable or corrupt image (JPEG truncated (no end-of-image marker))");
 }
+
+TEST_CASE("reliability: 8-bit PGMs are written and read without OpenCV's codec, byte for byte the same") {
+  // write_image and read_image_file take binary 8-bit PGMs (tileplan's plan views, raw frames)
+  // straight: the file must be what cv::imencode writes, and reading must give what
+  // cv::imdecode gives, also with header comments, a Mat that is not continuous, and a buffer
+  // reused across files of different sizes; other maxvals go through OpenCV.
+  const fs::path dir = fresh_dir("pgm_direct");
+  const cv::Mat img = ramp_image();
+  write_image(dir / "a.pgm", img);
+  std::vector<uchar> enc;
+  REQUIRE(cv::imencode(".pgm", img, enc));
+  std::ifstream in(dir / "a.pgm", std::ios::binary);
+  const std::vector<uchar> file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK(file == enc);
+  cv::Mat big(300, 500, CV_8UC1);
+  cv::randu(big, 0, 256);
+  const cv::Mat roi = big(cv::Rect(7, 11, 123, 45));  // rows not contiguous
+  REQUIRE_FALSE(roi.isContinuous());
+  write_image(dir / "roi.pgm", roi);
+  cv::Mat back = big.clone();  // a buffer of another size, to be reused or replaced
+  REQUIRE(read_image_file(dir / "roi.pgm", back) == "");
+  CHECK(back.size() == roi.size());
+  CHECK(back.type() == CV_8UC1);
+  CHECK(cv::norm(back, roi, cv::NORM_INF) == 0);
+  REQUIRE(read_image_file(dir / "a.pgm", back) == "");
+  CHECK(cv::norm(back, img, cv::NORM_INF) == 0);
+  auto put = [&](const std::string& name, const std::string& bytes) {
+    std::ofstream(dir / name, std::ios::binary) << bytes;
+    return dir / name;
+  };
+  REQUIRE(read_image_file(put("c.pgm", "P5\n# by hand\n3 # width\n2\n255\n" + std::string("\x01\x02\x03\xfd\xfe\xff")),
+                          back) == "");
+  const cv::Mat expect = (cv::Mat_<uchar>(2, 3) << 1, 2, 3, 253, 254, 255);
+  CHECK(cv::norm(back, expect, cv::NORM_INF) == 0);
+  REQUIRE(read_image_file(put("d.pgm", "P5 2 1 65535\n" + std::string("\x01\x00\x00\x02", 4)), back) == "");
+  CHECK(back.depth() == CV_16U);  // 16-bit: OpenCV's reader
+}
