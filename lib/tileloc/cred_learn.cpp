@@ -376,13 +376,20 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
     const Eigen::Vector3d step = I.ldlt().solve(g);
     if (!step.allFinite()) break;
     double t = 1;  // halve the step until the likelihood rises
-    for (; t > 1e-6; t *= 0.5) {
+    bool moved = false;
+    while (t > 1e-6) {
       const double ft = nll(b + t * step);
       if (ft <= f) {
         b += t * step;
         f = ft;
+        moved = true;
         break;
       }
+      t *= 0.5;
+    }
+    if (!moved) {  // no step helps: at the optimum to rounding, or a fit that went wrong
+      converged = step.cwiseAbs().maxCoeff() < 1e-6;
+      break;
     }
     converged = (t * step).cwiseAbs().maxCoeff() < 1e-9;
   }
