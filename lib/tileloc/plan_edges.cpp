@@ -18,12 +18,6 @@ PlanEdges plan_edges_from_image(const cv::Mat& img, const PlanGeometry& plan) {
   return e;
 }
 
-cv::Mat plan_edges_to_image(const PlanEdges& e) {
-  cv::Mat img;
-  plan_edges_to_image(e, img);
-  return img;
-}
-
 void plan_edges_to_image(const PlanEdges& e, cv::Mat& img) {
   img.create(e.plan.rows(), e.plan.cols(), CV_8UC1);
   img.setTo(0);

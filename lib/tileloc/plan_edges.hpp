@@ -24,10 +24,9 @@ struct PlanEdges {
 // Plan-view edge image (CV_8UC1, plan.rows() x plan.cols()) -> points at the cell centres, with the
 // pixel value / 255 as weight.
 PlanEdges plan_edges_from_image(const cv::Mat& edge_image, const PlanGeometry& plan);
-// Points -> plan-view edge image (weights clamped to [0, 1], scaled to 1..255; max per cell).
-cv::Mat plan_edges_to_image(const PlanEdges& edges);
-// The same into img, whose buffer is reused when it already has the size (a tool writing one
-// image per frame then touches no fresh memory).
+// Points -> plan-view edge image (weights clamped to [0, 1], scaled to 1..255; max per cell),
+// into img, whose buffer is reused when it already has the size (a tool writing one image per
+// frame then touches no fresh memory).
 void plan_edges_to_image(const PlanEdges& edges, cv::Mat& img);
 
 }  // namespace tileloc
