@@ -154,15 +154,25 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
   auto it = doc.find(axis);
   if (it == doc.end()) return def;
   if (!it->is_object()) throw InputError(name, 0, axis, "expected an object");
-  auto num = [&](const char* key, double& target, bool positive) {
+  // A finite number for which ok(v) holds, or the field is left at its default (absent, null).
+  auto number = [&](const char* key, double& target, auto ok, const char* must) {
     auto k = it->find(key);
     if (k == it->end() || k->is_null()) return;
     const std::string field = std::string(axis) + "." + key;
     if (!k->is_number()) throw InputError(name, 0, field, "expected a number");
     const double v = k->get<double>();
-    if (!std::isfinite(v) || v < 0 || (positive && v == 0))
-      throw InputError(name, 0, field, positive ? "must be a positive number" : "must be a non-negative number");
+    if (!std::isfinite(v) || !ok(v)) throw InputError(name, 0, field, must);
     target = v;
+  };
+  auto num = [&](const char* key, double& target, bool positive) {
+    number(
+        key, target, [positive](double v) { return v > 0 || (!positive && v == 0); },
+        positive ? "must be a positive number" : "must be a non-negative number");
+  };
+  // beyond +-8 a factor of 2 in sigma or contrast would change the variance 256-fold
+  auto exponent = [&](const char* key, double& target) {
+    number(
+        key, target, [](double v) { return std::abs(v) <= kMaxVarianceExponent; }, "must be a number in [-8, 8]");
   };
   num("rms_max", def.rms_max, false);
   num("mse_max", def.mse_max, false);
@@ -170,17 +180,6 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
   num("rival_max", def.rival_max, false);
   num("variance", def.variance, true);
   num("variance_scale", def.variance_scale, false);
-  auto exponent = [&](const char* key, double& target) {
-    auto k = it->find(key);
-    if (k == it->end() || k->is_null()) return;
-    const std::string field = std::string(axis) + "." + key;
-    if (!k->is_number()) throw InputError(name, 0, field, "expected a number");
-    const double v = k->get<double>();
-    // beyond +-8 a factor of 2 in sigma or contrast would change the variance 256-fold
-    if (!std::isfinite(v) || std::abs(v) > kMaxVarianceExponent)
-      throw InputError(name, 0, field, "must be a number in [-8, 8]");
-    target = v;
-  };
   exponent("variance_sigma_exponent", def.variance_sigma_exponent);
   exponent("variance_contrast_exponent", def.variance_contrast_exponent);
   if (auto k = it->find("baseline"); k != it->end() && !k->is_null()) {
