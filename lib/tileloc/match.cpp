@@ -427,8 +427,7 @@ double line_contrast(const std::vector<float>& X, const std::vector<float>& Y, c
 template <bool x_family>
 void add_edge_pulls(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
                     size_t begin, size_t end, double cs, double sn, double r, double h, double P, double band,
-                    double tb, bool free_h, std::vector<std::array<double, 3>>& edges,
-                    Eigen::Matrix<double, 5, 5>& B) {
+                    double tb, bool free_h, Eigen::Matrix<double, 5, 5>& B) {
   if (end <= begin) return;
   const double ip = 1.0 / P;
   // line index k = round((u - r) / P); the points' span of (u - r) / P bounds it
@@ -441,10 +440,10 @@ void add_edge_pulls(const std::vector<float>& X, const std::vector<float>& Y, co
     t_min = std::min(t_min, t), t_max = std::max(t_max, t);
   }
   const long k_min = std::lround(t_min) - 1, k_max = std::lround(t_max) + 1;
-  // per edge (line k, side): the sums of pull * sg * v, pull * sg and pull, pull = W rho'(e); its
-  // summed pull vector is then (-+ S pull sg v, -S pull sg, -S pull) on (heading, offset, h)
-  edges.assign(static_cast<size_t>(2 * (k_max - k_min + 1)), {0.0, 0.0, 0.0});
-  std::vector<char> used(edges.size(), 0);
+  // per edge (line k, side): the sums of pull * sg * v, pull * sg and pull, pull = W rho'(e), and
+  // its number of points; its summed pull vector is (-+ S pull sg v, -S pull sg, -S pull) on
+  // (heading, offset, h)
+  std::vector<std::array<double, 4>> edges(static_cast<size_t>(2 * (k_max - k_min + 1)), {0.0, 0.0, 0.0, 0.0});
   for (size_t i = begin; i < end; ++i) {
     const double x = X[i], y = Y[i];
     const double u = x_family ? x * cs - y * sn : x * sn + y * cs;
@@ -456,19 +455,18 @@ void add_edge_pulls(const std::vector<float>& X, const std::vector<float>& Y, co
     const bool plus = d > 0;
     const double sp = plus ? pull : -pull;
     const size_t c = static_cast<size_t>(2 * (static_cast<long>(kf) - k_min) + plus);
-    edges[c][0] += sp * v, edges[c][1] += sp, edges[c][2] += pull;
-    used[c] = 1;
+    edges[c][0] += sp * v, edges[c][1] += sp, edges[c][2] += pull, edges[c][3] += 1;
   }
   // x line point: de/d(heading, rx, hx) = (-sg uy, -sg, -1); y line point (sg ux, -sg, -1)
   const int off = x_family ? 1 : 2, hh = x_family ? 3 : 4;
   Eigen::Matrix<double, 5, 5> Bf = Eigen::Matrix<double, 5, 5>::Zero();
   double G = 0;
-  for (size_t c = 0; c < edges.size(); ++c) {
-    if (!used[c]) continue;
+  for (const auto& edge : edges) {
+    if (edge[3] == 0) continue;
     Eigen::Matrix<double, 5, 1> g = Eigen::Matrix<double, 5, 1>::Zero();
-    g(0) = x_family ? -edges[c][0] : edges[c][0];
-    g(off) = -edges[c][1];
-    if (free_h) g(hh) = -edges[c][2];
+    g(0) = x_family ? -edge[0] : edge[0];
+    g(off) = -edge[1];
+    if (free_h) g(hh) = -edge[2];
     Bf += g * g.transpose();
     ++G;
   }
@@ -515,9 +513,8 @@ void fit_sigmas(const std::vector<float>& X, const std::vector<float>& Y, const 
   };
   const Mat5 H = matrix(Hx, Hy, true);
   Mat5 B = Mat5::Zero();
-  std::vector<std::array<double, 3>> edges;
-  add_edge_pulls<true>(X, Y, W, 0, n_x, cs, sn, r.rx, hx, Px, band, tb, free_hx, edges, B);
-  add_edge_pulls<false>(X, Y, W, n_x, n_all, cs, sn, r.ry, hy, Py, band, tb, free_hy, edges, B);
+  add_edge_pulls<true>(X, Y, W, 0, n_x, cs, sn, r.rx, hx, Px, band, tb, free_hx, B);
+  add_edge_pulls<false>(X, Y, W, n_x, n_all, cs, sn, r.ry, hy, Py, band, tb, free_hy, B);
   const Eigen::LDLT<Mat5> ldlt(H);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(ldlt.vectorD().minCoeff() > 0)) return;
   const Mat5 Hi = ldlt.solve(Mat5::Identity());
