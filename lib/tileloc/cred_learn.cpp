@@ -17,6 +17,16 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 Json num_or_null(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+// The labelling tolerances, as both the report and the parameter file's "learned" record them.
+Json labels_json(const LabelOptions& l) {
+  return Json{{"good_x", l.good_x},
+              {"good_y", l.good_y},
+              {"good_theta", l.good_theta},
+              {"bad_x", num_or_null(l.bad_x)},
+              {"bad_y", num_or_null(l.bad_y)},
+              {"bad_theta", num_or_null(l.bad_theta)},
+              {"errors", l.world_error ? "world" : "mod"}};
+}
 }  // namespace
 
 // ---- apply -------------------------------------------------------------------------------
@@ -587,13 +597,7 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
   j["version"] = kRecordVersion;
   j["samples"] = r.samples;
   j["no_result"] = r.not_ok;
-  j["labels"] = Json{{"good_x", opt.label.good_x},
-                     {"good_y", opt.label.good_y},
-                     {"good_theta", opt.label.good_theta},
-                     {"bad_x", num_or_null(opt.label.bad_x)},
-                     {"bad_y", num_or_null(opt.label.bad_y)},
-                     {"bad_theta", num_or_null(opt.label.bad_theta)},
-                     {"errors", opt.label.world_error ? "world" : "mod"}};
+  j["labels"] = labels_json(opt.label);
   j["margin"] = opt.margin;
   j["params"] = r.params.to_json();
   Json axes = Json::object();
@@ -649,13 +653,7 @@ Json learned_params_json(const LearnResult& r, const LearnOptions& opt) {
   Json l;
   l["samples"] = r.samples;
   l["no_result"] = r.not_ok;
-  l["labels"] = Json{{"good_x", opt.label.good_x},
-                     {"good_y", opt.label.good_y},
-                     {"good_theta", opt.label.good_theta},
-                     {"bad_x", num_or_null(opt.label.bad_x)},
-                     {"bad_y", num_or_null(opt.label.bad_y)},
-                     {"bad_theta", num_or_null(opt.label.bad_theta)},
-                     {"errors", opt.label.world_error ? "world" : "mod"}};
+  l["labels"] = labels_json(opt.label);
   l["margin"] = opt.margin;
   Json conf = Json::object();
   for (int a = 0; a < 3; ++a) {

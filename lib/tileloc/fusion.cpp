@@ -59,13 +59,9 @@ double VisionMeasurement::covariance(int a, int b) const {
   return correlation[k] * std::sqrt(variance[a] * variance[b]);
 }
 
+// A fused record is an odometry record's timed pose plus the covariance.
 Json fused_record(const FusedState& s) {
-  Json r;
-  r["version"] = kRecordVersion;
-  r["t"] = s.t;
-  r["x"] = s.pose.x;
-  r["y"] = s.pose.y;
-  r["theta"] = s.pose.theta;
+  Json r = odometry_record({s.t, s.pose});
   Json c = Json::array();
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) c.push_back(s.cov(i, j));
@@ -74,11 +70,10 @@ Json fused_record(const FusedState& s) {
 }
 
 FusedState parse_fused(const Json& rec, const Where& w) {
+  const OdomSample pose = parse_odometry(rec, w);
   FusedState s;
-  s.t = require_number(rec, "t", w);
-  s.pose.x = require_number(rec, "x", w);
-  s.pose.y = require_number(rec, "y", w);
-  s.pose.theta = require_number(rec, "theta", w);
+  s.t = pose.t;
+  s.pose = pose.pose;
   const auto c = require_number_array(rec, "cov", w);
   if (c.size() != 9) throw_field_error(w, "cov", "expected 9 numbers (3x3 row-major)");
   for (int i = 0; i < 3; ++i)
