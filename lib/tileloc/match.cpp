@@ -143,6 +143,21 @@ double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y,
 // rho'(e) / e), and the gradient S w sg v e,
 // S w sg e, S w e. With h = 0 and the Tukey band tb = the inlier band, e = |d| and the a-sums
 // are the single-line model's (whose J J^T has the same v^2, v and 1 entries).
+// One point of the pair model: its residual e = |d| - h from the nearer edge, u2 = (e / tb)^2
+// and whether it counts (within the inlier band of the line and within tb of the edge, as 1 or
+// 0: branch-free, so that pair_sums' loop stays vectorized). Its Tukey weight is
+// in * W * (1 - u2)^2. Every sum of the pair model, the fit's, the sigmas' and the residual's,
+// weighs its points through this.
+template <class T>
+struct PairResidual {
+  T e, u2, in;
+};
+template <class T>
+inline PairResidual<T> pair_residual(T d, T h, T band, T itb) {
+  const T e = std::abs(d) - h, u2 = e * itb * e * itb;
+  return {e, u2, static_cast<T>((std::abs(d) < band) & (u2 < T(1)))};
+}
+
 enum class SumWeight { reweight, newton };
 struct PairFamilySums {
   double a_vv = 0, a_v = 0, a_sv = 0, a = 0, a_s = 0;
@@ -172,9 +187,8 @@ PairFamilySums pair_sums(const std::vector<float>& X, const std::vector<float>& 
     const float d = line_residual(x_family ? ux : uy, r, P, ip);
     const float v = x_family ? uy : ux;  // the along-line coordinate (the heading's lever)
     const float sg = std::copysign(1.0f, d);
-    const float e = std::abs(d) - h;
-    const float u2 = e * itb * e * itb, q = 1 - u2;
-    const float in = static_cast<float>((std::abs(d) < band) & (u2 < 1.0f));
+    const auto [e, u2, in] = pair_residual(d, h, band, itb);
+    const float q = 1 - u2;
     const float w = in * ws[i] * q * q;
     const float c = weight == SumWeight::newton ? in * ws[i] * q * (1 - 5 * u2) : w;
     const float csg = c * sg, wsg = w * sg;
@@ -229,9 +243,8 @@ PairFit pair_fit(const std::vector<float>& X, const std::vector<float>& Y, const
   const double ip = 1.0 / P, itb = 1.0 / tb;
   for (size_t i = begin; i < end; ++i) {
     const double d = family_residual<double>(x_family, X[i], Y[i], cs, sn, r, P, ip);
-    if (!(std::abs(d) < band)) continue;
-    const double e = std::abs(d) - h, u2 = e * itb * e * itb;
-    if (!(u2 < 1)) continue;
+    const auto [e, u2, in] = pair_residual(d, h, band, itb);
+    if (!in) continue;
     const double q = 1 - u2, w = W[i] * q * q;
     S.w += w;
     S.we2 += w * e * e;
@@ -429,7 +442,7 @@ void add_edge_pulls(const std::vector<float>& X, const std::vector<float>& Y, co
                     size_t begin, size_t end, double cs, double sn, double r, double h, double P, double band,
                     double tb, bool free_h, Eigen::Matrix<double, 5, 5>& B) {
   if (end <= begin) return;
-  const double ip = 1.0 / P;
+  const double ip = 1.0 / P, itb = 1.0 / tb;
   // line index k = round((u - r) / P); the points' span of (u - r) / P bounds it
   float t_min = std::numeric_limits<float>::infinity(), t_max = -t_min;
   const float csf = static_cast<float>(cs), snf = static_cast<float>(sn), rf = static_cast<float>(r);
@@ -449,8 +462,8 @@ void add_edge_pulls(const std::vector<float>& X, const std::vector<float>& Y, co
     const double u = x_family ? x * cs - y * sn : x * sn + y * cs;
     const double v = x_family ? x * sn + y * cs : x * cs - y * sn;  // along the line
     const double kf = round_fast((u - r) * ip), d = u - r - P * kf;
-    const double e = std::abs(d) - h, u2 = (e / tb) * (e / tb);
-    if (!(std::abs(d) < band && u2 < 1)) continue;
+    const auto [e, u2, in] = pair_residual(d, h, band, itb);
+    if (!in) continue;
     const double pull = W[i] * (1 - u2) * (1 - u2) * e;
     const bool plus = d > 0;
     const double sp = plus ? pull : -pull;
