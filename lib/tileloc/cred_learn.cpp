@@ -320,6 +320,7 @@ std::string fmt(double v) {
 
 struct VarianceModel {
   double scale = 0, sigma_exponent = 2, contrast_exponent = 0;
+  double sigma_rms = 0;  // of the measurements it was fitted to (the report's sigma_rms)
   std::string note;  // why an exponent was kept, if one was
 };
 
@@ -343,6 +344,7 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
   double se = 0, ss = 0;
   for (size_t i = 0; i < n; ++i) se += e[i] * e[i], ss += sigma[i] * sigma[i];
   m.scale = se / ss;
+  m.sigma_rms = n ? std::sqrt(ss / static_cast<double>(n)) : 0.0;
   if (!fit_exponents || n < 3) return m;
   std::vector<double> ls(n), lc(n);
   bool contrasts = true;
@@ -553,9 +555,7 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       p.variance_sigma_exponent = m.sigma_exponent;
       p.variance_contrast_exponent = m.contrast_exponent;
       if (!m.note.empty()) st.notes.push_back(m.note);
-      double ss = 0;
-      for (double v : sg) ss += v * v;
-      st.sigma_rms = std::sqrt(ss / static_cast<double>(sg.size()));
+      st.sigma_rms = m.sigma_rms;
     }
     for (size_t i = 0; i < samples.size(); ++i) {
       AxisCredibility& ac = axis_result(res.assessed[i], a);
