@@ -35,13 +35,15 @@ if [[ -n ${ABL_SCRATCH:-} ]]; then S=$ABL_SCRATCH; mkdir -p "$S"; else S=$(mktem
 # shellcheck source=bench/lib.sh
 source "$SRC/bench/lib.sh"
 
-# errors.jq: per matched record of a run, "frame ex ey etheta tx ty ttheta" (m, m, rad; the
-# truth after the errors), joined to the truth by frame number.
+# errors.jq: per matched record of a run, "frame ex ey etheta tx ty ttheta [trusted x y theta]"
+# (errors in m, m and deg; the truth after them in m, m and rad), joined to the truth by frame
+# number.
 cat >"$S/errors.jq" <<'EOF'
-def wrap: . - 2 * (1 | atan * 4) * ((. + (1 | atan * 4)) / (2 * (1 | atan * 4)) | floor);
+def pi: 1 | atan * 4;
+def wrapped_deg: (. - 2 * pi * ((. + pi) / (2 * pi) | floor)) * 180 / pi;
 ($T | map(select(.kind == "frame")) | INDEX(.frame | tostring)) as $t
 | select(.match.ok) | $t[.frame | tostring] as $g
-| [.frame, .match.pose.x - $g.x, .match.pose.y - $g.y, (.match.pose.theta - $g.theta | wrap),
+| [.frame, .match.pose.x - $g.x, .match.pose.y - $g.y, (.match.pose.theta - $g.theta | wrapped_deg),
    $g.x, $g.y, $g.theta]
 + (if .cred then [.cred.x.trusted, .cred.y.trusted, .cred.theta.trusted] else [] end)
 | map(tostring) | join(" ")
@@ -79,7 +81,7 @@ render_cell() {  # DIR SCENE TRAJECTORY FRAMES TAKE
     errors "$r/match.jsonl" "$r/truth.jsonl"
   done | awk -v n="$RENDERS" '
     function abs(v) { return v < 0 ? -v : v }
-    { p = 1000 * sqrt($2 * $2 + $3 * $3); h = abs($4) * 180 / 3.14159265358979; k++
+    { p = 1000 * sqrt($2 * $2 + $3 * $3); h = abs($4); k++
       if (p > pm) pm = p; if (h > hm) hm = h }
     END { if (k < n) printf "%d of %d matched; ", k, n; if (k) printf "%.1f / %.2f", pm, hm }'
 }
@@ -97,10 +99,11 @@ ablate_run() {
     { axes = ""
       if ($8 == "true" && abs($2) > 0.0127) axes = axes "x"
       if ($9 == "true" && abs($3) > 0.0127) axes = axes (axes == "" ? "" : ",") "y"
-      if ($10 == "true" && abs($4) > 0.5 * 3.14159265358979 / 180) axes = axes (axes == "" ? "" : ",") "theta"
+      if ($10 == "true" && abs($4) > 0.5) axes = axes (axes == "" ? "" : ",") "theta"
       if (axes != "") print $1, axes, $2, $3, $4, $5, $6, $7 }')
   log "$PRESET seed $SEED: ${#bad[@]} frames with an axis trusted beyond 1/2 in or 0.5 deg"
 
+  local RATE truth_frames
   RATE=$(jq -r '.rate' "$run/run.json")
   mapfile -t truth_frames < <(jq -c 'select(.kind == "frame") | {t, x, y, theta, frame}' "$run/truth.jsonl")
   printf '\n## %s, seed %s\n\n' "$PRESET" "$SEED"
@@ -111,7 +114,7 @@ ablate_run() {
   printf '\n'
   for line in "${bad[@]}"; do
     read -r frame axes ex ey et tx ty tt <<<"$line"
-    err=$(awk -v x="$ex" -v y="$ey" -v t="$et" 'BEGIN { printf "%.1f / %.2f", 1000 * sqrt(x * x + y * y), (t < 0 ? -t : t) * 180 / 3.14159265358979 }')
+    err=$(awk -v x="$ex" -v y="$ey" -v t="$et" 'BEGIN { printf "%.1f / %.2f", 1000 * sqrt(x * x + y * y), (t < 0 ? -t : t) }')
     d=$run/f$frame
     mkdir -p "$d"
     # the frame's scene: its own when the preset varies the scene per frame (scenes.jsonl)

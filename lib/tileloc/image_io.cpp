@@ -64,13 +64,13 @@ std::string png_structure_error(const unsigned char* data, size_t size) {
   }
 }
 
+namespace {
+
 // A binary PGM/PPM header: the sizes and where the raster starts.
 struct PnmHeader {
   unsigned long long width = 0, height = 0, maxval = 0;
   size_t raster = 0;
 };
-
-namespace {
 
 std::string pnm_header(const unsigned char* data, size_t size, PnmHeader& header) {
   if (!pnm_signature(data, size)) return "not a binary PGM/PPM signature";
