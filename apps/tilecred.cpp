@@ -101,6 +101,7 @@ void set_baseline(CredibilityParams& p, const std::string& b) {
 struct ApplyOptions {
   std::string input = "-", output = "-", params, plot_dir, baseline;
   AxisOverride x, y, theta;
+  std::optional<double> prior_gate;
 };
 
 void run_apply(const ApplyOptions& o, const CommonOptions& common) {
@@ -109,9 +110,13 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
   apply_override(p.y, o.y);
   apply_override(p.theta, o.theta);
   set_baseline(p, o.baseline);
+  if (o.prior_gate) {
+    if (!(*o.prior_gate >= 0) || !std::isfinite(*o.prior_gate)) throw UsageError("--prior-gate: must be a number >= 0");
+    p.prior_gate = *o.prior_gate;
+  }
   RecordOutput out(o.output);
   std::vector<EstimatePoint> pts;
-  long n = 0, trusted[3] = {0, 0, 0}, no_result = 0;
+  long n = 0, trusted[3] = {0, 0, 0}, no_result = 0, gated = 0;
   for_each_record({o.input}, common, [&](Json& rec, const Where& w, const RecordReader&) {
     const MatchView m = read_match(rec, w);
     const CredibilityResult r = assess_match(m, p);
@@ -122,6 +127,7 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
     trusted[kAxisX] += r.x.trusted;
     trusted[kAxisY] += r.y.trusted;
     trusted[kAxisTheta] += r.theta.trusted;
+    gated += p.prior_gate > 0 && r.prior_distance > p.prior_gate;
     if (!o.plot_dir.empty() && m.ok)
       pts.push_back({m.pose.x, m.pose.y, m.pose.theta, {r.x.trusted, r.y.trusted, r.theta.trusted}});
   });
@@ -129,7 +135,8 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
   if (!o.plot_dir.empty()) write_estimate_plots(o.plot_dir, pts);
   log_info(std::to_string(n) + " records, trusted x " + std::to_string(trusted[kAxisX]) + ", y " +
            std::to_string(trusted[kAxisY]) + ", theta " + std::to_string(trusted[kAxisTheta]) + " (" +
-           std::to_string(no_result) + " without a result)");
+           std::to_string(no_result) + " without a result" +
+           (gated ? ", " + std::to_string(gated) + " gated by their prior" : std::string()) + ")");
 }
 
 struct LearnCli {
@@ -248,6 +255,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"none", "min", "median"}));
   app.add_option("--plot-dir", ap.plot_dir, "Write scatter pictures of the estimates coloured by trust into DIR")
       ->type_name("DIR");
+  app.add_option("--prior-gate", ap.prior_gate,
+                 "Untrust a match whose trusted axes lie more than Z (Mahalanobis distance) from a prior that "
+                 "carries a covariance (default: the parameter file's, 4; 0 = off)")
+      ->type_name("Z");
 
   CLI::App* learn = app.add_subcommand("learn", "Learn thresholds and variances from measurements with ground truth");
   LearnCli lc;

@@ -68,18 +68,16 @@ int main(int argc, char** argv) {
                  "After N consecutive gated measurements apply the next one ungated (default 5; 0 = never)")
       ->type_name("N")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--noise-forward", opt.filter.noise.forward,
-                 "Process noise: forward variance per metre travelled, m^2/m (default 1e-4)")
-      ->type_name("VAR");
-  app.add_option("--noise-lateral", opt.filter.noise.lateral,
-                 "Process noise: lateral variance per metre travelled, m^2/m (default 2.5e-5)")
-      ->type_name("VAR");
-  app.add_option("--noise-turn", opt.filter.noise.turn,
-                 "Process noise: heading variance per radian turned, rad^2/rad (default 1e-4)")
-      ->type_name("VAR");
-  app.add_option("--noise-heading-drift", opt.filter.noise.heading_drift,
-                 "Process noise: heading variance per metre travelled, rad^2/m (default 1e-5)")
-      ->type_name("VAR");
+  ProcessNoiseOptions noise;
+  add_process_noise_options(app, noise, "Process noise");
+  std::string learn_noise;
+  double segment = 1.0;
+  app.add_option("--learn-noise", learn_noise,
+                 "Instead of fusing: estimate the process noise of --odom against --truth and write it to FILE")
+      ->type_name("FILE");
+  add_duration_option(app, "--segment", segment,
+                      "With --learn-noise: length of the compared stretches, about the interval between "
+                      "measurements (default 1s)");
   app.add_option("--plot", plot, "Write a trajectory plot (SVG) of odometry, vision, fused and truth")
       ->type_name("FILE.svg");
   app.add_option("--truth", truth, "Truth records (tilesim truth.jsonl): print error statistics")->type_name("FILE");
@@ -88,16 +86,26 @@ int main(int argc, char** argv) {
   return run_tool(app, argc, argv, common, [&] {
     opt.rate = rate == "frames" ? Fusion::OutputRate::frames : Fusion::OutputRate::odom;
     if (!start.empty()) opt.start = parse_pose(start);
-    if (!start_std.empty()) {
-      const Pose2 s = parse_pose(start_std);
-      if (!(s.x > 0 && s.y > 0 && s.theta > 0)) throw UsageError("--start-std: standard deviations must be positive");
-      opt.start_std = Eigen::Vector3d(s.x, s.y, s.theta);
-    }
+    if (!start_std.empty()) opt.start_std = parse_pose_std(start_std, "--start-std");
     if (opt.filter.gate < 0) throw UsageError("--gate: must be >= 0");
     if (!(opt.filter.history > 0)) throw UsageError("--history: must be positive");
-    for (double v : {opt.filter.noise.forward, opt.filter.noise.lateral, opt.filter.noise.turn,
-                     opt.filter.noise.heading_drift})
-      if (!(v >= 0) || !std::isfinite(v)) throw UsageError("--noise-*: variances must be finite and >= 0");
+    opt.filter.noise = noise.resolve();
+    if (!learn_noise.empty()) {
+      if (truth.empty()) throw UsageError("--learn-noise needs --truth (the true poses to compare the odometry with)");
+      NoiseLearnOptions lo;
+      lo.segment = segment;
+      const NoiseLearnResult r =
+          learn_process_noise(read_odometry_file(odom_path, common.skip_invalid, common.root), read_truth_file(truth), lo);
+      Json doc = r.noise.to_json();
+      doc["learned"] = r.report();
+      write_json_file(learn_noise, doc);
+      std::ostringstream m;
+      m << r.segments << " stretches of " << segment << " s (" << r.distance << " m, " << r.turned
+        << " rad turned): forward " << r.noise.forward << " m^2/m, lateral " << r.noise.lateral << " m^2/m, turn "
+        << r.noise.turn << " rad^2/rad, heading drift " << r.noise.heading_drift << " rad^2/m";
+      log_info(m.str());
+      return;
+    }
     opt.skip_invalid = common.skip_invalid;
     opt.root = common.root;
     opt.keep = !plot.empty() || !truth.empty() || !report.empty();

@@ -42,6 +42,7 @@ struct Job {
   Where where;
   long index = 0;
   std::optional<Pose2> prior;  // from the record (or tracking, filled in sequentially)
+  std::optional<std::array<double, 9>> prior_cov;  // tracking: the prior's covariance
   std::exception_ptr error;
   MatchResult result;
 };
@@ -83,6 +84,7 @@ struct Matcher {
     try {
       PlanEdges e = edges_of(j.rec, j.where, j.index);
       j.result = match_frame(e, *j.prior, opt, &ws);
+      j.result.prior_cov = j.prior_cov;
       j.rec["match"] = to_json(j.result, opt);
       if (!overlay_dir.empty()) write_pictures(j, e);
     } catch (...) {
@@ -132,6 +134,17 @@ int main(int argc, char** argv) {
   app.add_option("--cred-params", cred_path,
                  "Tracking mode: credibility thresholds (default: the shipped credibility.json)")
       ->type_name("FILE");
+  std::string start_std = "5cm,5cm,2deg";
+  app.add_option("--start-std", start_std, "Tracking mode: standard deviations of the --start pose (default 5cm,5cm,2deg)")
+      ->type_name("SX,SY,STHETA");
+  ProcessNoiseOptions noise;
+  add_process_noise_options(app, noise, "Tracking mode, the prior's covariance");
+  int gate_reset = 3;
+  app.add_option("--gate-reset", gate_reset,
+                 "Tracking mode: after N measurements in a row gated by their prior, widen the prior by the start "
+                 "covariance (default 3; 0 = never)")
+      ->type_name("N")
+      ->check(CLI::NonNegativeNumber);
   add_angle_option(app, "--window", opt.window, "Half-width of the heading window around the prior (default 2deg)");
   add_angle_option(app, "--theta-step", opt.theta_step, "Heading bin (default 0.1deg)");
   add_length_option(app, "--rho-step", opt.rho_step, "Hough rho bin (default: the plan cell)");
@@ -196,10 +209,16 @@ int main(int argc, char** argv) {
     CredibilityParams cred;
     if (!odom_path.empty()) {
       odom = read_odometry_file(odom_path, common.skip_invalid, common.root);
-      tracker.emplace(*odom, parse_pose(start_text));
+      const Eigen::Vector3d sd = parse_pose_std(start_std, "--start-std");
+      tracker.emplace(*odom, parse_pose(start_text), std::nullopt, noise.resolve(),
+                      Eigen::Matrix3d(sd.cwiseProduct(sd).asDiagonal()));
+      tracker->set_gate_reset(gate_reset);
       cred = CredibilityParams::load(cred_path.empty() ? share_file("credibility.json") : cred_path);
     } else if (!cred_path.empty()) {
       throw UsageError("--cred-params is for tracking mode (--odom, --start)");
+    } else if (!noise.file.empty() || app.count("--start-std") > 0 || app.count("--gate-reset") > 0 ||
+               std::any_of(noise.overrides.begin(), noise.overrides.end(), [](const auto& v) { return v.has_value(); })) {
+      throw UsageError("--noise, --noise-*, --start-std and --gate-reset are for tracking mode (--odom, --start)");
     }
 
     auto reader = RecordReader::open(input, common.root);
@@ -248,12 +267,20 @@ int main(int argc, char** argv) {
         Job& j = jobs.front();
         try {
           const double t = require_number(j.rec, "t", j.where);
-          if (!j.prior) j.prior = tracker->prior_at(t, j.where.file + ":" + std::to_string(j.where.line) + ": t");
+          if (!j.prior) {
+            j.prior = tracker->prior_at(t, j.where.file + ":" + std::to_string(j.where.line) + ": t");
+            std::array<double, 9> cov;
+            Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(cov.data()) = tracker->prior_cov();
+            j.prior_cov = cov;
+          }
           m.run(j, ws[0]);
           if (!j.error && j.result.ok) {
             const CredibilityResult c = assess_match_result(j.result, cred);
             const bool ok = match_trusted(c);
-            tracker->update(t, j.result.pose, ok);
+            const std::array<double, 9> r = measurement_covariance(c);
+            const bool gated = cred.prior_gate > 0 && c.prior_distance > cred.prior_gate;
+            tracker->update(t, j.result.pose, ok, Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r.data()),
+                            gated);
             trusted += ok;
           }
         } catch (...) {
@@ -283,6 +310,8 @@ int main(int argc, char** argv) {
     out.commit();
     if (skipped) log_warn("skipped " + std::to_string(skipped) + " invalid record(s)");
     log_verbose(std::to_string(matched) + " record(s) matched, " + std::to_string(failed) + " without a result" +
-                (tracker ? ", " + std::to_string(trusted) + " trusted (tracking anchors)" : std::string()));
+                (tracker ? ", " + std::to_string(trusted) + " trusted (tracking anchors), " +
+                                 std::to_string(tracker->gate_resets()) + " gate resets"
+                           : std::string()));
   });
 }

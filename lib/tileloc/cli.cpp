@@ -3,10 +3,12 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "tileloc/errors.hpp"
 #include "tileloc/units.hpp"
@@ -93,6 +95,42 @@ CLI::Option* add_angle_option(CLI::App& app, const std::string& name, double& ta
 }
 CLI::Option* add_duration_option(CLI::App& app, const std::string& name, double& target, const std::string& desc) {
   return add_parsed(app, name, target, desc, &parse_duration, "s", "TIME");
+}
+
+ProcessNoise ProcessNoiseOptions::resolve() const {
+  ProcessNoise q = file.empty() ? ProcessNoise{} : ProcessNoise::load(file);
+  double* targets[4] = {&q.forward, &q.lateral, &q.turn, &q.heading_drift};
+  for (size_t i = 0; i < 4; ++i)
+    if (overrides[i]) {
+      if (!(*overrides[i] >= 0) || !std::isfinite(*overrides[i]))
+        throw UsageError("--noise-*: variances must be finite and >= 0");
+      *targets[i] = *overrides[i];
+    }
+  return q;
+}
+
+void add_process_noise_options(CLI::App& app, ProcessNoiseOptions& o, const std::string& what) {
+  app.add_option("--noise", o.file, what + ": odometry error model file (tilefuse --learn-noise; default: the built-in values)")
+      ->type_name("FILE");
+  const ProcessNoise def;
+  const std::array<std::pair<const char*, std::string>, 4> opts = {{
+      {"--noise-forward", "forward variance per metre travelled, m^2/m"},
+      {"--noise-lateral", "lateral variance per metre travelled, m^2/m"},
+      {"--noise-turn", "heading variance per radian turned, rad^2/rad"},
+      {"--noise-heading-drift", "heading variance per metre travelled, rad^2/m"},
+  }};
+  const double defs[4] = {def.forward, def.lateral, def.turn, def.heading_drift};
+  for (size_t i = 0; i < 4; ++i) {
+    std::ostringstream d;
+    d << what << ": " << opts[i].second << " (default " << defs[i] << ")";
+    app.add_option(opts[i].first, o.overrides[i], d.str())->type_name("VAR");
+  }
+}
+
+Eigen::Vector3d parse_pose_std(const std::string& text, const std::string& option) {
+  const Pose2 s = parse_pose(text);
+  if (!(s.x > 0 && s.y > 0 && s.theta > 0)) throw UsageError(option + ": standard deviations must be positive");
+  return Eigen::Vector3d(s.x, s.y, s.theta);
 }
 
 void add_tile_options(CLI::App& app, TileGrid& grid) {

@@ -75,6 +75,21 @@ MatchView read_match(const Json& rec, const Where& w) {
                               std::pair{"match.refine.corr_xtheta", &v.uncertainty.xtheta},
                               std::pair{"match.refine.corr_ytheta", &v.uncertainty.ytheta}})
     read_optional(rec, w, path, *target, [](double x) { return std::abs(x) < 1; }, "must be a correlation in (-1, 1)");
+  if (const Json* cov = find_field(rec, "match.prior.cov"); cov && !cov->is_null()) {
+    if (!cov->is_array() || cov->size() != 9) throw_field_error(w, "match.prior.cov", "expected an array of 9 numbers");
+    PriorWithCovariance p;
+    p.pose = {require_number(rec, "match.prior.x", w), require_number(rec, "match.prior.y", w),
+              require_number(rec, "match.prior.theta", w)};
+    for (size_t i = 0; i < 9; ++i) {
+      const Json& c = (*cov)[i];
+      if (!c.is_number() || !std::isfinite(c.get<double>()))
+        throw_field_error(w, "match.prior.cov", "expected an array of 9 numbers");
+      p.cov[i] = c.get<double>();
+    }
+    for (size_t i : {0, 4, 8})
+      if (p.cov[i] < 0) throw_field_error(w, "match.prior.cov", "a variance (diagonal element) is negative");
+    v.prior = p;
+  }
   if (v.ok) {
     v.pose.x = require_number(rec, "match.pose.x", w);
     v.pose.y = require_number(rec, "match.pose.y", w);
@@ -91,6 +106,8 @@ CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
       a->trusted = false;
       a->variance.reset();
     }
+  } else if (m.prior) {
+    apply_prior_gate(r, m.pose, *m.prior, p.prior_gate);
   }
   return r;
 }

@@ -32,13 +32,14 @@ struct MatchView {
   ConfidenceFunction theta, x, y;
   LineContrast contrast;  // match.refine.contrast_x/y (NaN when absent)
   FitUncertainty uncertainty;  // match.refine.sigma_* and corr_* (NaN when absent)
+  std::optional<PriorWithCovariance> prior;  // match.prior with match.prior.cov (when it has one)
 };
 // Parses rec["match"]; throws InputError naming the field (no "match", malformed confidence
 // functions, an ok match without "pose"/"conf").
 MatchView read_match(const Json& rec, const Where& w);
 
 // Scores one record: not ok -> all axes untrusted (rms/mse still reported when the confidence
-// functions are present).
+// functions are present); a prior with a covariance -> the prior gate (apply_prior_gate).
 CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p);
 
 // Adds (or replaces in place) rec["cred"]. Returns the result.

@@ -1,5 +1,7 @@
 #include "tileloc/credibility.hpp"
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -213,6 +215,11 @@ CredibilityParams CredibilityParams::from_json(const Json& doc, const std::strin
   p.x = axis_from_json(doc, "x", name, def.x);
   p.y = axis_from_json(doc, "y", name, def.y);
   p.theta = axis_from_json(doc, "theta", name, def.theta);
+  if (auto g = doc.find("prior_gate"); g != doc.end() && !g->is_null()) {
+    if (!g->is_number() || !std::isfinite(g->get<double>()) || g->get<double>() < 0)
+      throw InputError(name, 0, "prior_gate", "must be a finite number >= 0");
+    p.prior_gate = g->get<double>();
+  }
   return p;
 }
 
@@ -224,6 +231,7 @@ Json CredibilityParams::to_json() const {
   j["x"] = axis_to_json(x);
   j["y"] = axis_to_json(y);
   j["theta"] = axis_to_json(theta);
+  j["prior_gate"] = prior_gate;
   return j;
 }
 
@@ -292,6 +300,58 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
 
 CredibilityResult untrusted_credibility() { return CredibilityResult{}; }
 
+std::array<double, 9> measurement_covariance(const CredibilityResult& r) {
+  std::array<double, 9> c{};
+  const AxisCredibility* axes[3] = {&r.x, &r.y, &r.theta};
+  double var[3];
+  for (int a = 0; a < 3; ++a) var[a] = axes[a]->trusted && axes[a]->variance ? *axes[a]->variance : 0.0;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) {
+      double v = var[a];
+      if (a != b) {
+        const int k = (a + b == 1) ? 0 : (a + b == 2) ? 1 : 2;  // xy, xtheta, ytheta
+        v = r.correlation ? (*r.correlation)[static_cast<size_t>(k)] * std::sqrt(var[a] * var[b]) : 0.0;
+      }
+      c[static_cast<size_t>(3 * a + b)] = v;
+    }
+  return c;
+}
+
+void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWithCovariance& prior, double gate) {
+  const double innov[3] = {measured.x - prior.pose.x, measured.y - prior.pose.y,
+                           angle_diff(measured.theta, prior.pose.theta)};
+  AxisCredibility* axes[3] = {&r.x, &r.y, &r.theta};
+  const std::array<double, 9> R = measurement_covariance(r);
+  int idx[3], k = 0;
+  for (int a = 0; a < 3; ++a) {
+    AxisCredibility& ac = *axes[a];
+    if (!ac.trusted || !ac.variance) continue;
+    const double var = prior.cov[static_cast<size_t>(4 * a)] + *ac.variance;
+    if (!(var > 0)) continue;
+    ac.innovation = std::abs(innov[a]) / std::sqrt(var);
+    idx[k++] = a;
+  }
+  if (k == 0) return;
+  // the joint Mahalanobis distance of the trusted axes' innovations (prior + measurement covariance)
+  Eigen::MatrixXd S(k, k);
+  Eigen::VectorXd v(k);
+  for (int i = 0; i < k; ++i) {
+    v(i) = innov[idx[i]];
+    for (int j = 0; j < k; ++j) {
+      const size_t e = static_cast<size_t>(3 * idx[i] + idx[j]);
+      S(i, j) = prior.cov[e] + R[e];
+    }
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return;
+  r.prior_distance = std::sqrt(std::max(0.0, v.dot(ldlt.solve(v))));
+  if (gate > 0 && r.prior_distance > gate)
+    for (AxisCredibility* a : axes) {
+      a->trusted = false;
+      a->variance.reset();
+    }
+}
+
 Json to_json(const AxisCredibility& a) {
   Json j;
   j["rms"] = std::isfinite(a.rms) ? Json(a.rms) : Json(nullptr);
@@ -300,6 +360,7 @@ Json to_json(const AxisCredibility& a) {
   j["rival"] = std::isfinite(a.rival) ? Json(a.rival) : Json(nullptr);
   j["trusted"] = a.trusted;
   j["variance"] = (a.trusted && a.variance) ? Json(*a.variance) : Json(nullptr);
+  j["innovation"] = std::isfinite(a.innovation) ? Json(a.innovation) : Json(nullptr);
   return j;
 }
 
@@ -308,6 +369,7 @@ Json to_json(const CredibilityResult& r) {
   j["x"] = to_json(r.x);
   j["y"] = to_json(r.y);
   j["theta"] = to_json(r.theta);
+  j["prior_distance"] = std::isfinite(r.prior_distance) ? Json(r.prior_distance) : Json(nullptr);
   j["correlation"] = r.correlation ? Json{{"xy", (*r.correlation)[0]}, {"xtheta", (*r.correlation)[1]},
                                           {"ytheta", (*r.correlation)[2]}}
                                    : Json(nullptr);

@@ -20,6 +20,7 @@
 #include <string>
 
 #include "tileloc/confidence.hpp"
+#include "tileloc/geometry.hpp"
 #include "tileloc/records.hpp"
 #include "tileloc/units.hpp"
 
@@ -93,11 +94,16 @@ struct CredibilityParams {
   AxisCredibilityParams x{0.375, 0.0165, 1.0e-5, CredibilityBaseline::min};
   AxisCredibilityParams y{0.475, 0.016, 2.25e-6, CredibilityBaseline::min};
   AxisCredibilityParams theta{0.76, 7.5e-4, 0.0009 * (kPi / 180.0) * (kPi / 180.0), CredibilityBaseline::min};
+  // The prior gate (apply_prior_gate): a match whose prior carries a covariance (tilematch's
+  // tracking mode) loses the trust of every axis when its trusted axes lie more than prior_gate
+  // (Mahalanobis distance) from the prior; 0 = off. Matches against a prior without a covariance (the
+  // record's own "prior") are never gated.
+  double prior_gate = 4.0;
 
   // File format (JSON document, SI units):
   //   {"version":1, "x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..,
   //                       "variance":..,"variance_scale":..,"baseline":"none"|"min"|"median"},
-  //    "y":{...}, "theta":{...},
+  //    "y":{...}, "theta":{...}, optional "prior_gate":z (>= 0),
   //    optional "learned":{...} (provenance written by tilecred learn, ignored on load)}
   // Missing axis fields keep their defaults. Throws InputError / IoError naming the file.
   static CredibilityParams from_json(const Json& doc, const std::string& name = "<params>");
@@ -113,6 +119,9 @@ struct AxisCredibility {
   double rival = std::numeric_limits<double>::quiet_NaN();     // offset functions only (x, y)
   bool trusted = false;
   std::optional<double> variance;  // set only when trusted
+  // apply_prior_gate: |measured - prior| / sqrt(prior variance + assigned variance) of an axis
+  // that passed the other tests; NaN when there was no prior covariance or the axis was untrusted
+  double innovation = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct CredibilityResult {
@@ -120,6 +129,9 @@ struct CredibilityResult {
   // The fit's error correlations (xy, xtheta, ytheta), passed on for a filter to use between the
   // trusted axes; absent when the match carries none.
   std::optional<std::array<double, 3>> correlation;
+  // apply_prior_gate: the Mahalanobis distance of the innovations of the axes that passed the
+  // other tests; NaN when not computed
+  double prior_distance = std::numeric_limits<double>::quiet_NaN();
 };
 
 // The grid-line contrast of a match's two line families (tilematch's match.refine.contrast_x/y;
@@ -158,6 +170,27 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, doub
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
                                      const ConfidenceFunction& y, const LineContrast& contrast,
                                      const CredibilityParams& params, const FitUncertainty& fit = FitUncertainty{});
+
+// The prior a match was made against with the covariance of its error (row-major x, y, theta;
+// m^2, m rad, rad^2), as tilematch's tracking mode carries it along the odometry.
+struct PriorWithCovariance {
+  Pose2 pose;
+  std::array<double, 9> cov{};
+};
+
+// The prior gate: for each axis trusted by the other tests, innovation = |measured - prior|
+// (heading wrapped) / sqrt(prior variance + the axis's assigned variance); prior_distance = the
+// Mahalanobis distance of those axes' innovations jointly (prior covariance + measurement
+// covariance with its correlations). When it exceeds `gate`, every axis becomes untrusted. A
+// measurement that jumps away from where the odometry says the robot is, by more than both
+// uncertainties allow, is a grid that clutter has taken over (tilecred(1) CAVEATS), which the
+// credibility functions alone cannot see. gate <= 0: innovations are filled in, nothing is gated.
+void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWithCovariance& prior, double gate);
+
+// The covariance of a measurement's trusted axes (row-major x, y, theta): the assigned
+// variances on the diagonal (0 for an untrusted axis) and rho_ab sqrt(var_a var_b) between two
+// trusted axes (0 without correlations).
+std::array<double, 9> measurement_covariance(const CredibilityResult& r);
 
 // A result with every axis untrusted and no values (a match that is not ok).
 CredibilityResult untrusted_credibility();

@@ -120,23 +120,7 @@ FusedState Fusion::current() const {
 }
 
 void Fusion::predict(Eigen::Vector3d& x, Eigen::Matrix3d& P, const Pose2& u, const ProcessNoise& q) {
-  const double c = std::cos(x(2)), s = std::sin(x(2));
-  Eigen::Matrix3d F = Eigen::Matrix3d::Identity();
-  F(0, 2) = -s * u.x - c * u.y;
-  F(1, 2) = c * u.x - s * u.y;
-  Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
-  G(0, 0) = c;
-  G(0, 1) = -s;
-  G(1, 0) = s;
-  G(1, 1) = c;
-  G(2, 2) = 1;
-  const double d = std::hypot(u.x, u.y);
-  const Eigen::Vector3d qd(q.forward * d, q.lateral * d, q.turn * std::abs(u.theta) + q.heading_drift * d);
-  x(0) += c * u.x - s * u.y;
-  x(1) += s * u.x + c * u.y;
-  x(2) = wrap_angle(x(2) + u.theta);
-  P = F * P * F.transpose() + G * qd.asDiagonal() * G.transpose();
-  P = 0.5 * (P + P.transpose()).eval();
+  propagate_pose(x, P, u, q);
 }
 
 bool Fusion::update(Eigen::Vector3d& x, Eigen::Matrix3d& P, const VisionMeasurement& m, double gate, double* d2) {

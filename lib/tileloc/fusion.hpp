@@ -16,20 +16,10 @@
 
 #include "tileloc/geometry.hpp"
 #include "tileloc/odometry.hpp"
+#include "tileloc/process_noise.hpp"
 #include "tileloc/records.hpp"
 
 namespace tileloc {
-
-// Process noise of one odometry increment u = (dx, dy, dtheta) in the robot frame of its start,
-// d = |(dx, dy)|: the increment's covariance in the robot frame is
-//   diag(forward * d, lateral * d, turn * |dtheta| + heading_drift * d)
-// (a random walk in distance travelled and angle turned). No motion adds no noise.
-struct ProcessNoise {
-  double forward = 1e-4;        // m^2 per m travelled (1 cm per sqrt(m))
-  double lateral = 2.5e-5;      // m^2 per m travelled (5 mm per sqrt(m))
-  double turn = 1e-4;           // rad^2 per rad turned (0.57 deg per sqrt(rad))
-  double heading_drift = 1e-5;  // rad^2 per m travelled (0.18 deg per sqrt(m))
-};
 
 struct FusionOptions {
   ProcessNoise noise;

@@ -858,8 +858,10 @@ Json pose_json(const Pose2& p) { return Json{{"x", p.x}, {"y", p.y}, {"theta", p
 
 CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params) {
   if (!m.has_conf) return untrusted_credibility();
-  return assess_credibility(m.conf_theta, m.conf_x, m.conf_y, LineContrast{m.contrast_x, m.contrast_y}, params,
-                            m.uncertainty);
+  CredibilityResult c = assess_credibility(m.conf_theta, m.conf_x, m.conf_y, LineContrast{m.contrast_x, m.contrast_y},
+                                           params, m.uncertainty);
+  if (m.ok && m.prior_cov) apply_prior_gate(c, m.pose, PriorWithCovariance{m.prior, *m.prior_cov}, params.prior_gate);
+  return c;
 }
 
 Json to_json(const MatchResult& r, const MatchOptions& o) {
@@ -872,6 +874,7 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
     j["conf"] = Json{{"theta", r.conf_theta.to_json()}, {"x", r.conf_x.to_json()}, {"y", r.conf_y.to_json()}};
   }
   j["prior"] = pose_json(r.prior);
+  if (r.prior_cov) j["prior"]["cov"] = *r.prior_cov;
   j["points"] = r.points;
   if (r.has_conf && o.refine) {
     j["refine"] = Json{{"inliers_x", r.inliers_x}, {"inliers_y", r.inliers_y}, {"residual_rms", r.residual_rms},

@@ -14,7 +14,9 @@
 // Distracter lines are handled before matching: the band normalization of the mod space
 // (modspace.hpp) and the strong-edge guard of the edge stage (edge_guard.hpp), which removes the
 // shoulder bands of wall feet, baseboards, tape and strips.
+#include <array>
 #include <limits>
+#include <optional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -68,6 +70,10 @@ struct MatchResult {
   std::string reason;                  // why not ok
   std::vector<std::string> flags;      // warnings that do not make the result unusable
   Pose2 prior;
+  // The prior's error covariance (row-major x, y, theta; m^2, m rad, rad^2) when the caller
+  // knows it (tilematch's tracking mode); the match itself does not use it, the credibility
+  // test's prior gate does.
+  std::optional<std::array<double, 9>> prior_cov;
   Pose2 pose;                          // world pose (valid when ok or has_conf)
   double heading = 0;                  // pose.theta folded to the grid's symmetry
   double offset_x = 0, offset_y = 0;   // mod-space offsets in [0, P)
@@ -107,7 +113,8 @@ MatchResult match_frame(const PlanEdges& edges, const Pose2& prior, const MatchO
 
 // The "match" record object (tileloc-records(5), tilematch(1) RECORD FORMAT).
 // The credibility of a match (assess_credibility with its confidence functions, grid-line
-// contrasts and fit sigmas); every axis untrusted when it has no confidence functions.
+// contrasts and fit sigmas, then the prior gate when the match carries a prior covariance);
+// every axis untrusted when it has no confidence functions.
 CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params);
 
 Json to_json(const MatchResult& r, const MatchOptions& opt);

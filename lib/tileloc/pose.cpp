@@ -15,8 +15,9 @@ double resolve_alias(double offset, double period, double origin, double prior) 
   return base + k * period;
 }
 
-PoseTracker::PoseTracker(const OdometryTrack& odom, Pose2 start, std::optional<double> t_start)
-    : odom_(odom), anchor_(start), t_anchor_(t_start) {
+PoseTracker::PoseTracker(const OdometryTrack& odom, Pose2 start, std::optional<double> t_start,
+                         const ProcessNoise& noise, const Eigen::Matrix3d& start_cov)
+    : odom_(odom), anchor_(start), t_anchor_(t_start), noise_(noise), start_cov_(start_cov), anchor_cov_(start_cov), prior_cov_(start_cov) {
   if (odom_.empty()) throw InputError("odometry: no samples (tracking needs odometry)");
 }
 
@@ -36,12 +37,24 @@ Pose2 PoseTracker::prior_at(double t, const std::string& what) {
   if (!t_anchor_) t_anchor_ = t;
   const Pose2 a = odom_at(*t_anchor_, what);
   const Pose2 b = odom_at(t, what);
+  // the anchor's world heading drives the propagation's Jacobians; the odometry's own frame
+  // does not matter (only its increments are used)
+  prior_cov_ = propagate_along(odom_, *t_anchor_, t, anchor_, anchor_cov_, noise_);
   return anchor_.compose(a.between(b));
 }
 
-void PoseTracker::update(double t, const Pose2& measured, bool trusted) {
-  if (!trusted) return;
+void PoseTracker::update(double t, const Pose2& measured, bool trusted, const Eigen::Matrix3d& cov, bool gated) {
+  if (!trusted) {
+    if (gated && gate_reset_ > 0 && ++gated_run_ >= gate_reset_) {
+      anchor_cov_ += start_cov_;
+      gated_run_ = 0;
+      ++gate_resets_;
+    }
+    return;
+  }
+  gated_run_ = 0;
   anchor_ = measured;
+  anchor_cov_ = cov;
   t_anchor_ = t;
   ++anchors_;
 }

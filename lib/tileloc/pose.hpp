@@ -11,9 +11,12 @@
 #include <optional>
 #include <string>
 
+#include <Eigen/Core>
+
 #include "tileloc/credibility.hpp"
 #include "tileloc/geometry.hpp"
 #include "tileloc/odometry.hpp"
+#include "tileloc/process_noise.hpp"
 
 namespace tileloc {
 
@@ -24,23 +27,41 @@ double grid_offset(double t, double period, double origin);
 
 // Priors for frames without one: the last trusted pose composed with the odometry increment
 // since then (odometry interpolated at the frame time). Re-anchors only on trusted measurements.
+// The prior carries a covariance: the anchor's (the start's, then each anchoring measurement's)
+// carried along the odometry through the process noise model, so that a measurement can be
+// checked against it (credibility.hpp, prior gate).
 class PoseTracker {
  public:
-  // start = the robot's world pose at time t_start (usually the first frame's time).
-  PoseTracker(const OdometryTrack& odom, Pose2 start, std::optional<double> t_start = std::nullopt);
+  // start = the robot's world pose at time t_start (usually the first frame's time), with
+  // covariance start_cov (m^2, rad^2).
+  PoseTracker(const OdometryTrack& odom, Pose2 start, std::optional<double> t_start = std::nullopt,
+              const ProcessNoise& noise = {}, const Eigen::Matrix3d& start_cov = Eigen::Matrix3d::Zero());
   // The prior at time t; the first call fixes t_start when it was not given.
   // Throws InputError when t lies outside the odometry's time span (`what` names the record).
   Pose2 prior_at(double t, const std::string& what = "t");
-  // A measurement at time t; re-anchors when trusted.
-  void update(double t, const Pose2& measured, bool trusted);
+  // The covariance of the prior that the last prior_at() returned.
+  const Eigen::Matrix3d& prior_cov() const { return prior_cov_; }
+  // A measurement at time t with covariance cov; re-anchors when trusted. `gated`: it passed the
+  // credibility functions but lay too far from its prior (apply_prior_gate). After gate_reset
+  // such measurements in a row, the tracker takes itself to be lost rather than the vision: the
+  // start covariance is added to the anchor's, so the next priors are wide enough for the next
+  // good measurement to pass (0: never; the odometry's systematic errors outgrow any random-walk
+  // model over a long enough gap).
+  void update(double t, const Pose2& measured, bool trusted, const Eigen::Matrix3d& cov = Eigen::Matrix3d::Zero(),
+              bool gated = false);
+  void set_gate_reset(int n) { gate_reset_ = n; }
   long anchors() const { return anchors_; }
+  long gate_resets() const { return gate_resets_; }
 
  private:
   Pose2 odom_at(double t, const std::string& what) const;
   const OdometryTrack& odom_;
   Pose2 anchor_;
   std::optional<double> t_anchor_;
-  long anchors_ = 0;
+  ProcessNoise noise_;
+  Eigen::Matrix3d start_cov_, anchor_cov_, prior_cov_;
+  int gate_reset_ = 3, gated_run_ = 0;
+  long anchors_ = 0, gate_resets_ = 0;
 };
 
 // The credibility test of tilecred applied to a match's confidence functions: true when x, y

@@ -378,3 +378,43 @@ TEST_CASE("cred_learn: the variance scale of the sigmas makes the assigned varia
     CHECK(variance_notes == 1);
   }
 }
+
+TEST_CASE("cred apply: a prior with a covariance gates the match; a malformed one names the field") {
+  // a spike-shaped match, trusted by the default thresholds, 30 mm from a prior of 1 mm
+  Json rec = Json::parse(R"({"frame": 1, "match": {"ok": true, "pose": {"x": 1.03, "y": 2.0, "theta": 0.1},
+    "prior": {"x": 1.0, "y": 2.0, "theta": 0.1, "cov": [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-8]},
+    "conf": {"theta": {"start": 0.0, "step": 0.001, "period": 0, "values": [0, 0, 5, 0, 0]},
+             "x": {"start": 0.0, "step": 0.003, "period": 0.3048, "values": [0, 0, 5, 0, 0]},
+             "y": {"start": 0.0, "step": 0.003, "period": 0.3048, "values": [0, 0, 5, 0, 0]}}}})");
+  CredibilityParams p;
+  p.x.mse_max = p.y.mse_max = 1;
+  p.theta.mse_max = 1;
+  const Where w{"m.jsonl", 7};
+  p.prior_gate = 0;
+  CredibilityResult r = assess_match(read_match(rec, w), p);
+  REQUIRE(r.theta.trusted);
+  REQUIRE(r.x.trusted);
+  CHECK(r.prior_distance > 4);
+  p.prior_gate = 4;
+  r = assess_match(read_match(rec, w), p);
+  CHECK_FALSE(r.x.trusted);
+  CHECK_FALSE(r.theta.trusted);
+  const Json j = to_json(r);
+  CHECK(j["prior_distance"].get<double>() > 4);
+  // without the covariance the record's prior is not a test
+  Json plain = rec;
+  plain["match"]["prior"].erase("cov");
+  CHECK(assess_match(read_match(plain, w), p).x.trusted);
+  CHECK(to_json(assess_match(read_match(plain, w), p))["prior_distance"].is_null());
+  Json bad = rec;
+  bad["match"]["prior"]["cov"] = Json::array({1, 2, 3});
+  try {
+    read_match(bad, w);
+    FAIL("short covariance accepted");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("m.jsonl:7") != std::string::npos);
+    CHECK(std::string(e.what()).find("match.prior.cov") != std::string::npos);
+  }
+  bad["match"]["prior"]["cov"] = Json::array({-1, 0, 0, 0, 1, 0, 0, 0, 1});
+  CHECK_THROWS_AS(read_match(bad, w), InputError);
+}

@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# The odometry error model learned from a run with truth (tilefuse --learn-noise), carried by
+# tilematch's tracking priors as match.prior.cov, and the prior gate of tilecred: a tracked
+# measurement moved away from its prior loses its trust, the same record without the prior's
+# covariance keeps it.
+source "$TILELOC_SRC/tests/cli/lib.sh"
+tilesim --preset loop --frames 12 --rate 1 --threads 1 -o run -q
+
+# learning: positive variances far below the built-in defaults (tilesim's odometry is good),
+# with the provenance; a tracking run needs the truth
+expect_exit 0 tilefuse --odom run/odom.jsonl --truth run/truth.jsonl --learn-noise noise.json --segment 1s
+expect_err 'stretches of 1 s'
+python3 - <<'PY' || fail "learned process noise"
+import json
+n = json.load(open("noise.json"))
+assert n["version"] == 1 and n["learned"]["segments"] >= 10 and n["learned"]["segment"] == 1.0, n
+assert 0 < n["forward"] < 1e-5 and 0 < n["lateral"] < 1e-5, n
+assert 0 < n["turn"] < 1e-3 and n["heading_drift"] < 1e-4, n
+PY
+expect_exit 2 tilefuse --odom run/odom.jsonl --learn-noise x.json
+expect_err 'needs --truth'
+[ ! -e x.json ] || fail "a failed --learn-noise wrote its file"
+echo '{"version":1,"forward":-1}' > neg.json
+expect_exit 3 tilefuse --odom run/odom.jsonl --noise neg.json run/odom.jsonl
+expect_err 'neg.json.*forward'
+
+# tracking with the learned model: every prior carries a 3x3 covariance that is wider than the
+# anchor's own variance and grows while no measurement anchors
+start=$(python3 -c "
+import json
+f = [json.loads(l) for l in open('run/truth.jsonl')]
+f = [r for r in f if r['kind'] == 'frame'][0]
+print('%.6f,%.6f,%.8frad' % (f['x'], f['y'], f['theta']))")
+expect_exit 0 tilematch --calib run/calib-exact.json --odom run/odom.jsonl --start "$start" --noise noise.json \
+  --no-timing -o m.jsonl run/frames.jsonl
+python3 - <<'PY' || fail "prior covariance in tracking records"
+import json
+recs = [json.loads(l) for l in open("m.jsonl")]
+assert len(recs) == 12
+for r in recs:
+    c = r["match"]["prior"]["cov"]
+    assert len(c) == 9 and all(c[i] > 0 for i in (0, 4, 8)), c
+    assert abs(c[1] - c[3]) < 1e-15 and abs(c[2] - c[6]) < 1e-15, c  # symmetric
+# the first prior is the --start covariance (5 cm, 2 deg), later ones are anchored on
+# measurements (a few mm)
+assert abs(recs[0]["match"]["prior"]["cov"][0] - 0.05 ** 2) < 1e-4
+assert max(r["match"]["prior"]["cov"][0] for r in recs[2:]) < 1e-4
+PY
+expect_exit 0 tilecred -o c.jsonl m.jsonl
+python3 - <<'PY' || fail "innovations of tracked frames"
+import json
+recs = [json.loads(l) for l in open("c.jsonl")]
+d = [r["cred"]["prior_distance"] for r in recs if r["cred"]["prior_distance"] is not None]
+assert len(d) >= 10 and sorted(d)[len(d) // 2] < 3, d  # consistent with their priors
+trusted = sum(r["cred"]["x"]["trusted"] for r in recs)
+assert trusted >= 10, trusted
+PY
+
+# a trusted measurement moved 3 cm from its prior: gated (all axes), reported on stderr; with
+# --prior-gate 0 or without the covariance it stays trusted
+python3 - <<'PY'
+import json
+recs = [json.loads(l) for l in open("c.jsonl")]
+k = next(i for i, r in enumerate(recs) if i > 2 and r["cred"]["x"]["trusted"] and r["cred"]["theta"]["trusted"])
+r = recs[k]
+del r["cred"]
+r["match"]["pose"]["x"] += 0.03
+json.dump(r, open("moved.jsonl", "w")); open("moved.jsonl", "a").write("\n")
+del r["match"]["prior"]["cov"]
+json.dump(r, open("nocov.jsonl", "w")); open("nocov.jsonl", "a").write("\n")
+PY
+expect_exit 0 tilecred -o g.jsonl moved.jsonl
+expect_err '1 gated by their prior'
+[ "$(jq_py g.jsonl '[recs[0]["cred"][a]["trusted"] for a in ("x", "y", "theta")]')" = "[False, False, False]" ] \
+  || fail "the moved measurement was not gated"
+[ "$(jq_py g.jsonl 'recs[0]["cred"]["prior_distance"] > 4')" = True ] || fail "prior_distance of the moved measurement"
+expect_exit 0 tilecred --prior-gate 0 -o g0.jsonl moved.jsonl
+[ "$(jq_py g0.jsonl 'recs[0]["cred"]["x"]["trusted"]')" = True ] || fail "--prior-gate 0 still gated"
+expect_exit 0 tilecred -o gn.jsonl nocov.jsonl
+[ "$(jq_py gn.jsonl 'recs[0]["cred"]["prior_distance"] is None and recs[0]["cred"]["x"]["trusted"]')" = True ] \
+  || fail "a prior without covariance was tested"
+expect_exit 2 tilecred --prior-gate -1 moved.jsonl
+sed 's/"cov": *\[/"cov": ["a", /' moved.jsonl > badcov.jsonl
+expect_exit 3 tilecred badcov.jsonl
+expect_err 'badcov.jsonl:1.*match.prior.cov'
+
+# the tracking-only options outside tracking mode
+expect_exit 2 tilematch --calib run/calib-exact.json --noise noise.json run/frames.jsonl
+expect_exit 2 tilematch --calib run/calib-exact.json --noise-forward 1e-6 run/frames.jsonl
+echo ok

@@ -1,0 +1,187 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+#include "tileloc/credibility.hpp"
+#include "tileloc/errors.hpp"
+#include "tileloc/pose.hpp"
+#include "tileloc/process_noise.hpp"
+
+using namespace tileloc;
+
+namespace {
+// A path of 0.1 s steps: 0.5 m/s, turning at w(t) rad/s (turns both ways).
+double turn_rate(int i) { return 0.6 * std::sin(0.013 * i); }
+}  // namespace
+
+TEST_CASE("process noise: propagation along the odometry accrues distance and the whole turn") {
+  OdometryTrack odom;
+  // 1 m straight along odom x in 10 samples, then a turn of +0.5 rad and back on the spot
+  for (int i = 0; i <= 10; ++i) odom.push({0.1 * i, Pose2{0.1 * i, 0.0, 0.0}});
+  odom.push({1.1, Pose2{1.0, 0.0, 0.5}});
+  odom.push({1.2, Pose2{1.0, 0.0, 0.0}});
+  ProcessNoise q{1e-4, 2.5e-5, 1e-3, 0};
+  const Pose2 start{5, 5, kPi / 2};  // world heading +y: forward noise lands on world y
+  Eigen::Matrix3d P = propagate_along(odom, 0.0, 1.0, start, Eigen::Matrix3d::Zero(), q);
+  CHECK(P(1, 1) == doctest::Approx(1e-4));    // forward * 1 m
+  CHECK(P(0, 0) == doctest::Approx(2.5e-5));  // lateral * 1 m
+  CHECK(P(2, 2) == doctest::Approx(0.0));
+  // between samples (interpolated ends): half of the first metre
+  P = propagate_along(odom, 0.25, 0.75, start, Eigen::Matrix3d::Zero(), q);
+  CHECK(P(1, 1) == doctest::Approx(0.5e-4));
+  // turning out and back: the net heading change is 0, the turned angle 1 rad
+  P = propagate_along(odom, 1.0, 1.2, start, Eigen::Matrix3d::Zero(), q);
+  CHECK(P(2, 2) == doctest::Approx(1e-3));
+  // no time, no noise
+  CHECK(propagate_along(odom, 0.5, 0.5, start, Eigen::Matrix3d::Identity(), q).isApprox(Eigen::Matrix3d::Identity()));
+}
+
+TEST_CASE("process noise: learned from odometry with a known random walk") {
+  // Truth: a wandering path. Odometry: the true increments plus independent noise of the model's
+  // variances per step; the estimate must come back within 15% (3000 stretches).
+  const ProcessNoise want{4e-5, 1e-5, 2e-4, 3e-6};
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n01;
+  OdometryTrack truth, odom;
+  Pose2 t{0, 0, 0}, o{0, 0, 0};
+  truth.push({0, t});
+  odom.push({0, o});
+  const int steps = 30000;
+  for (int i = 1; i <= steps; ++i) {
+    const Pose2 u{0.05, 0.0, turn_rate(i) * 0.1};
+    const double d = 0.05;
+    const Pose2 un{u.x + std::sqrt(want.forward * d) * n01(rng), u.y + std::sqrt(want.lateral * d) * n01(rng),
+                   u.theta + std::sqrt(want.turn * std::abs(u.theta) + want.heading_drift * d) * n01(rng)};
+    t = t.compose(u);
+    o = o.compose(un);
+    truth.push({0.1 * i, t});
+    odom.push({0.1 * i, o});
+  }
+  NoiseLearnOptions lo;
+  lo.segment = 0.1;  // one step per stretch: the increments' errors are the injected noise
+  const NoiseLearnResult r = learn_process_noise(odom, truth, lo);
+  CHECK(r.segments == doctest::Approx(steps).epsilon(0.001));
+  CHECK(r.distance == doctest::Approx(0.05 * steps).epsilon(1e-3));
+  CHECK(r.noise.forward == doctest::Approx(want.forward).epsilon(0.15));
+  CHECK(r.noise.lateral == doctest::Approx(want.lateral).epsilon(0.15));
+  CHECK(r.noise.turn == doctest::Approx(want.turn).epsilon(0.15));
+  CHECK(r.noise.heading_drift == doctest::Approx(want.heading_drift).epsilon(0.15));
+  // exact odometry: nothing to learn
+  const NoiseLearnResult z = learn_process_noise(truth, truth, lo);
+  CHECK(z.noise.forward == 0);
+  CHECK(z.noise.turn == 0);
+  // too little overlap
+  OdometryTrack shortt;
+  shortt.push({0, t});
+  shortt.push({0.15, t});
+  CHECK_THROWS_AS(learn_process_noise(shortt, truth, lo), InputError);
+}
+
+TEST_CASE("process noise: the file round-trips and bad values name the field") {
+  ProcessNoise q{1e-6, 2e-6, 3e-5, 4e-7};
+  const ProcessNoise back = ProcessNoise::from_json(q.to_json());
+  CHECK(back.forward == q.forward);
+  CHECK(back.heading_drift == q.heading_drift);
+  CHECK(ProcessNoise::from_json(Json::object()).forward == ProcessNoise{}.forward);
+  try {
+    ProcessNoise::from_json(Json{{"lateral", -1.0}}, "n.json");
+    FAIL("negative variance accepted");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("n.json") != std::string::npos);
+    CHECK(std::string(e.what()).find("lateral") != std::string::npos);
+  }
+  CHECK_THROWS_AS(ProcessNoise::from_json(Json{{"turn", "a lot"}}), InputError);
+  CHECK_THROWS_AS(ProcessNoise::from_json(Json{{"version", 2}}), InputError);
+}
+
+TEST_CASE("prior gate: the joint Mahalanobis distance of the trusted axes decides") {
+  CredibilityResult r;
+  for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) a->trusted = true;
+  r.x.variance = 4e-6;  // 2 mm
+  r.y.variance = 4e-6;
+  r.theta.variance = 1e-6;  // 1 mrad
+  PriorWithCovariance prior;
+  prior.pose = {1.0, 2.0, 0.5};
+  prior.cov = {5e-6, 0, 0, 0, 5e-6, 0, 0, 0, 3e-6};  // diagonal: S = diag(9e-6, 9e-6, 4e-6)
+  CredibilityResult ok = r;
+  apply_prior_gate(ok, Pose2{1.003, 2.0, 0.5 + 0.002}, prior, 4.0);
+  // 3 mm against an x sd of 3 mm, 2 mrad against a heading sd of 2 mrad: d^2 = 1 + 0 + 1
+  CHECK(ok.prior_distance == doctest::Approx(std::sqrt(2.0)));
+  CHECK(ok.x.innovation == doctest::Approx(1.0));
+  CHECK(ok.theta.innovation == doctest::Approx(1.0));
+  CHECK(ok.x.trusted);
+  CHECK(ok.theta.trusted);
+  CHECK(ok.x.variance);
+  // 12 mm off in x (4 sd, not beyond the gate alone) and 4 mrad in heading (2 sd): d = sqrt(20)
+  // > 4 -> nothing is trusted
+  CredibilityResult bad = r;
+  apply_prior_gate(bad, Pose2{1.012, 2.0, 0.5 + 0.004}, prior, 4.0);
+  CHECK(bad.prior_distance == doctest::Approx(std::sqrt(16.0 + 4.0)));
+  CHECK_FALSE(bad.x.trusted);
+  CHECK_FALSE(bad.y.trusted);
+  CHECK_FALSE(bad.theta.trusted);
+  CHECK_FALSE(bad.x.variance);
+  // gate 0: the distance is reported, nothing is gated
+  CredibilityResult off = r;
+  apply_prior_gate(off, Pose2{1.012, 2.0, 0.5 + 0.004}, prior, 0.0);
+  CHECK(off.prior_distance > 4);
+  CHECK(off.x.trusted);
+  // the heading wraps: -pi + e against pi - e is 2e apart
+  CredibilityResult wrap = r;
+  prior.pose.theta = kPi - 0.001;
+  apply_prior_gate(wrap, Pose2{1.0, 2.0, -kPi + 0.001}, prior, 4.0);
+  CHECK(wrap.theta.innovation == doctest::Approx(1.0));
+  // an untrusted axis is left out of the test (y off by a metre)
+  CredibilityResult part = r;
+  part.y.trusted = false;
+  part.y.variance.reset();
+  prior.pose.theta = 0.5;
+  apply_prior_gate(part, Pose2{1.0, 3.0, 0.5}, prior, 4.0);
+  CHECK(part.prior_distance == doctest::Approx(0.0));
+  CHECK(part.x.trusted);
+  CHECK(std::isnan(part.y.innovation));
+}
+
+TEST_CASE("prior gate: the tracker's prior covariance grows along the odometry and after gated runs") {
+  OdometryTrack odom;
+  for (int i = 0; i <= 100; ++i) odom.push({0.1 * i, Pose2{0.05 * i, 0.0, 0.0}});
+  const ProcessNoise q{1e-4, 0, 0, 0};
+  const Eigen::Matrix3d start = Eigen::Vector3d(0.05 * 0.05, 0.05 * 0.05, 0.035 * 0.035).asDiagonal();
+  PoseTracker tr(odom, Pose2{0, 0, 0}, 0.0, q, start);
+  tr.prior_at(1.0);  // 0.5 m
+  CHECK(tr.prior_cov()(0, 0) == doctest::Approx(0.0025 + 0.5e-4));
+  const Eigen::Matrix3d meas = Eigen::Vector3d(4e-6, 4e-6, 1e-6).asDiagonal();
+  tr.update(1.0, Pose2{0.5, 0, 0}, true, meas);
+  tr.prior_at(2.0);  // 0.5 m more from the new anchor
+  CHECK(tr.prior_cov()(0, 0) == doctest::Approx(4e-6 + 0.5e-4));
+  CHECK(tr.prior_cov()(2, 2) == doctest::Approx(1e-6));
+  tr.set_gate_reset(3);
+  tr.update(2.0, Pose2{9, 9, 0}, false, meas, true);
+  tr.update(2.1, Pose2{9, 9, 0}, false, meas, true);
+  tr.prior_at(2.2);
+  CHECK(tr.prior_cov()(0, 0) < 1e-4);  // two gated: still the anchor's
+  tr.update(2.2, Pose2{9, 9, 0}, false, meas, true);
+  CHECK(tr.gate_resets() == 1);
+  tr.prior_at(2.3);
+  CHECK(tr.prior_cov()(0, 0) > 0.0025);  // lost: widened by the start covariance
+  CHECK(tr.prior_cov()(2, 2) == doctest::Approx(1e-6 + 0.035 * 0.035));
+  // an untrusted measurement that was not gated does not count towards a reset
+  PoseTracker tr2(odom, Pose2{0, 0, 0}, 0.0, q, start);
+  tr2.set_gate_reset(1);
+  tr2.update(0.5, Pose2{9, 9, 0}, false, meas, false);
+  CHECK(tr2.gate_resets() == 0);
+}
+
+TEST_CASE("prior gate: the parameter file's prior_gate and a record's prior covariance are checked") {
+  CHECK(CredibilityParams{}.prior_gate == 4.0);
+  CHECK(CredibilityParams::from_json(Json{{"prior_gate", 3.5}}).prior_gate == 3.5);
+  CHECK(CredibilityParams::from_json(CredibilityParams::from_json(Json{{"prior_gate", 0}}).to_json()).prior_gate == 0);
+  try {
+    CredibilityParams::from_json(Json{{"prior_gate", -1}}, "p.json");
+    FAIL("negative gate accepted");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("prior_gate") != std::string::npos);
+  }
+}
