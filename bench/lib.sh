@@ -22,13 +22,17 @@ has_prior() { jq -en 'first(inputs) | has("prior")' "$1/frames.jsonl" >/dev/null
 
 # tilematch_run RUN_DIR OUT [tilematch options...]: match a tilesim run through its exact
 # calibration, with its tile periods; runs without priors are tracked on their odometry from the
-# first true pose.
+# first true pose (with the odometry error model of $TRACK_NOISE when set: a tilefuse
+# --learn-noise file, which makes the tracking priors' covariance, and so the prior gate, tight).
 tilematch_run() {
   local r=$1 out=$2
   shift 2
   local margs=(--calib "$r/calib-exact.json")
   # shellcheck disable=SC2207
   margs+=($(tile_args "$r"))
-  if ! has_prior "$r"; then margs+=(--odom "$r/odom.jsonl" --start "$(start_of "$r")"); fi
+  if ! has_prior "$r"; then
+    margs+=(--odom "$r/odom.jsonl" --start "$(start_of "$r")")
+    [[ -n ${TRACK_NOISE:-} ]] && margs+=(--noise "$TRACK_NOISE")
+  fi
   tilematch "${margs[@]}" --no-timing "$@" -o "$out" "$r/frames.jsonl"
 }

@@ -100,6 +100,15 @@ else
     --plot-dir "$RESULTS" >"$S/speed.md"
 fi
 
+# ------------------------------------------------------------------ odometry error model
+# The tracked runs (loop, straight) carry priors with a covariance; the odometry error model
+# behind it is learned on the seed-1 loop run against its truth, over stretches of one frame
+# interval, and used for every tracked run (the unseen seeds too: a robot's odometry is
+# calibrated once).
+tilefuse --odom "$S/runs/loop/odom.jsonl" --truth "$S/runs/loop/truth.jsonl" --learn-noise "$S/noise.json" \
+  --segment "$(awk -v r="$LOOP_RATE" 'BEGIN { print 1 / r }')s" 2>>"$S/fuse.log"
+export TRACK_NOISE=$S/noise.json
+
 # ------------------------------------------------------------------ matching every preset
 match_run() {  # $1 = run dir -> $1/match.jsonl
   local r=$1
@@ -245,7 +254,9 @@ for p in "${names[@]}"; do acc_files+=("$S/acc/$p.json"); done
   echo "## Accuracy and trust (per tilesim preset)"
   echo
   echo "Matching: $MATCHER, default options; priors from the records, or (loop, straight) tracking on"
-  echo "the odometry from the first true pose. Credibility thresholds for each preset are learned by"
+  echo "the odometry from the first true pose, their priors carrying the covariance of the odometry error"
+  jq -r '"model that `tilefuse --learn-noise` learned on the seed-1 loop run (forward \(.forward * 1e10 | round / 1e10) m^2/m, lateral \(.lateral * 1e10 | round / 1e10) m^2/m, turn \(.turn * 1e10 | round / 1e10) rad^2/rad, heading drift \(.heading_drift * 1e10 | round / 1e10) rad^2/m, over \(.learned.segments) stretches of \(.learned.segment) s), so that the prior gate of `tilecred` (Mahalanobis distance 4) applies to them."' "$S/noise.json"
+  echo "Credibility thresholds for each preset are learned by"
   echo "\`tilecred learn --world-error\` on the OTHER presets (leave one out), then applied with \`tilecred\`."
   echo "Errors are world errors against truth.jsonl (alias errors count). A false trust is a trusted axis"
   echo "with an error above 1/2 in (x, y) or 0.5 deg (θ); \"bad frames rejected\" counts the untrusted axes"
