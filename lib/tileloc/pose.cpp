@@ -1,5 +1,7 @@
 #include "tileloc/pose.hpp"
 
+#include "tileloc/fusion.hpp"
+
 #include <cmath>
 #include <sstream>
 
@@ -53,6 +55,28 @@ void PoseTracker::update(double t, const Pose2& measured, bool trusted, const Ei
     return;
   }
   gated_run_ = 0;
+  if (t_anchor_ && (prior_cov_.diagonal() + cov.diagonal()).minCoeff() > 0) {
+    // The new anchor is the prior at t updated with the measurement (the Kalman update of
+    // tilefuse), better than either alone: measured on tilesim loop runs, the next priors' errors
+    // shrink, and with them the false trusts that pass the prior gate (tilematch(1)).
+    const Pose2 prior = prior_at(t);
+    Eigen::Vector3d x(prior.x, prior.y, prior.theta);
+    Eigen::Matrix3d P = prior_cov_;
+    VisionMeasurement m;
+    m.ok = true;
+    m.pose = measured;
+    m.trusted = {true, true, true};
+    for (int a = 0; a < 3; ++a) m.variance[static_cast<size_t>(a)] = cov(a, a);
+    auto rho = [&](int a, int b) { const double d = std::sqrt(cov(a, a) * cov(b, b)); return d > 0 ? cov(a, b) / d : 0.0; };
+    m.correlation = {rho(0, 1), rho(0, 2), rho(1, 2)};
+    if (Fusion::update(x, P, m, 0.0)) {
+      anchor_ = Pose2{x(0), x(1), x(2)};
+      anchor_cov_ = P;
+      t_anchor_ = t;
+      ++anchors_;
+      return;
+    }
+  }
   anchor_ = measured;
   anchor_cov_ = cov;
   t_anchor_ = t;

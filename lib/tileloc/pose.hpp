@@ -25,8 +25,10 @@ double resolve_alias(double offset, double period, double origin, double prior);
 // The mod-space offset of a world coordinate: (origin - t) mod period.
 double grid_offset(double t, double period, double origin);
 
-// Priors for frames without one: the last trusted pose composed with the odometry increment
-// since then (odometry interpolated at the frame time). Re-anchors only on trusted measurements.
+// Priors for frames without one: the last anchor composed with the odometry increment since then
+// (odometry interpolated at the frame time). Re-anchors only on trusted measurements; the new
+// anchor is the prior at the measurement's time updated with it (a Kalman update, with the
+// measurement's covariance) when both covariances are known, else the measurement itself.
 // The prior carries a covariance: the anchor's (the start's, then each anchoring measurement's)
 // carried along the odometry through the process noise model, so that a measurement can be
 // checked against it (credibility.hpp, prior gate).

@@ -12,6 +12,8 @@
 using namespace tileloc;
 
 namespace {
+// Relative comparison: doctest::Approx's default scale of 1 makes every variance "equal" to 0.
+doctest::Approx rel(double x, double eps = 1e-9) { return doctest::Approx(x).scale(0).epsilon(eps); }
 // A path of 0.1 s steps: 0.5 m/s, turning at w(t) rad/s (turns both ways).
 double turn_rate(int i) { return 0.6 * std::sin(0.013 * i); }
 }  // namespace
@@ -25,15 +27,15 @@ TEST_CASE("process noise: propagation along the odometry accrues distance and th
   ProcessNoise q{1e-4, 2.5e-5, 1e-3, 0};
   const Pose2 start{5, 5, kPi / 2};  // world heading +y: forward noise lands on world y
   Eigen::Matrix3d P = propagate_along(odom, 0.0, 1.0, start, Eigen::Matrix3d::Zero(), q);
-  CHECK(P(1, 1) == doctest::Approx(1e-4));    // forward * 1 m
-  CHECK(P(0, 0) == doctest::Approx(2.5e-5));  // lateral * 1 m
-  CHECK(P(2, 2) == doctest::Approx(0.0));
+  CHECK(P(1, 1) == rel(1e-4));    // forward * 1 m
+  CHECK(P(0, 0) == rel(2.5e-5));  // lateral * 1 m
+  CHECK(P(2, 2) == 0.0);
   // between samples (interpolated ends): half of the first metre
   P = propagate_along(odom, 0.25, 0.75, start, Eigen::Matrix3d::Zero(), q);
-  CHECK(P(1, 1) == doctest::Approx(0.5e-4));
+  CHECK(P(1, 1) == rel(0.5e-4));
   // turning out and back: the net heading change is 0, the turned angle 1 rad
   P = propagate_along(odom, 1.0, 1.2, start, Eigen::Matrix3d::Zero(), q);
-  CHECK(P(2, 2) == doctest::Approx(1e-3));
+  CHECK(P(2, 2) == rel(1e-3));
   // no time, no noise
   CHECK(propagate_along(odom, 0.5, 0.5, start, Eigen::Matrix3d::Identity(), q).isApprox(Eigen::Matrix3d::Identity()));
 }
@@ -41,7 +43,7 @@ TEST_CASE("process noise: propagation along the odometry accrues distance and th
 TEST_CASE("process noise: learned from odometry with a known random walk") {
   // Truth: a wandering path. Odometry: the true increments plus independent noise of the model's
   // variances per step; the estimate must come back within 15% (3000 stretches).
-  const ProcessNoise want{4e-5, 1e-5, 2e-4, 3e-6};
+  const ProcessNoise want{4e-5, 1e-5, 2e-4, 1e-4};  // both heading terms of like size
   std::mt19937_64 rng(7);
   std::normal_distribution<double> n01;
   OdometryTrack truth, odom;
@@ -62,12 +64,12 @@ TEST_CASE("process noise: learned from odometry with a known random walk") {
   NoiseLearnOptions lo;
   lo.segment = 0.1;  // one step per stretch: the increments' errors are the injected noise
   const NoiseLearnResult r = learn_process_noise(odom, truth, lo);
-  CHECK(r.segments == doctest::Approx(steps).epsilon(0.001));
-  CHECK(r.distance == doctest::Approx(0.05 * steps).epsilon(1e-3));
-  CHECK(r.noise.forward == doctest::Approx(want.forward).epsilon(0.15));
-  CHECK(r.noise.lateral == doctest::Approx(want.lateral).epsilon(0.15));
-  CHECK(r.noise.turn == doctest::Approx(want.turn).epsilon(0.15));
-  CHECK(r.noise.heading_drift == doctest::Approx(want.heading_drift).epsilon(0.15));
+  CHECK(r.segments == rel(steps, 0.001));
+  CHECK(r.distance == rel(0.05 * steps, 1e-3));
+  CHECK(r.noise.forward == rel(want.forward, 0.15));
+  CHECK(r.noise.lateral == rel(want.lateral, 0.15));
+  CHECK(r.noise.turn == rel(want.turn, 0.15));
+  CHECK(r.noise.heading_drift == rel(want.heading_drift, 0.15));
   // exact odometry: nothing to learn
   const NoiseLearnResult z = learn_process_noise(truth, truth, lo);
   CHECK(z.noise.forward == 0);
@@ -108,9 +110,9 @@ TEST_CASE("prior gate: the joint Mahalanobis distance of the trusted axes decide
   CredibilityResult ok = r;
   apply_prior_gate(ok, Pose2{1.003, 2.0, 0.5 + 0.002}, prior, 4.0);
   // 3 mm against an x sd of 3 mm, 2 mrad against a heading sd of 2 mrad: d^2 = 1 + 0 + 1
-  CHECK(ok.prior_distance == doctest::Approx(std::sqrt(2.0)));
-  CHECK(ok.x.innovation == doctest::Approx(1.0));
-  CHECK(ok.theta.innovation == doctest::Approx(1.0));
+  CHECK(ok.prior_distance == rel(std::sqrt(2.0)));
+  CHECK(ok.x.innovation == rel(1.0));
+  CHECK(ok.theta.innovation == rel(1.0));
   CHECK(ok.x.trusted);
   CHECK(ok.theta.trusted);
   CHECK(ok.x.variance);
@@ -118,7 +120,7 @@ TEST_CASE("prior gate: the joint Mahalanobis distance of the trusted axes decide
   // > 4 -> nothing is trusted
   CredibilityResult bad = r;
   apply_prior_gate(bad, Pose2{1.012, 2.0, 0.5 + 0.004}, prior, 4.0);
-  CHECK(bad.prior_distance == doctest::Approx(std::sqrt(16.0 + 4.0)));
+  CHECK(bad.prior_distance == rel(std::sqrt(16.0 + 4.0)));
   CHECK_FALSE(bad.x.trusted);
   CHECK_FALSE(bad.y.trusted);
   CHECK_FALSE(bad.theta.trusted);
@@ -132,14 +134,14 @@ TEST_CASE("prior gate: the joint Mahalanobis distance of the trusted axes decide
   CredibilityResult wrap = r;
   prior.pose.theta = kPi - 0.001;
   apply_prior_gate(wrap, Pose2{1.0, 2.0, -kPi + 0.001}, prior, 4.0);
-  CHECK(wrap.theta.innovation == doctest::Approx(1.0));
+  CHECK(wrap.theta.innovation == rel(1.0));
   // an untrusted axis is left out of the test (y off by a metre)
   CredibilityResult part = r;
   part.y.trusted = false;
   part.y.variance.reset();
   prior.pose.theta = 0.5;
   apply_prior_gate(part, Pose2{1.0, 3.0, 0.5}, prior, 4.0);
-  CHECK(part.prior_distance == doctest::Approx(0.0));
+  CHECK(part.prior_distance == 0.0);
   CHECK(part.x.trusted);
   CHECK(std::isnan(part.y.innovation));
 }
@@ -151,12 +153,15 @@ TEST_CASE("prior gate: the tracker's prior covariance grows along the odometry a
   const Eigen::Matrix3d start = Eigen::Vector3d(0.05 * 0.05, 0.05 * 0.05, 0.035 * 0.035).asDiagonal();
   PoseTracker tr(odom, Pose2{0, 0, 0}, 0.0, q, start);
   tr.prior_at(1.0);  // 0.5 m
-  CHECK(tr.prior_cov()(0, 0) == doctest::Approx(0.0025 + 0.5e-4));
+  CHECK(tr.prior_cov()(0, 0) == rel(0.0025 + 0.5e-4));
   const Eigen::Matrix3d meas = Eigen::Vector3d(4e-6, 4e-6, 1e-6).asDiagonal();
   tr.update(1.0, Pose2{0.5, 0, 0}, true, meas);
   tr.prior_at(2.0);  // 0.5 m more from the new anchor
-  CHECK(tr.prior_cov()(0, 0) == doctest::Approx(4e-6 + 0.5e-4));
-  CHECK(tr.prior_cov()(2, 2) == doctest::Approx(1e-6));
+  // the anchor: the prior (start + 0.5 m) updated with the measurement, then 0.5 m more
+  auto fused = [](double a, double b) { return 1.0 / (1.0 / a + 1.0 / b); };
+  CHECK(tr.prior_cov()(0, 0) == rel(fused(0.0025 + 0.5e-4, 4e-6) + 0.5e-4));
+  // (the heading also gains a little from y: driving with an uncertain heading correlates them)
+  CHECK(tr.prior_cov()(2, 2) == rel(fused(0.035 * 0.035, 1e-6), 1e-3));
   tr.set_gate_reset(3);
   tr.update(2.0, Pose2{9, 9, 0}, false, meas, true);
   tr.update(2.1, Pose2{9, 9, 0}, false, meas, true);
@@ -166,7 +171,7 @@ TEST_CASE("prior gate: the tracker's prior covariance grows along the odometry a
   CHECK(tr.gate_resets() == 1);
   tr.prior_at(2.3);
   CHECK(tr.prior_cov()(0, 0) > 0.0025);  // lost: widened by the start covariance
-  CHECK(tr.prior_cov()(2, 2) == doctest::Approx(1e-6 + 0.035 * 0.035));
+  CHECK(tr.prior_cov()(2, 2) == rel(fused(0.035 * 0.035, 1e-6) + 0.035 * 0.035, 1e-6));
   // an untrusted measurement that was not gated does not count towards a reset
   PoseTracker tr2(odom, Pose2{0, 0, 0}, 0.0, q, start);
   tr2.set_gate_reset(1);
@@ -184,4 +189,21 @@ TEST_CASE("prior gate: the parameter file's prior_gate and a record's prior cova
   } catch (const InputError& e) {
     CHECK(std::string(e.what()).find("prior_gate") != std::string::npos);
   }
+}
+
+TEST_CASE("prior gate: the tracker re-anchors on the prior updated with the measurement") {
+  OdometryTrack odom;
+  for (int i = 0; i <= 20; ++i) odom.push({0.1 * i, Pose2{0.0, 0.0, 0.0}});  // standing still
+  const Eigen::Matrix3d P0 = Eigen::Vector3d(4e-6, 4e-6, 1e-6).asDiagonal();
+  PoseTracker tr(odom, Pose2{1.0, 2.0, 0.1}, 0.0, ProcessNoise{0, 0, 0, 0}, P0);
+  tr.prior_at(1.0);
+  // a measurement as uncertain as the prior: the anchor lands half way, with half the variance
+  tr.update(1.0, Pose2{1.004, 2.0, 0.102}, true, P0);
+  const Pose2 p = tr.prior_at(1.5);
+  CHECK(p.x == rel(1.002));
+  CHECK(p.y == rel(2.0));
+  CHECK(p.theta == rel(0.101));
+  CHECK(tr.prior_cov()(0, 0) == rel(2e-6));
+  CHECK(tr.prior_cov()(2, 2) == rel(0.5e-6));
+  CHECK(tr.anchors() == 1);
 }
