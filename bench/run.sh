@@ -176,6 +176,9 @@ L=$S/runs/loop
 rm -f "$RESULTS/loop_fused.svg"
 tilefuse --odom "$L/odom.jsonl" --start "$(start_of "$L")" --truth "$L/truth.jsonl" --report "$S/fuse.json" \
   --plot "$RESULTS/loop_fused.svg" -o "$S/fused.jsonl" "$L/cred.jsonl" 2>>"$S/fuse.log"
+# the same with the process noise the tracking used (learned above) instead of tilefuse's defaults
+tilefuse --odom "$L/odom.jsonl" --start "$(start_of "$L")" --truth "$L/truth.jsonl" --report "$S/fuse-learned.json" \
+  --noise "$S/noise.json" -o "$S/fused-learned.jsonl" "$L/cred.jsonl" 2>>"$S/fuse.log"
 
 # ------------------------------------------------------------------ calibration methods
 C=$S/runs/calib
@@ -292,8 +295,9 @@ for p in "${names[@]}"; do acc_files+=("$S/acc/$p.json"); done
   echo
   jq -r '"| | RMS position (mm) | max (mm) | final (mm) | RMS heading (deg) | final heading (deg) |\n|---|---:|---:|---:|---:|---:|\n" +
     "| fused (tilefuse) | \(.fused.rms*1000|.*10|round/10) | \(.fused.max*1000|.*10|round/10) | \(.fused.final*1000|.*10|round/10) | \(.fused.theta_rms*180/3.141592653589793|.*1000|round/1000) | \(.fused.final_theta*180/3.141592653589793|.*1000|round/1000) |\n" +
+    "| fused, with the learned process noise (--noise) | \($learned[0].fused.rms*1000|.*10|round/10) | \($learned[0].fused.max*1000|.*10|round/10) | \($learned[0].fused.final*1000|.*10|round/10) | \($learned[0].fused.theta_rms*180/3.141592653589793|.*1000|round/1000) | \($learned[0].fused.final_theta*180/3.141592653589793|.*1000|round/1000) |\n" +
     "| odometry alone (drift) | \(.odometry.rms*1000|.*10|round/10) | \(.odometry.max*1000|.*10|round/10) | \(.odometry.final*1000|.*10|round/10) | \(.odometry.theta_rms*180/3.141592653589793|.*1000|round/1000) | \(.odometry.final_theta*180/3.141592653589793|.*1000|round/1000) |\n\n" +
-    "Measurements: \(.counts.measurements), applied \(.counts.applied), untrusted \(.counts.untrusted), gated \(.counts.gated)."' "$S/fuse.json"
+    "Measurements: \(.counts.measurements), applied \(.counts.applied), untrusted \(.counts.untrusted), gated \(.counts.gated) (with the learned process noise: applied \($learned[0].counts.applied), gated \($learned[0].counts.gated)). The plot shows the default run."' --slurpfile learned "$S/fuse-learned.json" "$S/fuse.json"
   echo
   echo "![fused loop trajectory](loop_fused.svg)"
   echo

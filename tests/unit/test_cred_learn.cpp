@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include "approx.hpp"
+
 #include <cmath>
 #include <limits>
 #include <random>
@@ -9,6 +11,7 @@
 #include "tileloc/errors.hpp"
 
 using namespace tileloc;
+using tileloc_test::rel;
 
 namespace {
 
@@ -52,11 +55,11 @@ TEST_CASE("cred_learn: threshold search on a separable set") {
   CHECK(c.trusted_good == 10);
   CHECK(c.lost_good == 0);
   CHECK(c.rms_max == doctest::Approx(0.19 + 0.5 * (0.30 - 0.19)));
-  CHECK(c.mse_max == doctest::Approx(std::sqrt(1.9e-5 * 1e-3)));
+  CHECK(c.mse_max == rel(std::sqrt(1.9e-5 * 1e-3)));
   // margin 0: tight on the goods
   const auto t = choose_thresholds(r, m, g, 0.0);
   CHECK(t.rms_max == doctest::Approx(0.19));
-  CHECK(t.mse_max == doctest::Approx(1.9e-5));
+  CHECK(t.mse_max == rel(1.9e-5));
   // no bad passes, every good passes
   for (size_t i = 0; i < r.size(); ++i) CHECK((r[i] <= c.rms_max && m[i] <= c.mse_max) == g[i]);
 }
@@ -169,7 +172,7 @@ TEST_CASE("cred_learn: learn on constructed records with a known failure mode") 
   CHECK(sx.mse_separates);
   CHECK(sx.variance_estimated);
   // errors are -2, 0, 2 mm: mean square = 8/3 mm^2 (approximately, by the mix of frames)
-  CHECK(r.params.x.variance == doctest::Approx(2.7e-6).epsilon(0.1));
+  CHECK(r.params.x.variance == rel(2.7e-6, 0.1));
   CHECK(r.axes[kAxisTheta].bad == 0);
   CHECK_FALSE(r.axes[kAxisTheta].notes.empty());  // "no bad measurements"
   // learned params applied to the records give the same flags
@@ -348,14 +351,14 @@ TEST_CASE("cred_learn: the variance scale of the sigmas makes the assigned varia
   const LearnResult r = learn_credibility(samples, opt);
   REQUIRE(r.axes[kAxisX].trusted_good == 30);
   CHECK(r.params.x.variance_scale == doctest::Approx(4.0));
-  CHECK(r.params.x.variance == doctest::Approx(4 * (1 + 4 + 9) / 3.0 * 1e-6));
+  CHECK(r.params.x.variance == rel(4 * (1 + 4 + 9) / 3.0 * 1e-6));
   REQUIRE(r.assessed[5].x.variance);
-  CHECK(*r.assessed[5].x.variance == doctest::Approx(4 * 0.003 * 0.003));
-  CHECK(*r.assessed[6].x.variance == doctest::Approx(4 * 0.001 * 0.001));
+  CHECK(*r.assessed[5].x.variance == rel(4 * 0.003 * 0.003));
+  CHECK(*r.assessed[6].x.variance == rel(4 * 0.001 * 0.001));
   // applied from the params file to a record: the same variance
   CHECK(r.params.x.variance_sigma_exponent == doctest::Approx(2.0));
   CHECK(r.params.x.variance_contrast_exponent == 0);  // every sample has the same contrast
-  CHECK(trusted_variance(r.params.x, 0.003, 1.5) == doctest::Approx(4 * 0.003 * 0.003));
+  CHECK(trusted_variance(r.params.x, 0.003, 1.5) == rel(4 * 0.003 * 0.003));
   CHECK(trusted_variance(r.params.x, std::numeric_limits<double>::quiet_NaN(), 1.5) == r.params.x.variance);
   // one frame without sigmas: constant variance only, and a note says so
   const LearnResult c = learn_credibility(make(false), opt);

@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include "approx.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -8,6 +10,7 @@
 #include "tileloc/errors.hpp"
 
 using namespace tileloc;
+using tileloc_test::rel;
 
 namespace {
 ConfidenceFunction make(size_t n, double start, double step, double period, double fill = 0) {
@@ -130,12 +133,12 @@ TEST_CASE("credibility: assess gates x and y on theta") {
   CHECK(r.x.trusted);
   CHECK(r.y.trusted);
   REQUIRE(r.x.variance);
-  CHECK(*r.x.variance == doctest::Approx(1e-5));
-  CHECK(*r.y.variance == doctest::Approx(2.25e-6));
-  CHECK(*r.theta.variance == doctest::Approx(0.0009 * std::pow(kPi / 180, 2)));
+  CHECK(*r.x.variance == rel(1e-5));
+  CHECK(*r.y.variance == rel(2.25e-6));
+  CHECK(*r.theta.variance == rel(0.0009 * std::pow(kPi / 180, 2)));
   Json j = to_json(r);
   CHECK(j["x"]["trusted"] == true);
-  CHECK(j["theta"]["variance"].get<double>() == doctest::Approx(2.7416e-7).epsilon(1e-3));
+  CHECK(j["theta"]["variance"].get<double>() == rel(2.7416e-7, 1e-3));
 
   // flat theta: nothing trusted, x/y keep their values but have null variance
   auto flat = make(41, -0.035, 0.00175, 0, 1.0);

@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include "approx.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +14,7 @@
 #include "tileloc/fusion.hpp"
 
 using namespace tileloc;
+using tileloc_test::rel;
 
 namespace {
 VisionMeasurement meas(double t, Pose2 p, double vxy, double vth, bool tx = true, bool ty = true, bool tth = true) {
@@ -207,7 +210,7 @@ TEST_CASE("fusion: heading arithmetic across +-pi") {
   Eigen::Matrix3d P = diag(1, 1, 1e-4);
   REQUIRE(Fusion::update(x, P, meas(0, {0, 0, -kPi + 0.01}, 1, 1e-4, false, false, true), 5.0));
   CHECK(std::abs(angle_diff(x(2), kPi)) < 1e-12);
-  CHECK(P(2, 2) == doctest::Approx(0.5e-4));
+  CHECK(P(2, 2) == rel(0.5e-4));
 }
 
 TEST_CASE("fusion: process noise grows with distance and turning, not with time") {
@@ -218,9 +221,9 @@ TEST_CASE("fusion: process noise grows with distance and turning, not with time"
   CHECK(P.cwiseAbs().maxCoeff() == 0);
   Fusion::predict(x, P, {2.0, 0, 0}, q);
   CHECK(x(0) == doctest::Approx(2.0));
-  CHECK(P(0, 0) == doctest::Approx(2 * q.forward));
-  CHECK(P(1, 1) == doctest::Approx(2 * q.lateral));
-  CHECK(P(2, 2) == doctest::Approx(2 * q.heading_drift));
+  CHECK(P(0, 0) == rel(2 * q.forward));
+  CHECK(P(1, 1) == rel(2 * q.lateral));
+  CHECK(P(2, 2) == rel(2 * q.heading_drift));
   Eigen::Matrix3d P2 = Eigen::Matrix3d::Zero();
   x = {0, 0, kPi / 2};
   Fusion::predict(x, P2, {0, 0, 1.0}, q);
@@ -230,7 +233,7 @@ TEST_CASE("fusion: process noise grows with distance and turning, not with time"
   Eigen::Matrix3d P3 = diag(0, 0, 1e-4);
   x = {0, 0, 0};
   Fusion::predict(x, P3, {1.0, 0, 0}, ProcessNoise{0, 0, 0, 0});
-  CHECK(P3(1, 1) == doctest::Approx(1e-4));
+  CHECK(P3(1, 1) == rel(1e-4));
   CHECK(P3(0, 0) == doctest::Approx(0).scale(1));
 }
 
@@ -300,7 +303,7 @@ TEST_CASE("fusion: correlated measurement errors enter the update as a full cova
   Eigen::Matrix3d R;
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) R(a, b) = m.covariance(a, b);
-  CHECK(R(1, 2) == doctest::Approx(-0.85 * std::sqrt(4e-6 * 1e-6)));
+  CHECK(R(1, 2) == rel(-0.85 * std::sqrt(4e-6 * 1e-6)));
   CHECK(R(2, 1) == R(1, 2));
   CHECK(R(0, 0) == 4e-6);
   const Eigen::Vector3d x0(1.0, 2.0, 0.0);

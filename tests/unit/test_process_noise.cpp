@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include "approx.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -10,10 +12,9 @@
 #include "tileloc/process_noise.hpp"
 
 using namespace tileloc;
+using tileloc_test::rel;
 
 namespace {
-// Relative comparison: doctest::Approx's default scale of 1 makes every variance "equal" to 0.
-doctest::Approx rel(double x, double eps = 1e-9) { return doctest::Approx(x).scale(0).epsilon(eps); }
 // A path of 0.1 s steps: 0.5 m/s, turning at w(t) rad/s (turns both ways).
 double turn_rate(int i) { return 0.6 * std::sin(0.013 * i); }
 }  // namespace
