@@ -7,7 +7,15 @@ ex="$TILELOC_SRC/examples"
 # small errors and a fused trajectory close to the truth.
 QUICKSTART_FRAMES=8 bash "$ex/quickstart.sh" qs > summary.txt 2> qs.err || { cat qs.err >&2; fail "quickstart failed"; }
 cat summary.txt
-for f in qs/fused.jsonl qs/trajectory.svg qs/calib.json qs/measurements.jsonl; do [ -s "$f" ] || fail "quickstart did not write $f"; done
+for f in qs/fused.jsonl qs/trajectory.svg qs/calib.json qs/measurements.jsonl qs/odometry-noise.json; do [ -s "$f" ] || fail "quickstart did not write $f"; done
+# the odometry model is learned from the whole separate drive and is in every tracked prior
+python3 - qs/odometry-noise.json qs/measurements.jsonl <<'PY' || fail "odometry model"
+import json, sys
+n = json.load(open(sys.argv[1]))
+assert n["learned"]["distance"] > 40 and 0 < n["forward"] < 1e-4 and 0 < n["turn"] < 1e-3, n
+recs = [json.loads(l) for l in open(sys.argv[2])]
+assert all(len(r["match"]["prior"]["cov"]) == 9 for r in recs)
+PY
 [ "$(wc -l < qs/measurements.jsonl)" -eq 8 ] || fail "expected 8 measurement records"
 python3 - qs/fuse-report.json <<'PY' || fail "fused error too large"
 import json, sys
