@@ -1,11 +1,13 @@
-// Fuzzes the JSON Lines record reader and the typed field accessors: any byte string must give
-// records or InputErrors, never a crash, hang or other exception.
+// Fuzzes the JSON Lines record reader, the typed field accessors and tilecred's reading and
+// scoring of a match: any byte string must give records or InputErrors, never a crash, hang or
+// other exception.
 #include <cstddef>
 #include <cstdint>
 #include <sstream>
 #include <string>
 
 #include "tileloc/confidence.hpp"
+#include "tileloc/cred_learn.hpp"
 #include "tileloc/errors.hpp"
 #include "tileloc/records.hpp"
 
@@ -23,6 +25,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       try { (void)tileloc::require_int(rec, "frame", w); } catch (const tileloc::InputError&) {}
       try { (void)tileloc::require_string(rec, "image", w); } catch (const tileloc::InputError&) {}
       try { (void)tileloc::ConfidenceFunction::from_json(rec, "match.conf.x", w); } catch (const tileloc::InputError&) {}
+      // what tilecred does with a record: parse the match (prior covariance included), score it
+      // (prior gate included) and write the cred object
+      try {
+        const tileloc::MatchView m = tileloc::read_match(rec, w);
+        (void)tileloc::to_json(tileloc::assess_match(m, tileloc::CredibilityParams{}));
+      } catch (const tileloc::InputError&) {
+      }
       std::ostringstream out;
       tileloc::RecordWriter(out).write(rec);
     } catch (const tileloc::InputError&) {
