@@ -39,16 +39,27 @@ Pose2 PoseTracker::prior_at(double t, const std::string& what) {
   if (!t_anchor_) t_anchor_ = t;
   const Pose2 a = odom_at(*t_anchor_, what);
   const Pose2 b = odom_at(t, what);
-  // the anchor's world heading drives the propagation's Jacobians; the odometry's own frame
-  // does not matter (only its increments are used)
-  prior_cov_ = propagate_along(odom_, *t_anchor_, t, anchor_, anchor_cov_, noise_);
-  return anchor_.compose(a.between(b));
+  const Pose2 prior = anchor_.compose(a.between(b));
+  // The covariance is carried along the odometry samples from the anchor (in world headings:
+  // the odometry's own frame does not matter, only its increments), or on from the last prior
+  // when it is not earlier: a long stretch without an anchor then costs each frame only the
+  // samples since the previous one.
+  if (cache_ok_ && t >= cache_t_)
+    prior_cov_ = propagate_along(odom_, cache_t_, t, cache_pose_, cache_cov_, noise_);
+  else
+    prior_cov_ = propagate_along(odom_, *t_anchor_, t, anchor_, anchor_cov_, noise_);
+  cache_ok_ = true;
+  cache_t_ = t;
+  cache_pose_ = prior;
+  cache_cov_ = prior_cov_;
+  return prior;
 }
 
 void PoseTracker::update(double t, const Pose2& measured, bool trusted, const Eigen::Matrix3d& cov, bool gated) {
   if (!trusted) {
     if (gated && gate_reset_ > 0 && ++gated_run_ >= gate_reset_) {
       anchor_cov_ += start_cov_;
+      cache_ok_ = false;
       gated_run_ = 0;
       ++gate_resets_;
     }
@@ -74,6 +85,7 @@ void PoseTracker::update(double t, const Pose2& measured, bool trusted, const Ei
       anchor_cov_ = P;
       t_anchor_ = t;
       ++anchors_;
+      cache_ok_ = false;
       return;
     }
   }
@@ -81,6 +93,7 @@ void PoseTracker::update(double t, const Pose2& measured, bool trusted, const Ei
   anchor_cov_ = cov;
   t_anchor_ = t;
   ++anchors_;
+  cache_ok_ = false;
 }
 
 bool match_trusted(const CredibilityResult& c) { return c.theta.trusted && c.x.trusted && c.y.trusted; }

@@ -62,6 +62,11 @@ class PoseTracker {
   std::optional<double> t_anchor_;
   ProcessNoise noise_;
   Eigen::Matrix3d start_cov_, anchor_cov_, prior_cov_;
+  // the last prior (time, pose, covariance), from which the next one is propagated on
+  bool cache_ok_ = false;
+  double cache_t_ = 0;
+  Pose2 cache_pose_;
+  Eigen::Matrix3d cache_cov_;
   int gate_reset_ = 3, gated_run_ = 0;
   long anchors_ = 0, gate_resets_ = 0;
 };

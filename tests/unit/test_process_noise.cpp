@@ -208,3 +208,24 @@ TEST_CASE("prior gate: the tracker re-anchors on the prior updated with the meas
   CHECK(tr.prior_cov()(2, 2) == rel(0.5e-6));
   CHECK(tr.anchors() == 1);
 }
+
+TEST_CASE("prior gate: the tracker carries the covariance on from its last prior, as from the anchor") {
+  OdometryTrack odom;
+  for (int i = 0; i <= 200; ++i) odom.push({0.05 * i, Pose2{0.02 * i, 0.01 * std::sin(0.1 * i), 0.3 * std::sin(0.05 * i)}});
+  const ProcessNoise q{1e-4, 2e-5, 3e-4, 1e-5};
+  const Eigen::Matrix3d P0 = Eigen::Vector3d(1e-6, 2e-6, 1e-7).asDiagonal();
+  PoseTracker stepped(odom, Pose2{1, 2, 0.5}, 0.0, q, P0);
+  for (double t = 0.13; t < 9.0; t += 0.37) stepped.prior_at(t);  // between samples, no anchor
+  const Pose2 p = stepped.prior_at(9.0);
+  PoseTracker direct(odom, Pose2{1, 2, 0.5}, 0.0, q, P0);
+  const Pose2 d = direct.prior_at(9.0);
+  CHECK(p.x == rel(d.x));
+  // the same to the discretization: carried on, an odometry step is cut where a prior fell, and
+  // its two parts turn their noise by slightly different headings (measured: 3e-4 relative)
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) CHECK(stepped.prior_cov()(a, b) == rel(direct.prior_cov()(a, b), 1e-3));
+  // an earlier time than the last prior is carried from the anchor again
+  stepped.prior_at(4.0);
+  direct.prior_at(4.0);
+  CHECK(stepped.prior_cov()(0, 0) == rel(direct.prior_cov()(0, 0), 1e-9));
+}
