@@ -127,7 +127,7 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
     trusted[kAxisX] += r.x.trusted;
     trusted[kAxisY] += r.y.trusted;
     trusted[kAxisTheta] += r.theta.trusted;
-    gated += p.prior_gate > 0 && r.prior_distance > p.prior_gate;
+    gated += r.prior_gated;
     if (!o.plot_dir.empty() && m.ok)
       pts.push_back({m.pose.x, m.pose.y, m.pose.theta, {r.x.trusted, r.y.trusted, r.theta.trusted}});
   });

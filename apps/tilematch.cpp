@@ -278,9 +278,8 @@ int main(int argc, char** argv) {
             const CredibilityResult c = assess_match_result(j.result, cred);
             const bool ok = match_trusted(c);
             const std::array<double, 9> r = measurement_covariance(c);
-            const bool gated = cred.prior_gate > 0 && c.prior_distance > cred.prior_gate;
             tracker->update(t, j.result.pose, ok, Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r.data()),
-                            gated);
+                            c.prior_gated);
             trusted += ok;
           }
         } catch (...) {

@@ -1,6 +1,6 @@
 #include "tileloc/credibility.hpp"
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +10,7 @@
 
 #include "tileloc/errors.hpp"
 #include "tileloc/geometry.hpp"
+#include "tileloc/pose_update.hpp"
 
 namespace tileloc {
 
@@ -322,30 +323,25 @@ void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWi
                            angle_diff(measured.theta, prior.pose.theta)};
   AxisCredibility* axes[3] = {&r.x, &r.y, &r.theta};
   const std::array<double, 9> R = measurement_covariance(r);
-  int idx[3], k = 0;
+  std::array<bool, 3> use{};  // the axes that passed the other tests
   for (int a = 0; a < 3; ++a) {
     AxisCredibility& ac = *axes[a];
     if (!ac.trusted || !ac.variance) continue;
     const double var = prior.cov[static_cast<size_t>(4 * a)] + *ac.variance;
     if (!(var > 0)) continue;
     ac.innovation = std::abs(innov[a]) / std::sqrt(var);
-    idx[k++] = a;
+    use[static_cast<size_t>(a)] = true;
   }
-  if (k == 0) return;
-  // the joint Mahalanobis distance of the trusted axes' innovations (prior + measurement covariance)
-  Eigen::MatrixXd S(k, k);
-  Eigen::VectorXd v(k);
-  for (int i = 0; i < k; ++i) {
-    v(i) = innov[idx[i]];
-    for (int j = 0; j < k; ++j) {
-      const size_t e = static_cast<size_t>(3 * idx[i] + idx[j]);
-      S(i, j) = prior.cov[e] + R[e];
-    }
-  }
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
-  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return;
-  r.prior_distance = std::sqrt(std::max(0.0, v.dot(ldlt.solve(v))));
-  if (gate > 0 && r.prior_distance > gate)
+  // their innovations' joint Mahalanobis distance (prior + measurement covariance); NaN when
+  // there is none
+  const double d2 = pose_innovation_distance2(Eigen::Vector3d(prior.pose.x, prior.pose.y, prior.pose.theta),
+                                              Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(prior.cov.data()),
+                                              measured, use,
+                                              Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(R.data()));
+  if (std::isnan(d2)) return;
+  r.prior_distance = std::sqrt(std::max(0.0, d2));
+  r.prior_gated = gate > 0 && r.prior_distance > gate;
+  if (r.prior_gated)
     for (AxisCredibility* a : axes) {
       a->trusted = false;
       a->variance.reset();

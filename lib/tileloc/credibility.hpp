@@ -132,6 +132,7 @@ struct CredibilityResult {
   // apply_prior_gate: the Mahalanobis distance of the innovations of the axes that passed the
   // other tests; NaN when not computed
   double prior_distance = std::numeric_limits<double>::quiet_NaN();
+  bool prior_gated = false;  // apply_prior_gate untrusted every axis (prior_distance > the gate)
 };
 
 // The grid-line contrast of a match's two line families (tilematch's match.refine.contrast_x/y;

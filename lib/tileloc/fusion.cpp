@@ -9,6 +9,7 @@
 
 #include "tileloc/cli.hpp"
 #include "tileloc/errors.hpp"
+#include "tileloc/pose_update.hpp"
 
 namespace tileloc {
 
@@ -124,37 +125,11 @@ void Fusion::predict(Eigen::Vector3d& x, Eigen::Matrix3d& P, const Pose2& u, con
 }
 
 bool Fusion::update(Eigen::Vector3d& x, Eigen::Matrix3d& P, const VisionMeasurement& m, double gate, double* d2) {
-  using MatX3 = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, 3, 3>;
-  using VecX = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1>;
-  using MatXX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>;
-  int axes[3], k = 0;
+  const std::array<bool, 3> use{m.ok && m.trusted[0], m.ok && m.trusted[1], m.ok && m.trusted[2]};
+  Eigen::Matrix3d R;
   for (int a = 0; a < 3; ++a)
-    if (m.ok && m.trusted[a]) axes[k++] = a;
-  if (d2) *d2 = 0;
-  if (k == 0) return false;
-  const double z[3] = {m.pose.x, m.pose.y, m.pose.theta};
-  MatX3 H = MatX3::Zero(k, 3);
-  VecX y(k);
-  MatXX R = MatXX::Zero(k, k);
-  for (int i = 0; i < k; ++i) {
-    const int a = axes[i];
-    H(i, a) = 1;
-    y(i) = a == kAxisTheta ? angle_diff(z[a], x(a)) : z[a] - x(a);
-  }
-  for (int i = 0; i < k; ++i)
-    for (int j = 0; j < k; ++j) R(i, j) = m.covariance(axes[i], axes[j]);
-  const MatXX S = H * P * H.transpose() + R;
-  const Eigen::LDLT<MatXX> ldlt(S);
-  const double dist2 = y.dot(ldlt.solve(y));
-  if (d2) *d2 = dist2;
-  if (gate > 0 && !(dist2 <= gate * gate)) return false;
-  const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> K = ldlt.solve(H * P).transpose();
-  x += K * y;
-  x(2) = wrap_angle(x(2));
-  const Eigen::Matrix3d IKH = Eigen::Matrix3d::Identity() - K * H;
-  P = IKH * P * IKH.transpose() + K * R * K.transpose();
-  P = 0.5 * (P + P.transpose()).eval();
-  return true;
+    for (int b = 0; b < 3; ++b) R(a, b) = m.covariance(a, b);
+  return pose_measurement_update(x, P, m.pose, use, R, gate, d2);
 }
 
 void Fusion::set_status(Event& e, Status s, std::array<bool, 3> used) {

@@ -1,6 +1,6 @@
 #include "tileloc/pose.hpp"
 
-#include "tileloc/fusion.hpp"
+#include "tileloc/pose_update.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -73,14 +73,7 @@ void PoseTracker::update(double t, const Pose2& measured, bool trusted, const Ei
     const Pose2 prior = prior_at(t);
     Eigen::Vector3d x(prior.x, prior.y, prior.theta);
     Eigen::Matrix3d P = prior_cov_;
-    VisionMeasurement m;
-    m.ok = true;
-    m.pose = measured;
-    m.trusted = {true, true, true};
-    for (int a = 0; a < 3; ++a) m.variance[static_cast<size_t>(a)] = cov(a, a);
-    auto rho = [&](int a, int b) { const double d = std::sqrt(cov(a, a) * cov(b, b)); return d > 0 ? cov(a, b) / d : 0.0; };
-    m.correlation = {rho(0, 1), rho(0, 2), rho(1, 2)};
-    if (Fusion::update(x, P, m, 0.0)) {
+    if (pose_measurement_update(x, P, measured, {true, true, true}, cov, 0.0)) {
       anchor_ = Pose2{x(0), x(1), x(2)};
       anchor_cov_ = P;
       t_anchor_ = t;

@@ -58,19 +58,28 @@ void propagate_pose(Eigen::Vector3d& x, Eigen::Matrix3d& P, const Pose2& u, cons
   P = 0.5 * (P + P.transpose()).eval();
 }
 
+namespace {
+// Calls f(u) for each odometry increment between t0 and t1, sample by sample: from the pose
+// interpolated at t0 through the samples strictly between to the pose interpolated at t1.
+template <class F>
+void for_each_increment(const OdometryTrack& odom, double t0, double t1, F f) {
+  Pose2 prev = odom.interpolate_clamped(t0);
+  for (long i = std::max(odom.index_at(t0) + 1, 0L); i < static_cast<long>(odom.size()) && odom[static_cast<size_t>(i)].t < t1;
+       ++i) {
+    const Pose2& cur = odom[static_cast<size_t>(i)].pose;
+    f(prev.between(cur));
+    prev = cur;
+  }
+  f(prev.between(odom.interpolate_clamped(t1)));
+}
+}  // namespace
+
 Eigen::Matrix3d propagate_along(const OdometryTrack& odom, double t0, double t1, const Pose2& start,
                                 const Eigen::Matrix3d& P0, const ProcessNoise& q) {
   Eigen::Vector3d x(start.x, start.y, start.theta);
   Eigen::Matrix3d P = P0;
   if (!(t1 > t0)) return P;
-  Pose2 prev = odom.interpolate_clamped(t0);
-  const long first = odom.index_at(t0) + 1;
-  for (long i = std::max(first, 0L); i < static_cast<long>(odom.size()) && odom[static_cast<size_t>(i)].t < t1; ++i) {
-    const Pose2& cur = odom[static_cast<size_t>(i)].pose;
-    propagate_pose(x, P, prev.between(cur), q);
-    prev = cur;
-  }
-  propagate_pose(x, P, prev.between(odom.interpolate_clamped(t1)), q);
+  for_each_increment(odom, t0, t1, [&](const Pose2& u) { propagate_pose(x, P, u, q); });
   return P;
 }
 
@@ -80,19 +89,11 @@ namespace {
 // Path length and angle turned along the odometry between t0 and t1 (sample by sample).
 void path_between(const OdometryTrack& odom, double t0, double t1, double& dist, double& turn) {
   dist = turn = 0;
-  Pose2 prev = odom.interpolate_clamped(t0);
-  auto step = [&](const Pose2& cur) {
-    const Pose2 u = prev.between(cur);
+  for_each_increment(odom, t0, t1, [&](const Pose2& u) {
     dist += std::hypot(u.x, u.y);
     turn += std::abs(u.theta);
-    prev = cur;
-  };
-  for (long i = std::max(odom.index_at(t0) + 1, 0L); i < static_cast<long>(odom.size()) && odom[static_cast<size_t>(i)].t < t1;
-       ++i)
-    step(odom[static_cast<size_t>(i)].pose);
-  step(odom.interpolate_clamped(t1));
+  });
 }
-
 // Least squares y ~ c * a with c >= 0.
 double fit_one(const std::vector<double>& y, const std::vector<double>& a) {
   double num = 0, den = 0;
