@@ -76,16 +76,12 @@ MatchView read_match(const Json& rec, const Where& w) {
                               std::pair{"match.refine.corr_ytheta", &v.uncertainty.ytheta}})
     read_optional(rec, w, path, *target, [](double x) { return std::abs(x) < 1; }, "must be a correlation in (-1, 1)");
   if (const Json* cov = find_field(rec, "match.prior.cov"); cov && !cov->is_null()) {
-    if (!cov->is_array() || cov->size() != 9) throw_field_error(w, "match.prior.cov", "expected an array of 9 numbers");
+    const std::vector<double> c = require_number_array(rec, "match.prior.cov", w);
+    if (c.size() != 9) throw_field_error(w, "match.prior.cov", "expected 9 numbers (3x3 row-major)");
     PriorWithCovariance p;
     p.pose = {require_number(rec, "match.prior.x", w), require_number(rec, "match.prior.y", w),
               require_number(rec, "match.prior.theta", w)};
-    for (size_t i = 0; i < 9; ++i) {
-      const Json& c = (*cov)[i];
-      if (!c.is_number() || !std::isfinite(c.get<double>()))
-        throw_field_error(w, "match.prior.cov", "expected an array of 9 numbers");
-      p.cov[i] = c.get<double>();
-    }
+    std::copy(c.begin(), c.end(), p.cov.begin());
     for (size_t i : {0, 4, 8})
       if (p.cov[i] < 0) throw_field_error(w, "match.prior.cov", "a variance (diagonal element) is negative");
     v.prior = p;

@@ -301,20 +301,20 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
 
 CredibilityResult untrusted_credibility() { return CredibilityResult{}; }
 
+double axis_covariance(const std::array<double, 3>& variance, const std::array<double, 3>& correlation, int a, int b) {
+  if (a == b) return variance[static_cast<size_t>(a)];
+  const size_t k = (a + b == 1) ? 0 : (a + b == 2) ? 1 : 2;  // (0,1) xy, (0,2) xtheta, (1,2) ytheta
+  return correlation[k] * std::sqrt(variance[static_cast<size_t>(a)] * variance[static_cast<size_t>(b)]);
+}
+
 std::array<double, 9> measurement_covariance(const CredibilityResult& r) {
-  std::array<double, 9> c{};
   const AxisCredibility* axes[3] = {&r.x, &r.y, &r.theta};
-  double var[3];
-  for (int a = 0; a < 3; ++a) var[a] = axes[a]->trusted && axes[a]->variance ? *axes[a]->variance : 0.0;
+  std::array<double, 3> var{};
+  for (size_t a = 0; a < 3; ++a) var[a] = axes[a]->trusted && axes[a]->variance ? *axes[a]->variance : 0.0;
+  const std::array<double, 3> corr = r.correlation.value_or(std::array<double, 3>{0, 0, 0});
+  std::array<double, 9> c{};
   for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) {
-      double v = var[a];
-      if (a != b) {
-        const int k = (a + b == 1) ? 0 : (a + b == 2) ? 1 : 2;  // xy, xtheta, ytheta
-        v = r.correlation ? (*r.correlation)[static_cast<size_t>(k)] * std::sqrt(var[a] * var[b]) : 0.0;
-      }
-      c[static_cast<size_t>(3 * a + b)] = v;
-    }
+    for (int b = 0; b < 3; ++b) c[static_cast<size_t>(3 * a + b)] = axis_covariance(var, corr, a, b);
   return c;
 }
 

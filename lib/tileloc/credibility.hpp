@@ -188,6 +188,11 @@ struct PriorWithCovariance {
 // credibility functions alone cannot see. gate <= 0: innovations are filled in, nothing is gated.
 void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWithCovariance& prior, double gate);
 
+// The covariance between axes a and b (0, 1, 2 = x, y, theta) of a measurement with these
+// variances and error correlations (xy, xtheta, ytheta): the variance on the diagonal,
+// rho_ab sqrt(var_a var_b) off it.
+double axis_covariance(const std::array<double, 3>& variance, const std::array<double, 3>& correlation, int a, int b);
+
 // The covariance of a measurement's trusted axes (row-major x, y, theta): the assigned
 // variances on the diagonal (0 for an untrusted axis) and rho_ab sqrt(var_a var_b) between two
 // trusted axes (0 without correlations).

@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 
 #include "tileloc/cli.hpp"
+#include "tileloc/credibility.hpp"
 #include "tileloc/errors.hpp"
 #include "tileloc/pose_update.hpp"
 
@@ -54,11 +55,7 @@ VisionMeasurement parse_measurement(const Json& rec, const Where& w, double late
   return m;
 }
 
-double VisionMeasurement::covariance(int a, int b) const {
-  if (a == b) return variance[a];
-  const int k = (a + b == 1) ? 0 : (a + b == 2) ? 1 : 2;  // (0,1) xy, (0,2) xtheta, (1,2) ytheta
-  return correlation[k] * std::sqrt(variance[a] * variance[b]);
-}
+double VisionMeasurement::covariance(int a, int b) const { return axis_covariance(variance, correlation, a, b); }
 
 // A fused record is an odometry record's timed pose plus the covariance.
 Json fused_record(const FusedState& s) {
