@@ -64,6 +64,14 @@ void apply_override(AxisCredibilityParams& p, const AxisOverride& o) {
   if (o.variance_scale) p.variance_scale = *o.variance_scale;
 }
 
+// An explicit threshold option holds for every match: the tracked thresholds too.
+void apply_override(AxisThresholds& t, const AxisOverride& o) {
+  if (o.rms_max) t.rms_max = *o.rms_max;
+  if (o.mse_max) t.mse_max = *o.mse_max;
+  if (o.contrast_min) t.contrast_min = *o.contrast_min;
+  if (o.rival_max) t.rival_max = *o.rival_max;
+}
+
 CredibilityParams load_params(const std::string& path) {
   const std::string file = path.empty() ? share_file("credibility.json") : path;
   log_verbose("credibility parameters from " + file);
@@ -109,6 +117,8 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
   apply_override(p.x, o.x);
   apply_override(p.y, o.y);
   apply_override(p.theta, o.theta);
+  if (p.tracked)
+    for (size_t a = 0; a < 3; ++a) apply_override((*p.tracked)[a], a == 0 ? o.x : a == 1 ? o.y : o.theta);
   set_baseline(p, o.baseline);
   if (o.prior_gate) {
     if (!(*o.prior_gate >= 0) || !std::isfinite(*o.prior_gate)) throw UsageError("--prior-gate: must be a number >= 0");
@@ -190,6 +200,28 @@ void print_summary(const LearnResult& r) {
       else
         log_info(std::string(kCredAxisNames[a]) + ": " + n);
     }
+  }
+  if (!r.tracked_learned) {
+    if (r.tracked_samples > 0)
+      log_info("tracked: " + std::to_string(r.tracked_samples) +
+               " tracked measurements, too few for thresholds of their own (--min-tracked)");
+    return;
+  }
+  char head[160];
+  std::snprintf(head, sizeof head, "tracked thresholds, learned on the %zu tracked measurements (prior gate %g, %zu gated):",
+                r.tracked_samples, r.params.prior_gate, r.gated);
+  log_info(head);
+  log_info("axis   rms_max    mse_max      contrast_min rival_max  left to the gate  trusted good/bad  untrusted good/bad");
+  for (int a = 0; a < 3; ++a) {
+    const AxisLearnStats& s = r.tracked_axes[a];
+    const AxisThresholds& t = (*r.params.tracked)[static_cast<size_t>(a)];
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %6zu            %6zu/%-6zu        %6zu/%-6zu",
+                  kCredAxisNames[a], t.rms_max, t.mse_max, t.contrast_min, t.rival_max,
+                  r.left_to_gate[static_cast<size_t>(a)], s.trusted_good, s.trusted_bad, s.untrusted_good,
+                  s.untrusted_bad);
+    log_info(buf);
+    for (const auto& n : s.notes) log_info(std::string(kCredAxisNames[a]) + ": " + n);
   }
 }
 
@@ -318,6 +350,12 @@ int main(int argc, char** argv) {
                   "Learn only the constant variances (variance_scale 0), not the scale of the fit's own sigma");
   learn->add_flag("--fixed-exponents", [&lc](std::int64_t) { lc.opt.fit_variance_exponents = false; },
                   "Hold the variance model's exponents at 2 (sigma) and 0 (contrast): learn the scale of sigma^2 only");
+  learn->add_flag("--no-tracked", [&lc](std::int64_t) { lc.opt.learn_tracked = false; },
+                  "Learn one set of thresholds for all measurements, tracked or not");
+  learn->add_option("--min-tracked", lc.opt.min_tracked_samples,
+                    "Learn tracked thresholds only from at least N tracked measurements (default 30)")
+      ->type_name("N")
+      ->check(CLI::PositiveNumber);
   learn->add_option("--bins", lc.bins, "Histogram bins (default 40)")->type_name("N");
   learn->add_option("--min-variance-samples", lc.opt.min_variance_samples,
                     "Estimate a variance only from at least N good trusted measurements (default 5)")

@@ -96,7 +96,8 @@ MatchView read_match(const Json& rec, const Where& w) {
 
 CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
   if (!m.has_conf) return untrusted_credibility();
-  CredibilityResult r = assess_credibility(m.theta, m.x, m.y, m.contrast, p, m.uncertainty);
+  CredibilityResult r =
+      assess_credibility(m.theta, m.x, m.y, m.contrast, p.for_match(m.prior.has_value()), m.uncertainty);
   if (!m.ok) {
     for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) {
       a->trusted = false;
@@ -130,6 +131,9 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.contrast = {m.contrast.x, m.contrast.y, m.contrast.theta()};
   s.rival.fill(kNaN);
   s.sigma = {m.uncertainty.x, m.uncertainty.y, m.uncertainty.theta};
+  if (std::isfinite(m.uncertainty.xy) && std::isfinite(m.uncertainty.xtheta) && std::isfinite(m.uncertainty.ytheta))
+    s.correlation = std::array<double, 3>{m.uncertainty.xy, m.uncertainty.xtheta, m.uncertainty.ytheta};
+  s.prior = m.prior;
   s.est.fill(kNaN);
   s.err.fill(kNaN);
   s.world_err.fill(kNaN);
@@ -431,23 +435,26 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
 
 }  // namespace
 
-LearnResult learn_credibility(const std::vector<CredSample>& samples, const LearnOptions& opt) {
-  if (!(opt.margin >= 0 && opt.margin < 1)) throw UsageError("--margin: must be in [0, 1)");
-  LearnResult res;
-  res.params = opt.base;
-  res.samples = samples.size();
-  for (const auto& s : samples)
-    if (!s.ok) ++res.not_ok;
+namespace {
+
+// The threshold search of the three axes over the samples with use[i], leaving out the bad
+// samples of an axis with skip_bad[axis][i]: theta first, then x and y on the samples whose
+// theta passes (they need it anyway). Writes the thresholds into params and the search's
+// findings into stats.
+void search_thresholds(const std::vector<CredSample>& samples, const std::vector<bool>& use,
+                       const std::array<std::vector<bool>, 3>& skip_bad, const LearnOptions& opt,
+                       CredibilityParams& params, std::array<AxisLearnStats, 3>& stats) {
   std::vector<bool> theta_trusted(samples.size(), false);
   for (int a : {kAxisTheta, kAxisX, kAxisY}) {
-    AxisLearnStats& st = res.axes[a];
+    AxisLearnStats& st = stats[a];
     std::vector<double> r, m, k, q;
     std::vector<bool> g;
     for (size_t i = 0; i < samples.size(); ++i) {
       const auto& s = samples[i];
-      if (!s.ok) continue;
+      if (!s.ok || !use[i]) continue;
       if (a != kAxisTheta && !theta_trusted[i]) continue;
       if (!s.good[a] && !s.bad[a]) continue;  // marginal
+      if (s.bad[a] && skip_bad[a][i]) continue;  // left to the prior gate
       r.push_back(s.rms[a]);
       m.push_back(s.mse[a]);
       k.push_back(opt.use_contrast ? s.contrast[a] : kNaN);
@@ -458,7 +465,7 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
     st.learn_good = static_cast<size_t>(std::count(g.begin(), g.end(), true));
     // without contrasts and rivals (all NaN) this is the two-threshold search
     const ThresholdChoice c = choose_thresholds(r, m, k, q, g, opt.margin);
-    AxisCredibilityParams& p = axis_params(res.params, a);
+    AxisCredibilityParams& p = axis_params(params, a);
     p.rms_max = c.rms_max;
     p.mse_max = c.mse_max;
     p.contrast_min = c.contrast_min;
@@ -500,39 +507,32 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
         theta_trusted[i] = samples[i].ok && passes_thresholds(samples[i].rms[a], samples[i].mse[a],
                                                               samples[i].contrast[a], samples[i].rival[a], p);
   }
+}
 
-  // final assessment with the learned thresholds, confusion, variances
+// The learned thresholds applied (the tracked ones to the tracked samples), the variances
+// fitted to the good and marginal trusted samples, the prior gate, and the confusion.
+void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& opt, LearnResult& res) {
   res.assessed.resize(samples.size());
   const double tol[3] = {opt.label.good_x, opt.label.good_y, opt.label.good_theta};
   std::array<std::vector<double>, 3> errs, sigmas, contrasts;
   for (size_t i = 0; i < samples.size(); ++i) {
     const auto& s = samples[i];
     CredibilityResult& cr = res.assessed[i];
+    const CredibilityParams applied = res.params.for_match(s.prior.has_value());
     for (int a = 0; a < 3; ++a) {
       AxisCredibility& ac = axis_result(cr, a);
       ac.rms = s.rms[a];
       ac.mse = s.mse[a];
       ac.contrast = s.contrast[a];
       ac.rival = s.rival[a];
-      ac.trusted = s.ok && passes_thresholds(s.rms[a], s.mse[a], s.contrast[a], s.rival[a], axis_params(res.params, a));
+      ac.trusted = s.ok && passes_thresholds(s.rms[a], s.mse[a], s.contrast[a], s.rival[a], axis_params(applied, a));
     }
     if (!cr.theta.trusted) cr.x.trusted = cr.y.trusted = false;
+    cr.correlation = s.correlation;
     for (int a = 0; a < 3; ++a) {
-      AxisLearnStats& st = res.axes[a];
-      const bool t = axis_result(cr, a).trusted;
-      ++st.samples;
-      if (!s.ok) continue;
       const bool marginal = !s.good[a] && !s.bad[a];
-      (s.good[a] ? st.good : s.bad[a] ? st.bad : st.marginal)++;
-      if (t && (s.good[a] || marginal))
+      if (s.ok && axis_result(cr, a).trusted && (s.good[a] || marginal))
         errs[a].push_back(s.err[a]), sigmas[a].push_back(s.sigma[a]), contrasts[a].push_back(s.contrast[a]);
-      if (t && s.good[a]) ++st.trusted_good;
-      if (t && s.bad[a]) ++st.trusted_bad;
-      if (t && marginal) ++st.trusted_marginal;
-      if (!t && s.good[a]) ++st.untrusted_good;
-      if (!t && s.bad[a]) ++st.untrusted_bad;
-      if (!t && marginal) ++st.untrusted_marginal;
-      if (t && s.good[a] && !opt.label.world_error && std::abs(s.world_err[a]) > tol[a]) ++st.alias_errors;
     }
   }
   for (int a = 0; a < 3; ++a) {
@@ -574,6 +574,41 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       AxisCredibility& ac = axis_result(res.assessed[i], a);
       if (ac.trusted) ac.variance = trusted_variance(p, samples[i].sigma[a], samples[i].contrast[a]);
     }
+  }
+  // the prior gate (it needs the assigned variances), then the confusion of what is trusted
+  res.gated = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const auto& s = samples[i];
+    CredibilityResult& cr = res.assessed[i];
+    if (s.ok && s.prior) {
+      apply_prior_gate(cr, Pose2{s.est[0], s.est[1], s.est[2]}, *s.prior, res.params.prior_gate);
+      res.gated += cr.prior_gated;
+    }
+    for (int a = 0; a < 3; ++a) {
+      for (AxisLearnStats* st : {&res.axes[a], s.prior ? &res.tracked_axes[a] : nullptr}) {
+        if (!st) continue;
+        const bool t = axis_result(cr, a).trusted;
+        ++st->samples;
+        if (!s.ok) continue;
+        const bool marginal = !s.good[a] && !s.bad[a];
+        (s.good[a] ? st->good : s.bad[a] ? st->bad : st->marginal)++;
+        if (t && s.good[a]) ++st->trusted_good;
+        if (t && s.bad[a]) ++st->trusted_bad;
+        if (t && marginal) ++st->trusted_marginal;
+        if (!t && s.good[a]) ++st->untrusted_good;
+        if (!t && s.bad[a]) ++st->untrusted_bad;
+        if (!t && marginal) ++st->untrusted_marginal;
+        if (t && s.good[a] && !opt.label.world_error && std::abs(s.world_err[a]) > tol[a]) ++st->alias_errors;
+      }
+    }
+  }
+  for (int a = 0; a < 3; ++a) {
+    AxisLearnStats& st = res.axes[a];
+    AxisCredibilityParams& p = axis_params(res.params, a);
+    const auto& e = errs[a];
+    const auto& sg = sigmas[a];
+    const bool all_sigmas =
+        !sg.empty() && std::all_of(sg.begin(), sg.end(), [](double v) { return std::isfinite(v) && v > 0; });
     // findings
     const std::string name = kCredAxisNames[a];
     if (st.good == 0) st.notes.push_back("no good measurements: nothing will be trusted on " + name);
@@ -602,8 +637,76 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
                          " trusted measurements are right modulo the tile but wrong in the world (alias "
                          "resolution against the prior, which the credibility test cannot see)");
   }
+}
+
+}  // namespace
+
+LearnResult learn_credibility(const std::vector<CredSample>& samples, const LearnOptions& opt) {
+  if (!(opt.margin >= 0 && opt.margin < 1)) throw UsageError("--margin: must be in [0, 1)");
+  LearnResult res;
+  res.params = opt.base;
+  res.params.tracked.reset();
+  res.samples = samples.size();
+  const size_t n = samples.size();
+  std::vector<bool> use_all(n, true), use_tracked(n, false);
+  for (size_t i = 0; i < n; ++i) {
+    if (!samples[i].ok) ++res.not_ok;
+    use_tracked[i] = samples[i].ok && samples[i].prior.has_value();
+    res.tracked_samples += use_tracked[i];
+  }
+  const std::array<std::vector<bool>, 3> skip_none{std::vector<bool>(n, false), std::vector<bool>(n, false),
+                                                   std::vector<bool>(n, false)};
+  search_thresholds(samples, use_all, skip_none, opt, res.params, res.axes);
+  if (!opt.learn_tracked || res.tracked_samples < std::max<size_t>(opt.min_tracked_samples, 1)) {
+    assess_learned(samples, opt, res);
+    return res;
+  }
+  // Tracked thresholds: the search on the tracked samples, every bad one left to the prior gate
+  // at first; a bad one that the gate then lets through (trusted with the learned thresholds and
+  // variances) constrains the next search. Each round puts at least one bad back, so this ends,
+  // and it ends with no bad tracked sample trusted.
+  res.tracked_learned = true;
+  std::array<std::vector<bool>, 3> skip = skip_none;
+  for (int a = 0; a < 3; ++a)
+    for (size_t i = 0; i < n; ++i) skip[a][i] = use_tracked[i] && samples[i].bad[a];
+  const LearnResult searched = res;
+  while (true) {
+    res = searched;
+    CredibilityParams tp = res.params;
+    search_thresholds(samples, use_tracked, skip, opt, tp, res.tracked_axes);
+    res.params.tracked = std::array<AxisThresholds, 3>{thresholds_of(tp.x), thresholds_of(tp.y), thresholds_of(tp.theta)};
+    assess_learned(samples, opt, res);
+    bool put_back = false;
+    for (int a = 0; a < 3; ++a)
+      for (size_t i = 0; i < n; ++i)
+        if (skip[a][i] && axis_result(res.assessed[i], a).trusted) skip[a][i] = false, put_back = true;
+    if (!put_back) break;
+  }
+  for (int a = 0; a < 3; ++a) {
+    res.left_to_gate[a] = static_cast<size_t>(std::count(skip[a].begin(), skip[a].end(), true));
+    AxisLearnStats& st = res.tracked_axes[a];
+    const std::string name = kCredAxisNames[a];
+    if (st.learn_samples > st.learn_good && st.lost_good > 0)
+      st.notes.push_back("tracked: good and bad overlap: " + std::to_string(st.lost_good) + " of " +
+                         std::to_string(st.learn_good) + " good measurements cannot be trusted without trusting a bad one");
+    if (st.learn_samples == st.learn_good)
+      st.notes.push_back("tracked: no bad measurement constrains the tracked " + name + " thresholds (" +
+                         std::to_string(res.left_to_gate[a]) +
+                         " left to the prior gate): they are extrapolated from the good ones (margin " + fmt(opt.margin) +
+                         "), and the gate is what rejects a failure near the prior");
+  }
   return res;
 }
+
+namespace {
+// The confusion table of one axis: trusted or not, by good or bad.
+Json confusion_json(const AxisLearnStats& s) {
+  return Json{{"trusted_good", s.trusted_good},
+              {"trusted_bad", s.trusted_bad},
+              {"untrusted_good", s.untrusted_good},
+              {"untrusted_bad", s.untrusted_bad}};
+}
+}  // namespace
 
 Json learn_report(const LearnResult& r, const LearnOptions& opt) {
   Json j;
@@ -620,10 +723,7 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
     x["learn_samples"] = s.learn_samples;
     x["good"] = s.good;
     x["bad"] = s.bad;
-    x["confusion"] = Json{{"trusted_good", s.trusted_good},
-                          {"trusted_bad", s.trusted_bad},
-                          {"untrusted_good", s.untrusted_good},
-                          {"untrusted_bad", s.untrusted_bad}};
+    x["confusion"] = confusion_json(s);
     x["marginal"] = Json{{"n", s.marginal}, {"trusted", s.trusted_marginal}, {"untrusted", s.untrusted_marginal}};
     x["trusted_fraction"] =
         r.samples ? double(s.trusted_good + s.trusted_bad + s.trusted_marginal) / double(r.samples) : 0.0;
@@ -658,6 +758,31 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
     axes[kCredAxisNames[a]] = x;
   }
   j["axes"] = axes;
+  j["gated"] = r.gated;
+  Json tr;
+  tr["samples"] = r.tracked_samples;
+  tr["min_samples"] = opt.min_tracked_samples;
+  tr["learned"] = r.tracked_learned;
+  if (r.tracked_learned) {
+    Json ta = Json::object();
+    for (int a = 0; a < 3; ++a) {
+      const AxisLearnStats& s = r.tracked_axes[a];
+      const AxisThresholds& t = (*r.params.tracked)[static_cast<size_t>(a)];
+      ta[kCredAxisNames[a]] = Json{{"rms_max", t.rms_max},
+                                   {"mse_max", t.mse_max},
+                                   {"contrast_min", t.contrast_min},
+                                   {"rival_max", t.rival_max},
+                                   {"learn_samples", s.learn_samples},
+                                   {"good", s.good},
+                                   {"bad", s.bad},
+                                   {"left_to_gate", r.left_to_gate[static_cast<size_t>(a)]},
+                                   {"lost_good", s.lost_good},
+                                   {"confusion", confusion_json(s)},
+                                   {"notes", s.notes}};
+    }
+    tr["axes"] = ta;
+  }
+  j["tracked"] = tr;
   return j;
 }
 
@@ -671,15 +796,24 @@ Json learned_params_json(const LearnResult& r, const LearnOptions& opt) {
   Json conf = Json::object();
   for (int a = 0; a < 3; ++a) {
     const AxisLearnStats& s = r.axes[a];
-    conf[kCredAxisNames[a]] = Json{{"trusted_good", s.trusted_good},
-                                   {"trusted_bad", s.trusted_bad},
-                                   {"untrusted_good", s.untrusted_good},
-                                   {"untrusted_bad", s.untrusted_bad},
-                                   {"trusted_marginal", s.trusted_marginal},
-                                   {"untrusted_marginal", s.untrusted_marginal},
-                                   {"separable", s.separable}};
+    Json c = confusion_json(s);
+    c["trusted_marginal"] = s.trusted_marginal;
+    c["untrusted_marginal"] = s.untrusted_marginal;
+    c["separable"] = s.separable;
+    conf[kCredAxisNames[a]] = c;
   }
   l["confusion"] = conf;
+  l["gated"] = r.gated;
+  if (r.tracked_learned) {
+    Json t = Json::object();
+    for (int a = 0; a < 3; ++a) {
+      const AxisLearnStats& s = r.tracked_axes[a];
+      Json c = confusion_json(s);
+      c["left_to_gate"] = r.left_to_gate[static_cast<size_t>(a)];
+      t[kCredAxisNames[a]] = c;
+    }
+    l["tracked"] = Json{{"samples", r.tracked_samples}, {"confusion", t}};
+  }
   j["learned"] = l;
   return j;
 }

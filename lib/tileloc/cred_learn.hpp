@@ -8,7 +8,9 @@
 // many good ones as possible are, then widened into the gap towards the nearest bad values by a
 // safety margin; the trusted variances are the mean squared error of the good, trusted
 // measurements. Theta is learned first; x and y are learned on the measurements whose
-// theta is trusted (they need it anyway).
+// theta is trusted (they need it anyway). Tracked measurements (tilematch's tracking mode: a
+// prior with a covariance, so the prior gate applies) get thresholds of their own, learned on them
+// alone, which need not separate the failures that the gate rejects.
 #include <array>
 #include <filesystem>
 #include <optional>
@@ -76,6 +78,8 @@ struct CredSample {
   std::array<double, 3> world_err{};     // plain world error (theta wrapped to [-pi, pi))
   std::array<bool, 3> good{};
   std::array<bool, 3> bad{};             // error beyond the bad tolerance (neither = marginal)
+  std::optional<std::array<double, 3>> correlation;  // the fit's error correlations (xy, xtheta, ytheta)
+  std::optional<PriorWithCovariance> prior;  // a tracked match's prior and its covariance
 };
 
 // Builds a sample from a record with "match" and its true pose; the credibility values are
@@ -96,6 +100,10 @@ struct LearnOptions {
                                 // a sigma: 0, the constant variance only)
   bool fit_variance_exponents = true;  // and the variance model's exponents of sigma and contrast
                                        // (off: 2 and 0, a scale of sigma^2)
+  // Thresholds of their own for the tracked samples (a prior with a covariance), when there are
+  // at least min_tracked_samples of them with a result; off: one set of thresholds for all.
+  bool learn_tracked = true;
+  size_t min_tracked_samples = 30;
 };
 
 struct AxisLearnStats {
@@ -128,7 +136,15 @@ struct LearnResult {
   CredibilityParams params;
   std::array<AxisLearnStats, 3> axes;
   size_t samples = 0, not_ok = 0;
-  std::vector<CredibilityResult> assessed;  // per sample, with the learned params
+  std::vector<CredibilityResult> assessed;  // per sample, with the learned params (the prior gate included)
+  // The tracked thresholds (params.tracked): learned on the tracked samples alone. Their search
+  // leaves a tracked sample's bad axis to the prior gate while the gate, with the learned
+  // thresholds and variances, untrusts it; a bad axis that gets through constrains the search.
+  size_t tracked_samples = 0;   // ok samples with a prior covariance
+  bool tracked_learned = false;  // params.tracked was learned (enough tracked samples)
+  std::array<AxisLearnStats, 3> tracked_axes;  // the search's findings and the confusion, tracked samples only
+  std::array<size_t, 3> left_to_gate{};  // bad tracked axes left out of the search (the gate untrusts them)
+  size_t gated = 0;              // samples the prior gate untrusted with the learned params
 };
 
 // The core threshold search on one axis: returns {rms_max, mse_max} so that no bad sample has

@@ -197,6 +197,30 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
   return def;
 }
 
+// "tracked": {"x": {four thresholds}, ...}; a field that is absent keeps the axis's own value.
+std::array<AxisThresholds, 3> tracked_from_json(const Json& t, const std::string& name, const CredibilityParams& p) {
+  if (!t.is_object()) throw InputError(name, 0, "tracked", "expected an object");
+  std::array<AxisThresholds, 3> out{thresholds_of(p.x), thresholds_of(p.y), thresholds_of(p.theta)};
+  const char* axes[3] = {"x", "y", "theta"};
+  for (size_t a = 0; a < 3; ++a) {
+    auto it = t.find(axes[a]);
+    if (it == t.end() || it->is_null()) continue;
+    if (!it->is_object()) throw InputError(name, 0, std::string("tracked.") + axes[a], "expected an object");
+    for (auto [key, target] : {std::pair{"rms_max", &out[a].rms_max}, std::pair{"mse_max", &out[a].mse_max},
+                               std::pair{"contrast_min", &out[a].contrast_min},
+                               std::pair{"rival_max", &out[a].rival_max}}) {
+      auto k = it->find(key);
+      if (k == it->end() || k->is_null()) continue;
+      const std::string field = std::string("tracked.") + axes[a] + "." + key;
+      if (!k->is_number()) throw InputError(name, 0, field, "expected a number");
+      const double v = k->get<double>();
+      if (!std::isfinite(v) || v < 0) throw InputError(name, 0, field, "must be a non-negative number");
+      *target = v;
+    }
+  }
+  return out;
+}
+
 Json axis_to_json(const AxisCredibilityParams& p) {
   return Json{{"rms_max", p.rms_max}, {"mse_max", p.mse_max}, {"contrast_min", p.contrast_min},
               {"rival_max", p.rival_max}, {"variance", p.variance}, {"variance_scale", p.variance_scale},
@@ -221,7 +245,26 @@ CredibilityParams CredibilityParams::from_json(const Json& doc, const std::strin
       throw InputError(name, 0, "prior_gate", "must be a finite number >= 0");
     p.prior_gate = g->get<double>();
   }
+  if (auto t = doc.find("tracked"); t != doc.end() && !t->is_null()) p.tracked = tracked_from_json(*t, name, p);
   return p;
+}
+
+AxisThresholds thresholds_of(const AxisCredibilityParams& p) {
+  return AxisThresholds{p.rms_max, p.mse_max, p.contrast_min, p.rival_max};
+}
+
+CredibilityParams CredibilityParams::for_match(bool tracked_match) const {
+  CredibilityParams q = *this;
+  if (!tracked_match || !tracked) return q;
+  AxisCredibilityParams* axes[3] = {&q.x, &q.y, &q.theta};
+  for (size_t a = 0; a < 3; ++a) {
+    const AxisThresholds& t = (*tracked)[a];
+    axes[a]->rms_max = t.rms_max;
+    axes[a]->mse_max = t.mse_max;
+    axes[a]->contrast_min = t.contrast_min;
+    axes[a]->rival_max = t.rival_max;
+  }
+  return q;
 }
 
 CredibilityParams CredibilityParams::load(const std::string& path) { return from_json(read_json_file(path), path); }
@@ -233,6 +276,16 @@ Json CredibilityParams::to_json() const {
   j["y"] = axis_to_json(y);
   j["theta"] = axis_to_json(theta);
   j["prior_gate"] = prior_gate;
+  if (tracked) {
+    Json t;
+    const char* axes[3] = {"x", "y", "theta"};
+    for (size_t a = 0; a < 3; ++a) {
+      const AxisThresholds& v = (*tracked)[a];
+      t[axes[a]] = Json{{"rms_max", v.rms_max}, {"mse_max", v.mse_max}, {"contrast_min", v.contrast_min},
+                        {"rival_max", v.rival_max}};
+    }
+    j["tracked"] = t;
+  }
   return j;
 }
 

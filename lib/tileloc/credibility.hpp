@@ -86,6 +86,15 @@ struct AxisCredibilityParams {
 // else the constant variance.
 double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast);
 
+// The four thresholds of one axis, apart from its variance model and baseline.
+struct AxisThresholds {
+  double rms_max = 0.5;
+  double mse_max = 1e-3;
+  double contrast_min = 0;
+  double rival_max = 1;
+};
+AxisThresholds thresholds_of(const AxisCredibilityParams& p);
+
 struct CredibilityParams {
   // Built-in defaults: the thesis variances (x 1e-5 m^2, y 2.25e-6 m^2, theta 0.0009 deg^2 in
   // rad^2) with thresholds and baseline rounded from the shipped share/tileloc/credibility.json
@@ -99,11 +108,21 @@ struct CredibilityParams {
   // (Mahalanobis distance) from the prior; 0 = off. Matches against a prior without a covariance (the
   // record's own "prior") are never gated.
   double prior_gate = 4.0;
+  // Thresholds for tracked matches (their prior carries a covariance, so the prior gate applies),
+  // x, y, theta: `tilecred learn` learns them on the tracked measurements alone, whose failures
+  // the thresholds need not separate when the gate rejects them. Absent: every match is tested
+  // against the axes' own thresholds.
+  std::optional<std::array<AxisThresholds, 3>> tracked;
+  // The parameters that apply to a match whose prior has a covariance (tracked = true: the
+  // tracked thresholds in place of the axes' own, when there are any) or has none.
+  CredibilityParams for_match(bool tracked_match) const;
 
   // File format (JSON document, SI units):
   //   {"version":1, "x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..,
   //                       "variance":..,"variance_scale":..,"baseline":"none"|"min"|"median"},
   //    "y":{...}, "theta":{...}, optional "prior_gate":z (>= 0),
+  //    optional "tracked":{"x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..},
+  //                        "y":{...}, "theta":{...}} (a missing field: the axis's own),
   //    optional "learned":{...} (provenance written by tilecred learn, ignored on load)}
   // Missing axis fields keep their defaults. Throws InputError / IoError naming the file.
   static CredibilityParams from_json(const Json& doc, const std::string& name = "<params>");

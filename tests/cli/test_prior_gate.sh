@@ -84,6 +84,43 @@ sed 's/"cov": *\[/"cov": ["a", /' moved.jsonl > badcov.jsonl
 expect_exit 3 tilecred badcov.jsonl
 expect_err 'badcov.jsonl:1.*match.prior.cov'
 
+# tracked thresholds: learned on the tracked measurements alone (here 12: --min-tracked 10), in
+# the file and the summary; --no-tracked learns one set; applied to tracked records only, and an
+# explicit threshold option holds for both sets
+expect_exit 0 tilecred learn --world-error --truth run/truth.jsonl --min-tracked 10 -o lt.json --report lr.json m.jsonl
+expect_err 'tracked thresholds, learned on the 12 tracked measurements'
+python3 - <<'PY' || fail "tracked thresholds in the learned file and the report"
+import json
+p, r = json.load(open("lt.json")), json.load(open("lr.json"))
+assert sorted(p["tracked"]) == ["theta", "x", "y"] and p["learned"]["tracked"]["samples"] == 12, p
+assert r["tracked"]["learned"] and r["tracked"]["axes"]["x"]["confusion"]["trusted_bad"] == 0, r["tracked"]
+PY
+expect_exit 0 tilecred learn --world-error --truth run/truth.jsonl --min-tracked 10 --no-tracked -o l1.json --report /dev/null m.jsonl
+python3 -c 'import json; assert "tracked" not in json.load(open("l1.json"))' || fail "--no-tracked wrote tracked thresholds"
+expect_exit 2 tilecred learn --truth run/truth.jsonl --min-tracked 0 -o l0.json m.jsonl
+python3 - <<'PY'
+import json
+p = json.load(open("lt.json"))
+p["x"]["rms_max"] = 0.0          # the untracked records: x never trusted
+p["tracked"]["x"]["rms_max"] = 1.0
+p["tracked"]["x"]["mse_max"] = 1.0
+json.dump(p, open("split.json", "w"))
+PY
+python3 - <<'PY'
+import json
+r = json.loads(open("moved.jsonl").readline())
+r["match"]["pose"]["x"] -= 0.03  # back at its prior
+json.dump(r, open("back.jsonl", "w")); open("back.jsonl", "a").write("\n")
+del r["match"]["prior"]["cov"]
+json.dump(r, open("backnocov.jsonl", "w")); open("backnocov.jsonl", "a").write("\n")
+PY
+expect_exit 0 tilecred --params split.json -o s1.jsonl back.jsonl
+[ "$(jq_py s1.jsonl 'recs[0]["cred"]["x"]["trusted"]')" = True ] || fail "a tracked record was not tested with the tracked thresholds"
+expect_exit 0 tilecred --params split.json -o s2.jsonl backnocov.jsonl
+[ "$(jq_py s2.jsonl 'recs[0]["cred"]["x"]["trusted"]')" = False ] || fail "an untracked record got the tracked thresholds"
+expect_exit 0 tilecred --params split.json --x-rms-max 0 -o s3.jsonl back.jsonl
+[ "$(jq_py s3.jsonl 'recs[0]["cred"]["x"]["trusted"]')" = False ] || fail "--x-rms-max did not hold for a tracked record"
+
 # the tracking-only options outside tracking mode
 expect_exit 2 tilematch --calib run/calib-exact.json --noise noise.json run/frames.jsonl
 expect_exit 2 tilematch --calib run/calib-exact.json --noise-forward 1e-6 run/frames.jsonl

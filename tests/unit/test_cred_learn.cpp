@@ -421,3 +421,146 @@ TEST_CASE("cred apply: a prior with a covariance gates the match; a malformed on
   bad["match"]["prior"]["cov"] = Json::array({-1, 0, 0, 0, 1, 0, 0, 0, 1});
   CHECK_THROWS_AS(read_match(bad, w), InputError);
 }
+
+namespace {
+// 40 tracked and 20 untracked good x measurements whose x confidence functions sit on floors of
+// 0 to 1 (rms and mse growing with it), and 5 untracked and 5 tracked bad ones 3 in off that look
+// like the goods of floor 0.5: the untracked bads force the thresholds below the goods above
+// 0.5. The tracked bads' priors lie at the truth (prior_at_truth: the gate sees the 3 in jump)
+// or at their own wrong pose (the gate sees nothing).
+std::vector<CredSample> tracked_set(const LearnOptions& opt, bool prior_at_truth, std::vector<size_t>& tracked_bads) {
+  const double P = 12 * kInch;
+  std::vector<CredSample> samples;
+  auto add = [&](long long f, double floor_v, double ex, bool tracked, bool prior_at_estimate) {
+    const Pose2 truth{1.0 + 0.01 * static_cast<double>(f), 0.5, 0.0};
+    const Pose2 est{truth.x + ex, truth.y, 0.0};
+    Json rec = match_record(f, est, spike(-0.015, 0.00175, 21, 0, 11, 0.0), spike(0, P / 100, 100, P, 20, floor_v),
+                            spike(0, P / 100, 100, P, 60, 0.0));
+    if (tracked) {
+      const Pose2 pr = prior_at_estimate ? est : truth;
+      rec["match"]["prior"] = Json{{"x", pr.x}, {"y", pr.y}, {"theta", pr.theta},
+                                   {"cov", {1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6}}};
+    }
+    samples.push_back(make_sample(rec, Where{"t.jsonl", f + 1}, truth, opt.label));
+  };
+  long long f = 0;
+  for (int i = 0; i < 40; ++i, ++f) add(f, 0.025 * i, (i % 5 - 2) * 0.0005, true, false);
+  for (int i = 0; i < 20; ++i, ++f) add(f, 0.05 * i, (i % 5 - 2) * 0.0005, false, false);
+  for (int i = 0; i < 5; ++i, ++f) add(f, 0.5, 3 * kInch, false, false);
+  for (int i = 0; i < 5; ++i, ++f) tracked_bads.push_back(samples.size()), add(f, 0.5, 3 * kInch, true, !prior_at_truth);
+  return samples;
+}
+}  // namespace
+
+TEST_CASE("cred_learn: tracked thresholds leave to the prior gate the failures it rejects") {
+  LearnOptions opt;
+  std::vector<size_t> bads;
+  const std::vector<CredSample> samples = tracked_set(opt, true, bads);
+  const LearnResult r = learn_credibility(samples, opt);
+  REQUIRE(r.tracked_learned);
+  REQUIRE(r.params.tracked);
+  CHECK(r.tracked_samples == 45);
+  const AxisThresholds& tx = (*r.params.tracked)[kAxisX];
+  // the untracked bads hold the axes' own x thresholds below them; the tracked ones do not
+  const double bad_rms = samples[bads[0]].rms[kAxisX];
+  CHECK(r.params.x.rms_max < bad_rms);
+  CHECK(tx.rms_max > bad_rms);
+  CHECK(r.left_to_gate[kAxisX] == 5);
+  // every tracked good is trusted; the tracked bads pass the thresholds and the gate rejects them
+  const AxisLearnStats& st = r.tracked_axes[kAxisX];
+  CHECK(st.good == 40);
+  CHECK(st.trusted_good == 40);
+  CHECK(st.trusted_bad == 0);
+  CHECK(st.untrusted_bad == 5);
+  CHECK(r.gated == 5);
+  for (size_t i : bads) {
+    CHECK(r.assessed[i].prior_gated);
+    CHECK_FALSE(r.assessed[i].x.trusted);
+  }
+  // over all: no bad trusted, and more goods than the axes' own thresholds alone would trust
+  CHECK(r.axes[kAxisX].trusted_bad == 0);
+  CHECK(r.axes[kAxisX].trusted_good > 40);
+  CHECK(r.axes[kAxisX].trusted_good < 60);
+  // the same params, applied as tilecred does: a tracked record gets the tracked thresholds
+  const CredibilityParams tp = r.params.for_match(true), up = r.params.for_match(false);
+  CHECK(tp.x.rms_max == tx.rms_max);
+  CHECK(up.x.rms_max == r.params.x.rms_max);
+  CHECK(tp.x.variance_scale == r.params.x.variance_scale);
+  // the file keeps them
+  const CredibilityParams back = CredibilityParams::from_json(learned_params_json(r, opt), "p.json");
+  REQUIRE(back.tracked);
+  CHECK((*back.tracked)[kAxisX].rms_max == tx.rms_max);
+  CHECK((*back.tracked)[kAxisTheta].mse_max == (*r.params.tracked)[kAxisTheta].mse_max);
+  const Json rep = learn_report(r, opt);
+  CHECK(rep["tracked"]["axes"]["x"]["left_to_gate"] == 5);
+  CHECK(rep["tracked"]["axes"]["x"]["confusion"]["trusted_bad"] == 0);
+  // without tracked learning, one set for all
+  LearnOptions one = opt;
+  one.learn_tracked = false;
+  const LearnResult r1 = learn_credibility(samples, one);
+  CHECK_FALSE(r1.params.tracked);
+  CHECK(r1.axes[kAxisX].trusted_bad == 0);
+  CHECK(r1.axes[kAxisX].trusted_good < r.axes[kAxisX].trusted_good);
+  // too few tracked samples for thresholds of their own
+  LearnOptions few = opt;
+  few.min_tracked_samples = 46;
+  CHECK_FALSE(learn_credibility(samples, few).params.tracked);
+}
+
+TEST_CASE("cred_learn: a tracked failure that the gate lets through constrains the tracked thresholds") {
+  LearnOptions opt;
+  std::vector<size_t> bads;
+  const std::vector<CredSample> samples = tracked_set(opt, false, bads);
+  const LearnResult r = learn_credibility(samples, opt);
+  REQUIRE(r.params.tracked);
+  const double bad_rms = samples[bads[0]].rms[kAxisX];
+  CHECK((*r.params.tracked)[kAxisX].rms_max < bad_rms);
+  CHECK(r.left_to_gate[kAxisX] == 0);
+  const AxisLearnStats& st = r.tracked_axes[kAxisX];
+  CHECK(st.trusted_bad == 0);
+  CHECK(st.untrusted_bad == 5);
+  CHECK(st.trusted_good < 40);
+  CHECK(st.trusted_good > 10);
+  CHECK(r.gated == 0);
+}
+
+TEST_CASE("cred params: tracked thresholds in the file; a bad one names its field") {
+  const Json doc = Json::parse(R"({"version": 1, "x": {"rms_max": 0.4}, "tracked": {"x": {"rms_max": 0.6}, "y": {}}})");
+  const CredibilityParams p = CredibilityParams::from_json(doc, "c.json");
+  REQUIRE(p.tracked);
+  CHECK((*p.tracked)[kAxisX].rms_max == 0.6);
+  CHECK((*p.tracked)[kAxisX].mse_max == p.x.mse_max);  // absent: the axis's own
+  CHECK((*p.tracked)[kAxisY].rms_max == p.y.rms_max);
+  CHECK(CredibilityParams::from_json(p.to_json(), "c.json").tracked.has_value());
+  CHECK_FALSE(CredibilityParams::from_json(Json::parse(R"({"version": 1})"), "c.json").tracked.has_value());
+  for (const char* bad : {R"({"tracked": {"y": {"rms_max": -1}}})", R"({"tracked": {"y": {"mse_max": "a"}}})",
+                          R"({"tracked": [1]})"}) {
+    try {
+      CredibilityParams::from_json(Json::parse(bad), "c.json");
+      FAIL("accepted " << bad);
+    } catch (const InputError& e) {
+      CHECK(std::string(e.what()).find("c.json") != std::string::npos);
+      CHECK(std::string(e.what()).find("tracked") != std::string::npos);
+    }
+  }
+}
+
+TEST_CASE("cred apply: a tracked record is tested against the tracked thresholds") {
+  Json rec = Json::parse(R"({"frame": 1, "match": {"ok": true, "pose": {"x": 1.0, "y": 2.0, "theta": 0.1},
+    "prior": {"x": 1.0, "y": 2.0, "theta": 0.1, "cov": [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6]},
+    "conf": {"theta": {"start": 0.0, "step": 0.001, "period": 0, "values": [0, 0, 5, 0, 0]},
+             "x": {"start": 0.0, "step": 0.003, "period": 0.3048, "values": [0, 1, 5, 1, 0]},
+             "y": {"start": 0.0, "step": 0.003, "period": 0.3048, "values": [0, 0, 5, 0, 0]}}}})");
+  CredibilityParams p;
+  p.x.mse_max = p.y.mse_max = p.theta.mse_max = 1;
+  p.x.rms_max = 0.01;  // x untrusted by the axis's own threshold
+  const Where w{"m.jsonl", 1};
+  CHECK_FALSE(assess_match(read_match(rec, w), p).x.trusted);
+  p.tracked = std::array<AxisThresholds, 3>{thresholds_of(p.x), thresholds_of(p.y), thresholds_of(p.theta)};
+  (*p.tracked)[kAxisX].rms_max = 0.9;
+  CHECK(assess_match(read_match(rec, w), p).x.trusted);
+  // without the prior's covariance the record is not tracked: the axis's own threshold
+  Json plain = rec;
+  plain["match"]["prior"].erase("cov");
+  CHECK_FALSE(assess_match(read_match(plain, w), p).x.trusted);
+}
