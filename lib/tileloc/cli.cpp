@@ -99,7 +99,7 @@ CLI::Option* add_duration_option(CLI::App& app, const std::string& name, double&
 
 ProcessNoise ProcessNoiseOptions::resolve() const {
   ProcessNoise q = file.empty() ? ProcessNoise{} : ProcessNoise::load(file);
-  double* targets[4] = {&q.forward, &q.lateral, &q.turn, &q.heading_drift};
+  const std::array<double*, 4> targets = q.fields();
   for (size_t i = 0; i < 4; ++i)
     if (overrides[i]) {
       if (!(*overrides[i] >= 0) || !std::isfinite(*overrides[i]))

@@ -19,8 +19,8 @@ ProcessNoise ProcessNoise::from_json(const Json& doc, const std::string& name) {
       throw InputError(name, 0, "version", "unsupported version (expected " + std::to_string(kRecordVersion) + ")");
   }
   ProcessNoise q;
-  double* targets[4] = {&q.forward, &q.lateral, &q.turn, &q.heading_drift};
-  for (int i = 0; i < 4; ++i) {
+  const std::array<double*, 4> targets = q.fields();
+  for (size_t i = 0; i < 4; ++i) {
     auto k = doc.find(kNoiseFields[i]);
     if (k == doc.end() || k->is_null()) continue;
     if (!k->is_number()) throw InputError(name, 0, kNoiseFields[i], "expected a number");

@@ -11,6 +11,7 @@
 // File (JSON document, SI units; tileloc-records(5)):
 //   {"version":1, "forward":m^2/m, "lateral":m^2/m, "turn":rad^2/rad, "heading_drift":rad^2/m,
 //    optional "learned":{...} (provenance written by tilefuse --learn-noise, ignored on load)}
+#include <array>
 #include <string>
 
 #include <Eigen/Core>
@@ -30,6 +31,9 @@ struct ProcessNoise {
   // Missing fields keep their defaults; every value must be finite and >= 0. Throws InputError
   // naming the file and field.
   static ProcessNoise from_json(const Json& doc, const std::string& name = "<noise>");
+  // The four variances in file order (forward, lateral, turn, heading_drift), for code that
+  // treats them alike.
+  std::array<double*, 4> fields() { return {&forward, &lateral, &turn, &heading_drift}; }
   static ProcessNoise load(const std::string& path);
   Json to_json() const;
 };
