@@ -208,8 +208,9 @@ void print_summary(const LearnResult& r) {
     return;
   }
   char head[160];
-  std::snprintf(head, sizeof head, "tracked thresholds, learned on the %zu tracked measurements (prior gate %g, %zu gated):",
-                r.tracked_samples, r.params.prior_gate, r.gated);
+  std::snprintf(head, sizeof head, "tracked thresholds, learned on the %zu tracked measurements (prior gate %g, %zu gated%s):",
+                r.tracked_samples, r.params.prior_gate, r.gated,
+                r.tracked_loosened ? "; none tighter than the axis's own" : "");
   log_info(head);
   log_info("axis   rms_max    mse_max      contrast_min rival_max  left to the gate  trusted good/bad  untrusted good/bad");
   for (int a = 0; a < 3; ++a) {

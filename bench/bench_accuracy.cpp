@@ -424,11 +424,16 @@ int cmd_summary(const std::vector<std::string>& args) {
     const int tn = (*sp).value("threads_n", 1);
     if (tn > 1) {
       const double cn = getd(*sp, {"cores_n"});
-      o << "| throughput " << tn << " threads vs 1 | >= 1.8x | " << fmt(fn, 0) << " vs " << fmt(f1, 0) << " frames/s = "
-        << fmt(fn / f1, 2) << "x";
+      // the median of the interleaved rounds' own ratios (bench_speed), else the ratio of the medians
+      const double ratio = sp->contains("scaling_ratio") && (*sp)["scaling_ratio"].is_number()
+                               ? (*sp)["scaling_ratio"].get<double>()
+                               : fn / f1;
+      o << "| throughput " << tn << " threads vs 1 | >= 1.8x | " << fmt(ratio, 2) << "x (median of "
+        << (*sp).value("scaling_rounds", 1) << " interleaved rounds; medians " << fmt(fn, 0) << " vs " << fmt(f1, 0)
+        << " frames/s)";
       if (std::isfinite(cn) && cn < 0.9 * tn)
         o << " (the " << tn << "-thread run got only " << fmt(cn, 2) << " cores: machine busy, not conclusive)";
-      o << " | " << verdict(fn / f1 >= 1.8) << " |\n";
+      o << " | " << verdict(ratio >= 1.8) << " |\n";
     }
   }
   // accuracy over all presets' trusted frames

@@ -745,26 +745,47 @@ int main(int argc, char** argv) {
                  "|---:|---:|---:|---:|---:|---:|\n";
     std::vector<int> tcounts = {1};
     if (nthreads > 1) tcounts.push_back(nthreads);
+    // The host's load drifts (a shared machine), and one 1-thread run followed by one n-thread
+    // run puts the drift into their ratio: the thread counts take turns, kRounds times, and the
+    // medians are reported, the scaling being the median of the rounds' own ratios.
+    constexpr int kRounds = 5;
     std::map<int, double> fps_ours, fps_base, cores_used;
+    std::map<int, Stats> fo_rounds, cores_rounds;
+    std::map<int, std::vector<MatchWorkspace>> wss;
+    std::map<int, std::vector<cv::Mat>> grays;
+    for (int n : tcounts) wss[n].resize(static_cast<size_t>(n)), grays[n].resize(static_cast<size_t>(n));
+    Stats ratios;
+    for (int round = 0; round < kRounds; ++round) {
+      for (int n : tcounts) {
+        double cores = 0;
+        fo_rounds[n].add(throughput(
+            nf, a.passes, n,
+            [&](int t, size_t i) {
+              our_frame(d.frames[i], d.calib, cfg, grays[n][static_cast<size_t>(t)], wss[n][static_cast<size_t>(t)]);
+            },
+            &cores));
+        cores_rounds[n].add(cores);
+      }
+      if (tcounts.size() > 1) ratios.add(fo_rounds[tcounts.back()].v.back() / fo_rounds[1].v.back());
+    }
     for (int n : tcounts) {
-      std::vector<MatchWorkspace> wss(static_cast<size_t>(n));
-      std::vector<cv::Mat> grays(static_cast<size_t>(n));
       std::vector<BaselineWork> bws(static_cast<size_t>(n));
-      double cores = 0;
-      const double fo = throughput(
-          nf, a.passes, n,
-          [&](int t, size_t i) {
-            our_frame(d.frames[i], d.calib, cfg, grays[static_cast<size_t>(t)], wss[static_cast<size_t>(t)]);
-          },
-          &cores);
-      cores_used[n] = cores;
       const double fb = throughput(nf, 1, n, [&](int t, size_t i) {
         baseline_frame(d.frames[i], base, cfg.match, bws[static_cast<size_t>(t)], false);
       });
+      const double fo = fo_rounds[n].median(), cores = cores_rounds[n].median();
       fps_ours[n] = fo;
       fps_base[n] = fb;
+      cores_used[n] = cores;
       std::cout << "| " << n << " | " << fmt(fo, 1) << " | " << fmt(cores, 2) << " | " << fmt(fo / cores, 1) << " | "
                 << fmt(fb, 1) << " | " << fmt(fo / fb, 1) << "x |\n";
+    }
+    if (tcounts.size() > 1) {
+      std::cout << "\ntileloc's frames/s and cores are medians over " << kRounds << " rounds in which 1 and "
+                << tcounts.back() << " threads take turns (" << nf * static_cast<size_t>(a.passes)
+                << " frames each); the " << tcounts.back() << "-thread/1-thread ratio of each round:";
+      for (double r : ratios.v) std::cout << " " << fmt(r, 2);
+      std::cout << " (median " << fmt(ratios.median(), 2) << "x). The baseline runs once per thread count.\n";
     }
     if (tcounts.size() > 1 && cores_used[tcounts.back()] < 0.9 * tcounts.back())
       std::cout << "\nThe " << tcounts.back() << "-thread run got only " << fmt(cores_used[tcounts.back()], 2)
@@ -909,6 +930,8 @@ int main(int argc, char** argv) {
                 {"speedup", b_total.median() / s_total.median()},
                 {"fps_1", fps_ours[1]},
                 {"fps_n", fps_ours[tcounts.back()]},
+                {"scaling_ratio", tcounts.size() > 1 ? Json(ratios.median()) : Json(nullptr)},
+                {"scaling_rounds", kRounds},
                 {"threads_n", tcounts.back()},
                 {"baseline_fps_1", fps_base[1]},
                 {"baseline_low", base.low},

@@ -670,10 +670,12 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
   for (int a = 0; a < 3; ++a)
     for (size_t i = 0; i < n; ++i) skip[a][i] = use_tracked[i] && samples[i].bad[a];
   const LearnResult searched = res;
+  std::array<AxisLearnStats, 3> tracked_search;
   while (true) {
     res = searched;
     CredibilityParams tp = res.params;
     search_thresholds(samples, use_tracked, skip, opt, tp, res.tracked_axes);
+    tracked_search = res.tracked_axes;
     res.params.tracked = std::array<AxisThresholds, 3>{thresholds_of(tp.x), thresholds_of(tp.y), thresholds_of(tp.theta)};
     assess_learned(samples, opt, res);
     bool put_back = false;
@@ -681,6 +683,38 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       for (size_t i = 0; i < n; ++i)
         if (skip[a][i] && axis_result(res.assessed[i], a).trusted) skip[a][i] = false, put_back = true;
     if (!put_back) break;
+  }
+  // A tracked match faces every test an untracked one does, and the gate besides, so its
+  // thresholds need not be tighter than the axes' own (which were tested against every bad
+  // measurement, tracked or not): few tracked measurements with no failure among them give
+  // thresholds extrapolated from a narrow set of goods. The looser of the two, threshold by
+  // threshold, is kept when it trusts no bad measurement either.
+  {
+    LearnResult loose = searched;
+    loose.tracked_axes = tracked_search;
+    loose.params.tracked = res.params.tracked;
+    const AxisCredibilityParams* own[3] = {&res.params.x, &res.params.y, &res.params.theta};
+    bool looser = false;
+    for (size_t a = 0; a < 3; ++a) {
+      AxisThresholds& t = (*loose.params.tracked)[a];
+      const AxisThresholds o = thresholds_of(*own[a]);
+      const AxisThresholds before = t;
+      t.rms_max = std::max(t.rms_max, o.rms_max);
+      t.mse_max = std::max(t.mse_max, o.mse_max);
+      t.contrast_min = std::min(t.contrast_min, o.contrast_min);
+      t.rival_max = std::max(t.rival_max, o.rival_max);
+      looser |= t.rms_max != before.rms_max || t.mse_max != before.mse_max || t.contrast_min != before.contrast_min ||
+                t.rival_max != before.rival_max;
+    }
+    if (looser) {
+      assess_learned(samples, opt, loose);
+      bool safe = true;
+      for (int a = 0; a < 3; ++a) safe &= loose.axes[a].trusted_bad == 0;
+      if (safe) {
+        res = std::move(loose);
+        res.tracked_loosened = true;
+      }
+    }
   }
   for (int a = 0; a < 3; ++a) {
     res.left_to_gate[a] = static_cast<size_t>(std::count(skip[a].begin(), skip[a].end(), true));
@@ -763,6 +797,7 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
   tr["samples"] = r.tracked_samples;
   tr["min_samples"] = opt.min_tracked_samples;
   tr["learned"] = r.tracked_learned;
+  tr["loosened"] = r.tracked_loosened;
   if (r.tracked_learned) {
     Json ta = Json::object();
     for (int a = 0; a < 3; ++a) {

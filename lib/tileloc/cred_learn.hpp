@@ -142,6 +142,7 @@ struct LearnResult {
   // thresholds and variances, untrusts it; a bad axis that gets through constrains the search.
   size_t tracked_samples = 0;   // ok samples with a prior covariance
   bool tracked_learned = false;  // params.tracked was learned (enough tracked samples)
+  bool tracked_loosened = false;  // some tracked thresholds are the axes' own, which were looser
   std::array<AxisLearnStats, 3> tracked_axes;  // the search's findings and the confusion, tracked samples only
   std::array<size_t, 3> left_to_gate{};  // bad tracked axes left out of the search (the gate untrusts them)
   size_t gated = 0;              // samples the prior gate untrusted with the learned params

@@ -524,6 +524,35 @@ TEST_CASE("cred_learn: a tracked failure that the gate lets through constrains t
   CHECK(r.gated == 0);
 }
 
+TEST_CASE("cred_learn: tracked thresholds are no tighter than the axes' own") {
+  // no failure anywhere; the tracked goods' x functions all sit on low floors (0 to 0.2), the
+  // untracked ones on floors up to 1: the tracked search alone would extrapolate from the
+  // narrow set and untrust tracked matches that the axes' own thresholds trust
+  const double P = 12 * kInch;
+  LearnOptions opt;
+  std::vector<CredSample> samples;
+  for (int f = 0; f < 80; ++f) {
+    const bool tracked = f < 40;
+    const double floor_v = tracked ? 0.005 * f : 0.025 * (f - 40);
+    const Pose2 truth{1.0, 0.5, 0.0}, est{1.0005, 0.5, 0.0};
+    ConfidenceFunction x = spike(0, P / 100, 100, P, 20, 0.0);
+    for (size_t j = 30; j < 100; j += 2) x.values[j] = 5 * floor_v;  // clutter the baseline does not remove
+    Json rec = match_record(f, est, spike(-0.015, 0.00175, 21, 0, 11, 0.0), x, spike(0, P / 100, 100, P, 60, 0.0));
+    if (tracked)
+      rec["match"]["prior"] = Json{{"x", 1.0}, {"y", 0.5}, {"theta", 0.0}, {"cov", {1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6}}};
+    samples.push_back(make_sample(rec, Where{"t.jsonl", f + 1}, truth, opt.label));
+  }
+  const LearnResult r = learn_credibility(samples, opt);
+  REQUIRE(r.params.tracked);
+  CHECK(r.tracked_loosened);
+  const AxisThresholds& tx = (*r.params.tracked)[kAxisX];
+  CHECK(tx.rms_max == r.params.x.rms_max);
+  CHECK(tx.mse_max >= r.params.x.mse_max);
+  CHECK(r.tracked_axes[kAxisX].trusted_good == 40);
+  CHECK(r.axes[kAxisX].trusted_good == 80);
+  CHECK(learn_report(r, opt)["tracked"]["loosened"] == true);
+}
+
 TEST_CASE("cred params: tracked thresholds in the file; a bad one names its field") {
   const Json doc = Json::parse(R"({"version": 1, "x": {"rms_max": 0.4}, "tracked": {"x": {"rms_max": 0.6}, "y": {}}})");
   const CredibilityParams p = CredibilityParams::from_json(doc, "c.json");
