@@ -581,8 +581,15 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
     const auto& s = samples[i];
     CredibilityResult& cr = res.assessed[i];
     if (s.ok && s.prior) {
+      const CredibilityResult before = cr;
       apply_prior_gate(cr, Pose2{s.est[0], s.est[1], s.est[2]}, *s.prior, res.params.prior_gate);
       res.gated += cr.prior_gated;
+      if (cr.prior_gated)
+        for (int a = 0; a < 3; ++a) {
+          if (!axis_result(before, a).trusted || !s.good[a]) continue;
+          ++res.axes[a].gated_good;
+          ++res.tracked_axes[a].gated_good;
+        }
     }
     for (int a = 0; a < 3; ++a) {
       for (AxisLearnStats* st : {&res.axes[a], s.prior ? &res.tracked_axes[a] : nullptr}) {
@@ -621,9 +628,12 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
                          " good measurements cannot be trusted without trusting a bad one");
     if (st.good && st.bad && !st.rms_separates && !st.mse_separates && st.lost_good == 0)
       st.notes.push_back("neither rms nor mse alone separates good from bad, but the pair of thresholds does");
-    if (a != kAxisTheta && st.untrusted_good > st.lost_good)
-      st.notes.push_back(std::to_string(st.untrusted_good - std::min(st.untrusted_good, st.lost_good)) +
-                         " good measurements are untrusted because their theta is");
+    const size_t by_tests = st.untrusted_good - std::min(st.untrusted_good, st.gated_good);
+    if (a != kAxisTheta && by_tests > st.lost_good)
+      st.notes.push_back(std::to_string(by_tests - st.lost_good) + " good measurements are untrusted because their theta is");
+    if (st.gated_good > 0)
+      st.notes.push_back(std::to_string(st.gated_good) +
+                         " good measurements passed the thresholds but lay too far from their prior (the prior gate)");
     if (opt.scaled_variance && st.variance_estimated && !all_sigmas)
       st.notes.push_back("some good trusted measurements carry no fit sigma (match.refine.sigma_*): the variance "
                          "stays constant");
@@ -765,6 +775,7 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
     x["alias_errors"] = s.alias_errors;
     x["separable"] = s.separable;
     x["lost_good"] = s.lost_good;
+    x["gated_good"] = s.gated_good;
     x["rms_separates"] = s.rms_separates;
     x["mse_separates"] = s.mse_separates;
     x["good_rms_max"] = num_or_null(s.good_rms_max);
@@ -812,6 +823,7 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
                                    {"bad", s.bad},
                                    {"left_to_gate", r.left_to_gate[static_cast<size_t>(a)]},
                                    {"lost_good", s.lost_good},
+                                   {"gated_good", s.gated_good},
                                    {"confusion", confusion_json(s)},
                                    {"notes", s.notes}};
     }

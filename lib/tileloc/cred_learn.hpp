@@ -114,6 +114,7 @@ struct AxisLearnStats {
   size_t marginal = 0;         // between the good and the bad tolerance
   size_t trusted_good = 0, trusted_bad = 0, untrusted_good = 0, untrusted_bad = 0;
   size_t trusted_marginal = 0, untrusted_marginal = 0;
+  size_t gated_good = 0;       // goods that passed the thresholds and were untrusted by the prior gate
   size_t alias_errors = 0;     // trusted with a world error beyond the tolerance (mod-space labels)
   size_t lost_good = 0;        // learn-set goods that no threshold pair could trust
   bool rms_separates = false;  // a threshold on rms alone separates good from bad

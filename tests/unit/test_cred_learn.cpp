@@ -501,6 +501,19 @@ TEST_CASE("cred_learn: tracked thresholds leave to the prior gate the failures i
   CHECK_FALSE(r1.params.tracked);
   CHECK(r1.axes[kAxisX].trusted_bad == 0);
   CHECK(r1.axes[kAxisX].trusted_good < r.axes[kAxisX].trusted_good);
+  // a good measurement whose prior is 3 in off passes the thresholds and is gated: counted apart
+  std::vector<CredSample> more = samples;
+  {
+    CredSample g = samples[0];
+    g.prior->pose.x -= 3 * kInch;
+    more.push_back(g);
+  }
+  const LearnResult rg = learn_credibility(more, opt);
+  CHECK(rg.axes[kAxisX].gated_good == 1);
+  CHECK(rg.axes[kAxisTheta].gated_good == 6);  // and the good headings of the 5 frames gated for their x
+  CHECK(rg.tracked_axes[kAxisX].gated_good == 1);
+  CHECK(rg.gated == 6);
+  CHECK(learn_report(rg, opt)["axes"]["x"]["gated_good"] == 1);
   // too few tracked samples for thresholds of their own
   LearnOptions few = opt;
   few.min_tracked_samples = 46;
