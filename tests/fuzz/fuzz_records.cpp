@@ -1,5 +1,5 @@
-// Fuzzes the JSON Lines record reader, the typed field accessors and tilecred's reading and
-// scoring of a match: any byte string must give records or InputErrors, never a crash, hang or
+// Fuzzes the JSON Lines record reader, the typed field accessors, tilecred's reading and
+// scoring of a match and its parameter file: any byte string must give records or InputErrors, never a crash, hang or
 // other exception.
 #include <cstddef>
 #include <cstdint>
@@ -30,6 +30,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       try {
         const tileloc::MatchView m = tileloc::read_match(rec, w);
         (void)tileloc::to_json(tileloc::assess_match(m, tileloc::CredibilityParams{}));
+      } catch (const tileloc::InputError&) {
+      }
+      // a record read as a credibility parameter file (tracked thresholds included)
+      try {
+        (void)tileloc::CredibilityParams::from_json(rec, "fuzz.json").to_json();
       } catch (const tileloc::InputError&) {
       }
       std::ostringstream out;
