@@ -20,6 +20,12 @@ for c in jq; do command -v "$c" >/dev/null || { echo "learn_shipped_credibility.
 if [[ -n ${LEARN_SCRATCH:-} ]]; then S=$LEARN_SCRATCH; mkdir -p "$S"; else S=$(mktemp -d); trap 'rm -rf "$S"' EXIT; fi
 # shellcheck source=bench/lib.sh
 source "$SRC/bench/lib.sh"
+# The tracked runs (loop, straight) are matched as the benchmark matches them: with an odometry
+# error model learned once, here on the seed-2 loop (tilefuse --learn-noise), so that their
+# priors carry the covariance the tracked thresholds are learned under.
+[[ -f $S/s2/loop/truth.jsonl ]] || render_preset loop:-1 "$S/s2/loop" 1 --seed 2 -q
+tilefuse --odom "$S/s2/loop/odom.jsonl" --truth "$S/s2/loop/truth.jsonl" --learn-noise "$S/noise.json" --segment 1s -q
+export TRACK_NOISE=$S/noise.json
 pairs=()
 for seed in 2 3; do
   for pf in loop:-1 straight:-1 static:20 noise:20 distracters:24 blur:10 metric:20; do

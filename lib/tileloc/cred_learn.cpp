@@ -97,7 +97,7 @@ MatchView read_match(const Json& rec, const Where& w) {
 CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
   if (!m.has_conf) return untrusted_credibility();
   CredibilityResult r =
-      assess_credibility(m.theta, m.x, m.y, m.contrast, p.for_match(m.prior.has_value()), m.uncertainty);
+      assess_credibility(m.theta, m.x, m.y, m.contrast, p.for_match(m.prior ? &m.prior->cov : nullptr), m.uncertainty);
   if (!m.ok) {
     for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) {
       a->trusted = false;
@@ -518,7 +518,7 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
   for (size_t i = 0; i < samples.size(); ++i) {
     const auto& s = samples[i];
     CredibilityResult& cr = res.assessed[i];
-    const CredibilityParams applied = res.params.for_match(s.prior.has_value());
+    const CredibilityParams applied = res.params.for_match(s.prior ? &s.prior->cov : nullptr);
     for (int a = 0; a < 3; ++a) {
       AxisCredibility& ac = axis_result(cr, a);
       ac.rms = s.rms[a];
@@ -580,6 +580,8 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
   for (size_t i = 0; i < samples.size(); ++i) {
     const auto& s = samples[i];
     CredibilityResult& cr = res.assessed[i];
+    // tested against the tracked thresholds (tracked_axes counts these)
+    const bool tracked_sample = s.ok && s.prior && res.params.tracked && res.params.tight_prior(s.prior->cov);
     if (s.ok && s.prior) {
       const CredibilityResult before = cr;
       apply_prior_gate(cr, Pose2{s.est[0], s.est[1], s.est[2]}, *s.prior, res.params.prior_gate);
@@ -588,11 +590,11 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
         for (int a = 0; a < 3; ++a) {
           if (!axis_result(before, a).trusted || !s.good[a]) continue;
           ++res.axes[a].gated_good;
-          ++res.tracked_axes[a].gated_good;
+          if (tracked_sample) ++res.tracked_axes[a].gated_good;
         }
     }
     for (int a = 0; a < 3; ++a) {
-      for (AxisLearnStats* st : {&res.axes[a], s.prior ? &res.tracked_axes[a] : nullptr}) {
+      for (AxisLearnStats* st : {&res.axes[a], tracked_sample ? &res.tracked_axes[a] : nullptr}) {
         if (!st) continue;
         const bool t = axis_result(cr, a).trusted;
         ++st->samples;
@@ -656,12 +658,21 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
   LearnResult res;
   res.params = opt.base;
   res.params.tracked.reset();
+  // The tracked thresholds hold while the prior is tight enough that the gate rejects an error of
+  // the bad tolerance: its standard deviations at most the tolerance over the gate (no gate: none
+  // is tight). The tracked samples are the ones with such a prior.
+  const auto bad_tolerance = [](double bad, double good) { return std::isfinite(bad) ? std::max(bad, good) : good; };
+  const double gate = res.params.prior_gate;
+  res.params.tracked_position_std_max =
+      gate > 0 ? std::min(bad_tolerance(opt.label.bad_x, opt.label.good_x), bad_tolerance(opt.label.bad_y, opt.label.good_y)) / gate
+               : 0.0;
+  res.params.tracked_heading_std_max = gate > 0 ? bad_tolerance(opt.label.bad_theta, opt.label.good_theta) / gate : 0.0;
   res.samples = samples.size();
   const size_t n = samples.size();
   std::vector<bool> use_all(n, true), use_tracked(n, false);
   for (size_t i = 0; i < n; ++i) {
     if (!samples[i].ok) ++res.not_ok;
-    use_tracked[i] = samples[i].ok && samples[i].prior.has_value();
+    use_tracked[i] = samples[i].ok && samples[i].prior && gate > 0 && res.params.tight_prior(samples[i].prior->cov);
     res.tracked_samples += use_tracked[i];
   }
   const std::array<std::vector<bool>, 3> skip_none{std::vector<bool>(n, false), std::vector<bool>(n, false),

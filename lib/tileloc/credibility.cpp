@@ -245,7 +245,17 @@ CredibilityParams CredibilityParams::from_json(const Json& doc, const std::strin
       throw InputError(name, 0, "prior_gate", "must be a finite number >= 0");
     p.prior_gate = g->get<double>();
   }
-  if (auto t = doc.find("tracked"); t != doc.end() && !t->is_null()) p.tracked = tracked_from_json(*t, name, p);
+  if (auto t = doc.find("tracked"); t != doc.end() && !t->is_null()) {
+    p.tracked = tracked_from_json(*t, name, p);
+    for (auto [key, target] : {std::pair{"position_std_max", &p.tracked_position_std_max},
+                               std::pair{"heading_std_max", &p.tracked_heading_std_max}}) {
+      auto k = t->find(key);
+      if (k == t->end() || k->is_null()) continue;
+      const std::string field = std::string("tracked.") + key;
+      if (!k->is_number() || !(k->get<double>() >= 0)) throw InputError(name, 0, field, "must be a number >= 0");
+      *target = k->get<double>();
+    }
+  }
   return p;
 }
 
@@ -253,9 +263,15 @@ AxisThresholds thresholds_of(const AxisCredibilityParams& p) {
   return AxisThresholds{p.rms_max, p.mse_max, p.contrast_min, p.rival_max};
 }
 
-CredibilityParams CredibilityParams::for_match(bool tracked_match) const {
+bool CredibilityParams::tight_prior(const std::array<double, 9>& c) const {
+  return std::sqrt(std::max(c[0], 0.0)) <= tracked_position_std_max &&
+         std::sqrt(std::max(c[4], 0.0)) <= tracked_position_std_max &&
+         std::sqrt(std::max(c[8], 0.0)) <= tracked_heading_std_max;
+}
+
+CredibilityParams CredibilityParams::for_match(const std::array<double, 9>* prior_cov) const {
   CredibilityParams q = *this;
-  if (!tracked_match || !tracked) return q;
+  if (!prior_cov || !tracked || !tight_prior(*prior_cov)) return q;
   AxisCredibilityParams* axes[3] = {&q.x, &q.y, &q.theta};
   for (size_t a = 0; a < 3; ++a) {
     const AxisThresholds& t = (*tracked)[a];
@@ -284,6 +300,8 @@ Json CredibilityParams::to_json() const {
       t[axes[a]] = Json{{"rms_max", v.rms_max}, {"mse_max", v.mse_max}, {"contrast_min", v.contrast_min},
                         {"rival_max", v.rival_max}};
     }
+    if (std::isfinite(tracked_position_std_max)) t["position_std_max"] = tracked_position_std_max;
+    if (std::isfinite(tracked_heading_std_max)) t["heading_std_max"] = tracked_heading_std_max;
     j["tracked"] = t;
   }
   return j;

@@ -113,16 +113,26 @@ struct CredibilityParams {
   // the thresholds need not separate when the gate rejects them. Absent: every match is tested
   // against the axes' own thresholds.
   std::optional<std::array<AxisThresholds, 3>> tracked;
-  // The parameters that apply to a match whose prior has a covariance (tracked = true: the
-  // tracked thresholds in place of the axes' own, when there are any) or has none.
-  CredibilityParams for_match(bool tracked_match) const;
+  // They apply only while the prior is tight enough for the gate to reject a failure: standard
+  // deviations of the prior's x and y at most tracked_position_std_max (m), of its heading at
+  // most tracked_heading_std_max (rad). A tracker that has just started, or lost its track and
+  // widened its prior, has no such protection. `tilecred learn` sets them to the bad tolerance
+  // over the gate; infinite = no bound.
+  double tracked_position_std_max = std::numeric_limits<double>::infinity();
+  double tracked_heading_std_max = std::numeric_limits<double>::infinity();
+  // Whether a prior with this covariance (row-major x, y, theta) is tight enough for them.
+  bool tight_prior(const std::array<double, 9>& prior_cov) const;
+  // The parameters that apply to a match whose prior has this covariance (null: none): the
+  // tracked thresholds in place of the axes' own when there are any and the prior is tight.
+  CredibilityParams for_match(const std::array<double, 9>* prior_cov) const;
 
   // File format (JSON document, SI units):
   //   {"version":1, "x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..,
   //                       "variance":..,"variance_scale":..,"baseline":"none"|"min"|"median"},
   //    "y":{...}, "theta":{...}, optional "prior_gate":z (>= 0),
   //    optional "tracked":{"x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..},
-  //                        "y":{...}, "theta":{...}} (a missing field: the axis's own),
+  //                        "y":{...}, "theta":{...}, "position_std_max":m, "heading_std_max":rad}
+  //                        (a missing threshold: the axis's own; a missing std bound: none),
   //    optional "learned":{...} (provenance written by tilecred learn, ignored on load)}
   // Missing axis fields keep their defaults. Throws InputError / IoError naming the file.
   static CredibilityParams from_json(const Json& doc, const std::string& name = "<params>");

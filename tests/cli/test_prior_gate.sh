@@ -84,18 +84,27 @@ sed 's/"cov": *\[/"cov": ["a", /' moved.jsonl > badcov.jsonl
 expect_exit 3 tilecred badcov.jsonl
 expect_err 'badcov.jsonl:1.*match.prior.cov'
 
-# tracked thresholds: learned on the tracked measurements alone (here 12: --min-tracked 10), in
+# tracked thresholds: learned on the tracked measurements alone (here about 10: --min-tracked 8), in
 # the file and the summary; --no-tracked learns one set; applied to tracked records only, and an
 # explicit threshold option holds for both sets
-expect_exit 0 tilecred learn --world-error --truth run/truth.jsonl --min-tracked 10 -o lt.json --report lr.json m.jsonl
-expect_err 'tracked thresholds, learned on the 12 tracked measurements'
+expect_exit 0 tilecred learn --world-error --truth run/truth.jsonl --min-tracked 8 -o lt.json --report lr.json m.jsonl
+expect_err 'tracked thresholds, learned on the [0-9]+ tracked measurements'
 python3 - <<'PY' || fail "tracked thresholds in the learned file and the report"
 import json
 p, r = json.load(open("lt.json")), json.load(open("lr.json"))
-assert sorted(p["tracked"]) == ["theta", "x", "y"] and p["learned"]["tracked"]["samples"] == 12, p
+# the tracked samples: the priors tight enough for the gate to reject a bad (1/2 in, 0.5 deg)
+# error; the first one (the --start covariance, 5 cm) is not
+t = p["tracked"]
+assert sorted(k for k in t if k in ("x", "y", "theta")) == ["theta", "x", "y"], t
+assert abs(t["position_std_max"] - 0.0127 / 4) < 1e-9 and abs(t["heading_std_max"] - 0.5 / 57.29577951 / 4) < 1e-9, t
+covs = [json.loads(l)["match"]["prior"]["cov"] for l in open("m.jsonl")]
+tight = sum(c[0] ** .5 <= t["position_std_max"] and c[4] ** .5 <= t["position_std_max"]
+            and c[8] ** .5 <= t["heading_std_max"] for c in covs)
+assert covs[0][0] ** .5 > t["position_std_max"] and 8 <= tight <= 11, tight
+assert p["learned"]["tracked"]["samples"] == tight, (p["learned"], tight)
 assert r["tracked"]["learned"] and r["tracked"]["axes"]["x"]["confusion"]["trusted_bad"] == 0, r["tracked"]
 PY
-expect_exit 0 tilecred learn --world-error --truth run/truth.jsonl --min-tracked 10 --no-tracked -o l1.json --report /dev/null m.jsonl
+expect_exit 0 tilecred learn --world-error --truth run/truth.jsonl --min-tracked 8 --no-tracked -o l1.json --report /dev/null m.jsonl
 python3 -c 'import json; assert "tracked" not in json.load(open("l1.json"))' || fail "--no-tracked wrote tracked thresholds"
 expect_exit 2 tilecred learn --truth run/truth.jsonl --min-tracked 0 -o l0.json m.jsonl
 python3 - <<'PY'

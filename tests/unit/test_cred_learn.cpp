@@ -481,15 +481,26 @@ TEST_CASE("cred_learn: tracked thresholds leave to the prior gate the failures i
   CHECK(r.axes[kAxisX].trusted_bad == 0);
   CHECK(r.axes[kAxisX].trusted_good > 40);
   CHECK(r.axes[kAxisX].trusted_good < 60);
-  // the same params, applied as tilecred does: a tracked record gets the tracked thresholds
-  const CredibilityParams tp = r.params.for_match(true), up = r.params.for_match(false);
+  // the same params, applied as tilecred does: a tracked record with a tight prior gets the
+  // tracked thresholds; one whose prior is wider than the gate can use (the bad tolerance, 1/2 in
+  // or 0.5 deg, over the gate 4) and one without a covariance get the axes' own
+  CHECK(r.params.tracked_position_std_max == doctest::Approx(0.5 * kInch / 4));
+  CHECK(r.params.tracked_heading_std_max == doctest::Approx(deg2rad(0.5) / 4));
+  const std::array<double, 9> tight{1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6};
+  std::array<double, 9> wide = tight;
+  wide[4] = 0.004 * 0.004;  // y: 4 mm
+  const CredibilityParams tp = r.params.for_match(&tight), up = r.params.for_match(nullptr),
+                          wp = r.params.for_match(&wide);
   CHECK(tp.x.rms_max == tx.rms_max);
   CHECK(up.x.rms_max == r.params.x.rms_max);
+  CHECK(wp.x.rms_max == r.params.x.rms_max);
   CHECK(tp.x.variance_scale == r.params.x.variance_scale);
   // the file keeps them
   const CredibilityParams back = CredibilityParams::from_json(learned_params_json(r, opt), "p.json");
   REQUIRE(back.tracked);
   CHECK((*back.tracked)[kAxisX].rms_max == tx.rms_max);
+  CHECK(back.tracked_position_std_max == r.params.tracked_position_std_max);
+  CHECK(back.tracked_heading_std_max == r.params.tracked_heading_std_max);
   CHECK((*back.tracked)[kAxisTheta].mse_max == (*r.params.tracked)[kAxisTheta].mse_max);
   const Json rep = learn_report(r, opt);
   CHECK(rep["tracked"]["axes"]["x"]["left_to_gate"] == 5);
@@ -508,7 +519,13 @@ TEST_CASE("cred_learn: tracked thresholds leave to the prior gate the failures i
     g.prior->pose.x -= 3 * kInch;
     more.push_back(g);
   }
+  {
+    CredSample w = samples[1];
+    w.prior->cov[0] = 0.05 * 0.05;  // a lost tracker's prior: not a tracked sample
+    more.push_back(w);
+  }
   const LearnResult rg = learn_credibility(more, opt);
+  CHECK(rg.tracked_samples == 46);
   CHECK(rg.axes[kAxisX].gated_good == 1);
   CHECK(rg.axes[kAxisTheta].gated_good == 6);  // and the good headings of the 5 frames gated for their x
   CHECK(rg.tracked_axes[kAxisX].gated_good == 1);
@@ -573,10 +590,16 @@ TEST_CASE("cred params: tracked thresholds in the file; a bad one names its fiel
   CHECK((*p.tracked)[kAxisX].rms_max == 0.6);
   CHECK((*p.tracked)[kAxisX].mse_max == p.x.mse_max);  // absent: the axis's own
   CHECK((*p.tracked)[kAxisY].rms_max == p.y.rms_max);
+  CHECK(std::isinf(p.tracked_position_std_max));  // absent: no bound
+  const CredibilityParams b = CredibilityParams::from_json(
+      Json::parse(R"({"tracked": {"position_std_max": 0.003, "heading_std_max": 0.002}})"), "c.json");
+  CHECK(b.tracked_position_std_max == 0.003);
+  CHECK(b.tracked_heading_std_max == 0.002);
+  CHECK(CredibilityParams::from_json(b.to_json(), "c.json").tracked_heading_std_max == 0.002);
   CHECK(CredibilityParams::from_json(p.to_json(), "c.json").tracked.has_value());
   CHECK_FALSE(CredibilityParams::from_json(Json::parse(R"({"version": 1})"), "c.json").tracked.has_value());
   for (const char* bad : {R"({"tracked": {"y": {"rms_max": -1}}})", R"({"tracked": {"y": {"mse_max": "a"}}})",
-                          R"({"tracked": [1]})"}) {
+                          R"({"tracked": [1]})", R"({"tracked": {"heading_std_max": -1}})"}) {
     try {
       CredibilityParams::from_json(Json::parse(bad), "c.json");
       FAIL("accepted " << bad);
@@ -600,6 +623,11 @@ TEST_CASE("cred apply: a tracked record is tested against the tracked thresholds
   CHECK_FALSE(assess_match(read_match(rec, w), p).x.trusted);
   p.tracked = std::array<AxisThresholds, 3>{thresholds_of(p.x), thresholds_of(p.y), thresholds_of(p.theta)};
   (*p.tracked)[kAxisX].rms_max = 0.9;
+  CHECK(assess_match(read_match(rec, w), p).x.trusted);
+  // a prior too wide for the gate to protect: the axis's own threshold
+  p.tracked_position_std_max = 0.0005;  // the prior's 1 mm is wider
+  CHECK_FALSE(assess_match(read_match(rec, w), p).x.trusted);
+  p.tracked_position_std_max = 0.002;
   CHECK(assess_match(read_match(rec, w), p).x.trusted);
   // without the prior's covariance the record is not tracked: the axis's own threshold
   Json plain = rec;
