@@ -126,7 +126,7 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
   }
   RecordOutput out(o.output);
   std::vector<EstimatePoint> pts;
-  long n = 0, trusted[3] = {0, 0, 0}, no_result = 0, gated = 0;
+  long n = 0, trusted[3] = {0, 0, 0}, no_result = 0, gated = 0, tracked = 0;
   for_each_record({o.input}, common, [&](Json& rec, const Where& w, const RecordReader&) {
     const MatchView m = read_match(rec, w);
     const CredibilityResult r = assess_match(m, p);
@@ -138,6 +138,7 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
     trusted[kAxisY] += r.y.trusted;
     trusted[kAxisTheta] += r.theta.trusted;
     gated += r.prior_gated;
+    tracked += m.prior && p.tracked && p.tight_prior(m.prior->cov);
     if (!o.plot_dir.empty() && m.ok)
       pts.push_back({m.pose.x, m.pose.y, m.pose.theta, {r.x.trusted, r.y.trusted, r.theta.trusted}});
   });
@@ -146,7 +147,8 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
   log_info(std::to_string(n) + " records, trusted x " + std::to_string(trusted[kAxisX]) + ", y " +
            std::to_string(trusted[kAxisY]) + ", theta " + std::to_string(trusted[kAxisTheta]) + " (" +
            std::to_string(no_result) + " without a result" +
-           (gated ? ", " + std::to_string(gated) + " gated by their prior" : std::string()) + ")");
+           (gated ? ", " + std::to_string(gated) + " gated by their prior" : std::string()) +
+           (tracked ? ", " + std::to_string(tracked) + " tested with the tracked thresholds" : std::string()) + ")");
 }
 
 struct LearnCli {

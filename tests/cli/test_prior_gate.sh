@@ -124,6 +124,7 @@ del r["match"]["prior"]["cov"]
 json.dump(r, open("backnocov.jsonl", "w")); open("backnocov.jsonl", "a").write("\n")
 PY
 expect_exit 0 tilecred --params split.json -o s1.jsonl back.jsonl
+expect_err '1 tested with the tracked thresholds'
 [ "$(jq_py s1.jsonl 'recs[0]["cred"]["x"]["trusted"]')" = True ] || fail "a tracked record was not tested with the tracked thresholds"
 expect_exit 0 tilecred --params split.json -o s2.jsonl backnocov.jsonl
 [ "$(jq_py s2.jsonl 'recs[0]["cred"]["x"]["trusted"]')" = False ] || fail "an untracked record got the tracked thresholds"
