@@ -138,7 +138,10 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
     trusted[kAxisY] += r.y.trusted;
     trusted[kAxisTheta] += r.theta.trusted;
     gated += r.prior_gated;
-    tracked += m.prior && p.tracked && p.tight_prior(m.prior->cov);
+    if (m.prior && p.tracked) {
+      const std::array<bool, 3> t = p.tight_prior(m.prior->cov);
+      tracked += t[0] || t[1] || t[2];
+    }
     if (!o.plot_dir.empty() && m.ok)
       pts.push_back({m.pose.x, m.pose.y, m.pose.theta, {r.x.trusted, r.y.trusted, r.theta.trusted}});
   });

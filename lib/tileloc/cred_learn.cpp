@@ -437,13 +437,15 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
 
 namespace {
 
-// The threshold search of the three axes over the samples with use[i], leaving out the bad
-// samples of an axis with skip_bad[axis][i]: theta first, then x and y on the samples whose
-// theta passes (they need it anyway). Writes the thresholds into params and the search's
-// findings into stats.
-void search_thresholds(const std::vector<CredSample>& samples, const std::vector<bool>& use,
+// The threshold search of the three axes, each over the samples with use[axis][i], leaving out
+// the bad samples of an axis with skip_bad[axis][i]: theta first, then x and y on the samples
+// whose theta passes (they need it anyway): the theta being learned where use[theta][i],
+// theta_otherwise elsewhere. Writes the thresholds into params and the search's findings into
+// stats.
+void search_thresholds(const std::vector<CredSample>& samples, const std::array<std::vector<bool>, 3>& use,
                        const std::array<std::vector<bool>, 3>& skip_bad, const LearnOptions& opt,
-                       CredibilityParams& params, std::array<AxisLearnStats, 3>& stats) {
+                       CredibilityParams& params, std::array<AxisLearnStats, 3>& stats,
+                       const AxisCredibilityParams& theta_otherwise) {
   std::vector<bool> theta_trusted(samples.size(), false);
   for (int a : {kAxisTheta, kAxisX, kAxisY}) {
     AxisLearnStats& st = stats[a];
@@ -451,7 +453,7 @@ void search_thresholds(const std::vector<CredSample>& samples, const std::vector
     std::vector<bool> g;
     for (size_t i = 0; i < samples.size(); ++i) {
       const auto& s = samples[i];
-      if (!s.ok || !use[i]) continue;
+      if (!s.ok || !use[a][i]) continue;
       if (a != kAxisTheta && !theta_trusted[i]) continue;
       if (!s.good[a] && !s.bad[a]) continue;  // marginal
       if (s.bad[a] && skip_bad[a][i]) continue;  // left to the prior gate
@@ -505,7 +507,8 @@ void search_thresholds(const std::vector<CredSample>& samples, const std::vector
     if (a == kAxisTheta)
       for (size_t i = 0; i < samples.size(); ++i)
         theta_trusted[i] = samples[i].ok && passes_thresholds(samples[i].rms[a], samples[i].mse[a],
-                                                              samples[i].contrast[a], samples[i].rival[a], p);
+                                                              samples[i].contrast[a], samples[i].rival[a],
+                                                              use[a][i] ? p : theta_otherwise);
   }
 }
 
@@ -580,8 +583,9 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
   for (size_t i = 0; i < samples.size(); ++i) {
     const auto& s = samples[i];
     CredibilityResult& cr = res.assessed[i];
-    // tested against the tracked thresholds (tracked_axes counts these)
-    const bool tracked_sample = s.ok && s.prior && res.params.tracked && res.params.tight_prior(s.prior->cov);
+    // the axes tested against the tracked thresholds (tracked_axes counts these)
+    std::array<bool, 3> tracked_axis{};
+    if (s.ok && s.prior && res.params.tracked) tracked_axis = res.params.tight_prior(s.prior->cov);
     if (s.ok && s.prior) {
       const CredibilityResult before = cr;
       apply_prior_gate(cr, Pose2{s.est[0], s.est[1], s.est[2]}, *s.prior, res.params.prior_gate);
@@ -590,11 +594,11 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
         for (int a = 0; a < 3; ++a) {
           if (!axis_result(before, a).trusted || !s.good[a]) continue;
           ++res.axes[a].gated_good;
-          if (tracked_sample) ++res.tracked_axes[a].gated_good;
+          if (tracked_axis[static_cast<size_t>(a)]) ++res.tracked_axes[a].gated_good;
         }
     }
     for (int a = 0; a < 3; ++a) {
-      for (AxisLearnStats* st : {&res.axes[a], tracked_sample ? &res.tracked_axes[a] : nullptr}) {
+      for (AxisLearnStats* st : {&res.axes[a], tracked_axis[static_cast<size_t>(a)] ? &res.tracked_axes[a] : nullptr}) {
         if (!st) continue;
         const bool t = axis_result(cr, a).trusted;
         ++st->samples;
@@ -669,15 +673,20 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
   res.params.tracked_heading_std_max = gate > 0 ? bad_tolerance(opt.label.bad_theta, opt.label.good_theta) / gate : 0.0;
   res.samples = samples.size();
   const size_t n = samples.size();
-  std::vector<bool> use_all(n, true), use_tracked(n, false);
+  const std::array<std::vector<bool>, 3> use_all{std::vector<bool>(n, true), std::vector<bool>(n, true),
+                                                 std::vector<bool>(n, true)};
+  std::array<std::vector<bool>, 3> use_tracked{std::vector<bool>(n, false), std::vector<bool>(n, false),
+                                               std::vector<bool>(n, false)};
   for (size_t i = 0; i < n; ++i) {
     if (!samples[i].ok) ++res.not_ok;
-    use_tracked[i] = samples[i].ok && samples[i].prior && gate > 0 && res.params.tight_prior(samples[i].prior->cov);
-    res.tracked_samples += use_tracked[i];
+    if (!(samples[i].ok && samples[i].prior && gate > 0)) continue;
+    const std::array<bool, 3> tight = res.params.tight_prior(samples[i].prior->cov);
+    for (size_t a = 0; a < 3; ++a) use_tracked[a][i] = tight[a];
+    res.tracked_samples += tight[0] || tight[1] || tight[2];
   }
   const std::array<std::vector<bool>, 3> skip_none{std::vector<bool>(n, false), std::vector<bool>(n, false),
                                                    std::vector<bool>(n, false)};
-  search_thresholds(samples, use_all, skip_none, opt, res.params, res.axes);
+  search_thresholds(samples, use_all, skip_none, opt, res.params, res.axes, res.params.theta);
   if (!opt.learn_tracked || res.tracked_samples < std::max<size_t>(opt.min_tracked_samples, 1)) {
     assess_learned(samples, opt, res);
     return res;
@@ -689,13 +698,20 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
   res.tracked_learned = true;
   std::array<std::vector<bool>, 3> skip = skip_none;
   for (int a = 0; a < 3; ++a)
-    for (size_t i = 0; i < n; ++i) skip[a][i] = use_tracked[i] && samples[i].bad[a];
+    for (size_t i = 0; i < n; ++i) skip[a][i] = use_tracked[a][i] && samples[i].bad[a];
   const LearnResult searched = res;
   std::array<AxisLearnStats, 3> tracked_search;
   while (true) {
     res = searched;
     CredibilityParams tp = res.params;
-    search_thresholds(samples, use_tracked, skip, opt, tp, res.tracked_axes);
+    search_thresholds(samples, use_tracked, skip, opt, tp, res.tracked_axes, res.params.theta);
+    // an axis with no good tracked sample to learn from keeps its own thresholds
+    for (int a = 0; a < 3; ++a)
+      if (res.tracked_axes[a].learn_good == 0) {
+        const AxisCredibilityParams& own = axis_params(res.params, a);
+        AxisCredibilityParams& t = axis_params(tp, a);
+        t.rms_max = own.rms_max, t.mse_max = own.mse_max, t.contrast_min = own.contrast_min, t.rival_max = own.rival_max;
+      }
     tracked_search = res.tracked_axes;
     res.params.tracked = std::array<AxisThresholds, 3>{thresholds_of(tp.x), thresholds_of(tp.y), thresholds_of(tp.theta)};
     assess_learned(samples, opt, res);

@@ -141,7 +141,7 @@ struct LearnResult {
   // The tracked thresholds (params.tracked): learned on the tracked samples alone. Their search
   // leaves a tracked sample's bad axis to the prior gate while the gate, with the learned
   // thresholds and variances, untrusts it; a bad axis that gets through constrains the search.
-  size_t tracked_samples = 0;   // ok samples with a tight prior (CredibilityParams::tight_prior)
+  size_t tracked_samples = 0;   // ok samples with a prior tight on some axis (CredibilityParams::tight_prior)
   bool tracked_learned = false;  // params.tracked was learned (enough tracked samples)
   bool tracked_loosened = false;  // some tracked thresholds are the axes' own, which were looser
   std::array<AxisLearnStats, 3> tracked_axes;  // the search's findings and the confusion, tracked samples only

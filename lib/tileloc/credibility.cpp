@@ -263,17 +263,19 @@ AxisThresholds thresholds_of(const AxisCredibilityParams& p) {
   return AxisThresholds{p.rms_max, p.mse_max, p.contrast_min, p.rival_max};
 }
 
-bool CredibilityParams::tight_prior(const std::array<double, 9>& c) const {
-  return std::sqrt(std::max(c[0], 0.0)) <= tracked_position_std_max &&
-         std::sqrt(std::max(c[4], 0.0)) <= tracked_position_std_max &&
-         std::sqrt(std::max(c[8], 0.0)) <= tracked_heading_std_max;
+std::array<bool, 3> CredibilityParams::tight_prior(const std::array<double, 9>& c) const {
+  const bool position = std::sqrt(std::max(c[0], 0.0)) <= tracked_position_std_max &&
+                        std::sqrt(std::max(c[4], 0.0)) <= tracked_position_std_max;
+  return {position, position, std::sqrt(std::max(c[8], 0.0)) <= tracked_heading_std_max};
 }
 
 CredibilityParams CredibilityParams::for_match(const std::array<double, 9>* prior_cov) const {
   CredibilityParams q = *this;
-  if (!prior_cov || !tracked || !tight_prior(*prior_cov)) return q;
+  if (!prior_cov || !tracked) return q;
+  const std::array<bool, 3> tight = tight_prior(*prior_cov);
   AxisCredibilityParams* axes[3] = {&q.x, &q.y, &q.theta};
   for (size_t a = 0; a < 3; ++a) {
+    if (!tight[a]) continue;
     const AxisThresholds& t = (*tracked)[a];
     axes[a]->rms_max = t.rms_max;
     axes[a]->mse_max = t.mse_max;

@@ -113,17 +113,20 @@ struct CredibilityParams {
   // the thresholds need not separate when the gate rejects them. Absent: every match is tested
   // against the axes' own thresholds.
   std::optional<std::array<AxisThresholds, 3>> tracked;
-  // They apply only while the prior is tight enough for the gate to reject a failure: standard
-  // deviations of the prior's x and y at most tracked_position_std_max (m), of its heading at
-  // most tracked_heading_std_max (rad). A tracker that has just started, or lost its track and
+  // An axis's tracked thresholds apply only while the prior is tight enough on it for the gate to
+  // reject a failure of that axis: x and y while the standard deviations of the prior's x and y
+  // are at most tracked_position_std_max (m), theta while its heading's is at most
+  // tracked_heading_std_max (rad). A tracker that has just started, or lost its track and
   // widened its prior, has no such protection. `tilecred learn` sets them to the bad tolerance
   // over the gate; infinite = no bound.
   double tracked_position_std_max = std::numeric_limits<double>::infinity();
   double tracked_heading_std_max = std::numeric_limits<double>::infinity();
-  // Whether a prior with this covariance (row-major x, y, theta) is tight enough for them.
-  bool tight_prior(const std::array<double, 9>& prior_cov) const;
+  // Per axis (x, y, theta), whether a prior with this covariance (row-major x, y, theta) is tight
+  // enough for the tracked thresholds.
+  std::array<bool, 3> tight_prior(const std::array<double, 9>& prior_cov) const;
   // The parameters that apply to a match whose prior has this covariance (null: none): the
-  // tracked thresholds in place of the axes' own when there are any and the prior is tight.
+  // tracked thresholds in place of the axes' own on the axes where there are any and the prior
+  // is tight.
   CredibilityParams for_match(const std::array<double, 9>* prior_cov) const;
 
   // File format (JSON document, SI units):

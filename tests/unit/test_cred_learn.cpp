@@ -521,7 +521,8 @@ TEST_CASE("cred_learn: tracked thresholds leave to the prior gate the failures i
   }
   {
     CredSample w = samples[1];
-    w.prior->cov[0] = 0.05 * 0.05;  // a lost tracker's prior: not a tracked sample
+    w.prior->cov[0] = w.prior->cov[4] = 0.05 * 0.05;  // a lost tracker's prior: not a tracked sample
+    w.prior->cov[8] = 0.035 * 0.035;
     more.push_back(w);
   }
   const LearnResult rg = learn_credibility(more, opt);
@@ -596,6 +597,17 @@ TEST_CASE("cred params: tracked thresholds in the file; a bad one names its fiel
   CHECK(b.tracked_position_std_max == 0.003);
   CHECK(b.tracked_heading_std_max == 0.002);
   CHECK(CredibilityParams::from_json(b.to_json(), "c.json").tracked_heading_std_max == 0.002);
+  // per axis: a prior tight in position but not in heading (after a turn) relaxes x and y only
+  CredibilityParams c = b;
+  c.theta.rms_max = 0.1;
+  c.tracked = std::array<AxisThresholds, 3>{AxisThresholds{0.9, 1, 0, 1}, AxisThresholds{0.9, 1, 0, 1},
+                                            AxisThresholds{0.9, 1, 0, 1}};
+  const std::array<double, 9> turn{1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 0.004 * 0.004};
+  CHECK(c.tight_prior(turn) == std::array<bool, 3>{true, true, false});
+  const CredibilityParams ct = c.for_match(&turn);
+  CHECK(ct.x.rms_max == 0.9);
+  CHECK(ct.y.rms_max == 0.9);
+  CHECK(ct.theta.rms_max == 0.1);
   CHECK(CredibilityParams::from_json(p.to_json(), "c.json").tracked.has_value());
   CHECK_FALSE(CredibilityParams::from_json(Json::parse(R"({"version": 1})"), "c.json").tracked.has_value());
   for (const char* bad : {R"({"tracked": {"y": {"rms_max": -1}}})", R"({"tracked": {"y": {"mse_max": "a"}}})",
