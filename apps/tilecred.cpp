@@ -55,21 +55,20 @@ void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o,
       ->check(CLI::NonNegativeNumber);
 }
 
-void apply_override(AxisCredibilityParams& p, const AxisOverride& o) {
-  if (o.rms_max) p.rms_max = *o.rms_max;
-  if (o.mse_max) p.mse_max = *o.mse_max;
-  if (o.contrast_min) p.contrast_min = *o.contrast_min;
-  if (o.rival_max) p.rival_max = *o.rival_max;
-  if (o.variance) p.variance = *o.variance;
-  if (o.variance_scale) p.variance_scale = *o.variance_scale;
-}
-
 // An explicit threshold option holds for every match: the tracked thresholds too.
 void apply_override(AxisThresholds& t, const AxisOverride& o) {
   if (o.rms_max) t.rms_max = *o.rms_max;
   if (o.mse_max) t.mse_max = *o.mse_max;
   if (o.contrast_min) t.contrast_min = *o.contrast_min;
   if (o.rival_max) t.rival_max = *o.rival_max;
+}
+
+void apply_override(AxisCredibilityParams& p, const AxisOverride& o) {
+  AxisThresholds t = thresholds_of(p);
+  apply_override(t, o);
+  set_thresholds(p, t);
+  if (o.variance) p.variance = *o.variance;
+  if (o.variance_scale) p.variance_scale = *o.variance_scale;
 }
 
 CredibilityParams load_params(const std::string& path) {
@@ -138,10 +137,8 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
     trusted[kAxisY] += r.y.trusted;
     trusted[kAxisTheta] += r.theta.trusted;
     gated += r.prior_gated;
-    if (m.prior && p.tracked) {
-      const std::array<bool, 3> t = p.tight_prior(m.prior->cov);
-      tracked += t[0] || t[1] || t[2];
-    }
+    const std::array<bool, 3> t = p.tracked_thresholds_apply(m.prior ? &m.prior->cov : nullptr);
+    tracked += t[0] || t[1] || t[2];
     if (!o.plot_dir.empty() && m.ok)
       pts.push_back({m.pose.x, m.pose.y, m.pose.theta, {r.x.trusted, r.y.trusted, r.theta.trusted}});
   });

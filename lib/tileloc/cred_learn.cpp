@@ -512,6 +512,8 @@ void search_thresholds(const std::vector<CredSample>& samples, const std::array<
   }
 }
 
+const std::array<double, 9>* prior_cov(const CredSample& s) { return s.prior ? &s.prior->cov : nullptr; }
+
 // The learned thresholds applied (the tracked ones to the tracked samples), the variances
 // fitted to the good and marginal trusted samples, the prior gate, and the confusion.
 void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& opt, LearnResult& res) {
@@ -521,7 +523,7 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
   for (size_t i = 0; i < samples.size(); ++i) {
     const auto& s = samples[i];
     CredibilityResult& cr = res.assessed[i];
-    const CredibilityParams applied = res.params.for_match(s.prior ? &s.prior->cov : nullptr);
+    const CredibilityParams applied = res.params.for_match(prior_cov(s));
     for (int a = 0; a < 3; ++a) {
       AxisCredibility& ac = axis_result(cr, a);
       ac.rms = s.rms[a];
@@ -585,7 +587,7 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
     CredibilityResult& cr = res.assessed[i];
     // the axes tested against the tracked thresholds (tracked_axes counts these)
     std::array<bool, 3> tracked_axis{};
-    if (s.ok && s.prior && res.params.tracked) tracked_axis = res.params.tight_prior(s.prior->cov);
+    if (s.ok) tracked_axis = res.params.tracked_thresholds_apply(prior_cov(s));
     if (s.ok && s.prior) {
       const CredibilityResult before = cr;
       apply_prior_gate(cr, Pose2{s.est[0], s.est[1], s.est[2]}, *s.prior, res.params.prior_gate);
@@ -673,10 +675,12 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
   res.params.tracked_heading_std_max = gate > 0 ? bad_tolerance(opt.label.bad_theta, opt.label.good_theta) / gate : 0.0;
   res.samples = samples.size();
   const size_t n = samples.size();
-  const std::array<std::vector<bool>, 3> use_all{std::vector<bool>(n, true), std::vector<bool>(n, true),
-                                                 std::vector<bool>(n, true)};
-  std::array<std::vector<bool>, 3> use_tracked{std::vector<bool>(n, false), std::vector<bool>(n, false),
-                                               std::vector<bool>(n, false)};
+  // per axis, per sample
+  const auto axis_flags = [n](bool v) {
+    return std::array<std::vector<bool>, 3>{std::vector<bool>(n, v), std::vector<bool>(n, v), std::vector<bool>(n, v)};
+  };
+  const std::array<std::vector<bool>, 3> use_all = axis_flags(true), skip_none = axis_flags(false);
+  std::array<std::vector<bool>, 3> use_tracked = axis_flags(false);
   for (size_t i = 0; i < n; ++i) {
     if (!samples[i].ok) ++res.not_ok;
     if (!(samples[i].ok && samples[i].prior && gate > 0)) continue;
@@ -684,8 +688,6 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
     for (size_t a = 0; a < 3; ++a) use_tracked[a][i] = tight[a];
     res.tracked_samples += tight[0] || tight[1] || tight[2];
   }
-  const std::array<std::vector<bool>, 3> skip_none{std::vector<bool>(n, false), std::vector<bool>(n, false),
-                                                   std::vector<bool>(n, false)};
   search_thresholds(samples, use_all, skip_none, opt, res.params, res.axes, res.params.theta);
   if (!opt.learn_tracked || res.tracked_samples < std::max<size_t>(opt.min_tracked_samples, 1)) {
     assess_learned(samples, opt, res);
@@ -707,11 +709,7 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
     search_thresholds(samples, use_tracked, skip, opt, tp, res.tracked_axes, res.params.theta);
     // an axis with no good tracked sample to learn from keeps its own thresholds
     for (int a = 0; a < 3; ++a)
-      if (res.tracked_axes[a].learn_good == 0) {
-        const AxisCredibilityParams& own = axis_params(res.params, a);
-        AxisCredibilityParams& t = axis_params(tp, a);
-        t.rms_max = own.rms_max, t.mse_max = own.mse_max, t.contrast_min = own.contrast_min, t.rival_max = own.rival_max;
-      }
+      if (res.tracked_axes[a].learn_good == 0) set_thresholds(axis_params(tp, a), thresholds_of(axis_params(res.params, a)));
     tracked_search = res.tracked_axes;
     res.params.tracked = std::array<AxisThresholds, 3>{thresholds_of(tp.x), thresholds_of(tp.y), thresholds_of(tp.theta)};
     assess_learned(samples, opt, res);
@@ -841,18 +839,16 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
     for (int a = 0; a < 3; ++a) {
       const AxisLearnStats& s = r.tracked_axes[a];
       const AxisThresholds& t = (*r.params.tracked)[static_cast<size_t>(a)];
-      ta[kCredAxisNames[a]] = Json{{"rms_max", t.rms_max},
-                                   {"mse_max", t.mse_max},
-                                   {"contrast_min", t.contrast_min},
-                                   {"rival_max", t.rival_max},
-                                   {"learn_samples", s.learn_samples},
-                                   {"good", s.good},
-                                   {"bad", s.bad},
-                                   {"left_to_gate", r.left_to_gate[static_cast<size_t>(a)]},
-                                   {"lost_good", s.lost_good},
-                                   {"gated_good", s.gated_good},
-                                   {"confusion", confusion_json(s)},
-                                   {"notes", s.notes}};
+      Json x = to_json(t);
+      x["learn_samples"] = s.learn_samples;
+      x["good"] = s.good;
+      x["bad"] = s.bad;
+      x["left_to_gate"] = r.left_to_gate[static_cast<size_t>(a)];
+      x["lost_good"] = s.lost_good;
+      x["gated_good"] = s.gated_good;
+      x["confusion"] = confusion_json(s);
+      x["notes"] = s.notes;
+      ta[kCredAxisNames[a]] = x;
     }
     tr["axes"] = ta;
   }

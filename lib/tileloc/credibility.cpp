@@ -152,20 +152,34 @@ ConfidenceFunction subtract_baseline(const ConfidenceFunction& f, CredibilityBas
 
 namespace {
 
+// obj[key] as a finite number for which ok(v) holds, or target is left as it is (absent, null);
+// errors name the field as <prefix>.<key>.
+template <class Ok>
+void read_number(const Json& obj, const char* key, const std::string& prefix, const std::string& name,
+                 double& target, Ok ok, const char* must) {
+  auto k = obj.find(key);
+  if (k == obj.end() || k->is_null()) return;
+  const std::string field = prefix + "." + key;
+  if (!k->is_number()) throw InputError(name, 0, field, "expected a number");
+  const double v = k->get<double>();
+  if (!std::isfinite(v) || !ok(v)) throw InputError(name, 0, field, must);
+  target = v;
+}
+
+// The four thresholds of an axis object (each non-negative); absent ones keep their value.
+void read_thresholds(const Json& obj, const std::string& prefix, const std::string& name, AxisThresholds& t) {
+  for (auto [key, target] : {std::pair{"rms_max", &t.rms_max}, std::pair{"mse_max", &t.mse_max},
+                             std::pair{"contrast_min", &t.contrast_min}, std::pair{"rival_max", &t.rival_max}})
+    read_number(obj, key, prefix, name, *target, [](double v) { return v >= 0; }, "must be a non-negative number");
+}
+
 AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const std::string& name,
                                      AxisCredibilityParams def) {
   auto it = doc.find(axis);
   if (it == doc.end()) return def;
   if (!it->is_object()) throw InputError(name, 0, axis, "expected an object");
-  // A finite number for which ok(v) holds, or the field is left at its default (absent, null).
   auto number = [&](const char* key, double& target, auto ok, const char* must) {
-    auto k = it->find(key);
-    if (k == it->end() || k->is_null()) return;
-    const std::string field = std::string(axis) + "." + key;
-    if (!k->is_number()) throw InputError(name, 0, field, "expected a number");
-    const double v = k->get<double>();
-    if (!std::isfinite(v) || !ok(v)) throw InputError(name, 0, field, must);
-    target = v;
+    read_number(*it, key, axis, name, target, ok, must);
   };
   auto num = [&](const char* key, double& target, bool positive) {
     number(
@@ -177,10 +191,9 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
     number(
         key, target, [](double v) { return std::abs(v) <= kMaxVarianceExponent; }, "must be a number in [-8, 8]");
   };
-  num("rms_max", def.rms_max, false);
-  num("mse_max", def.mse_max, false);
-  num("contrast_min", def.contrast_min, false);
-  num("rival_max", def.rival_max, false);
+  AxisThresholds t = thresholds_of(def);
+  read_thresholds(*it, axis, name, t);
+  set_thresholds(def, t);
   num("variance", def.variance, true);
   num("variance_scale", def.variance_scale, false);
   exponent("variance_sigma_exponent", def.variance_sigma_exponent);
@@ -206,26 +219,19 @@ std::array<AxisThresholds, 3> tracked_from_json(const Json& t, const std::string
     auto it = t.find(axes[a]);
     if (it == t.end() || it->is_null()) continue;
     if (!it->is_object()) throw InputError(name, 0, std::string("tracked.") + axes[a], "expected an object");
-    for (auto [key, target] : {std::pair{"rms_max", &out[a].rms_max}, std::pair{"mse_max", &out[a].mse_max},
-                               std::pair{"contrast_min", &out[a].contrast_min},
-                               std::pair{"rival_max", &out[a].rival_max}}) {
-      auto k = it->find(key);
-      if (k == it->end() || k->is_null()) continue;
-      const std::string field = std::string("tracked.") + axes[a] + "." + key;
-      if (!k->is_number()) throw InputError(name, 0, field, "expected a number");
-      const double v = k->get<double>();
-      if (!std::isfinite(v) || v < 0) throw InputError(name, 0, field, "must be a non-negative number");
-      *target = v;
-    }
+    read_thresholds(*it, std::string("tracked.") + axes[a], name, out[a]);
   }
   return out;
 }
 
 Json axis_to_json(const AxisCredibilityParams& p) {
-  return Json{{"rms_max", p.rms_max}, {"mse_max", p.mse_max}, {"contrast_min", p.contrast_min},
-              {"rival_max", p.rival_max}, {"variance", p.variance}, {"variance_scale", p.variance_scale},
-              {"variance_sigma_exponent", p.variance_sigma_exponent},
-              {"variance_contrast_exponent", p.variance_contrast_exponent}, {"baseline", to_string(p.baseline)}};
+  Json j = to_json(thresholds_of(p));
+  j["variance"] = p.variance;
+  j["variance_scale"] = p.variance_scale;
+  j["variance_sigma_exponent"] = p.variance_sigma_exponent;
+  j["variance_contrast_exponent"] = p.variance_contrast_exponent;
+  j["baseline"] = to_string(p.baseline);
+  return j;
 }
 
 }  // namespace
@@ -263,25 +269,34 @@ AxisThresholds thresholds_of(const AxisCredibilityParams& p) {
   return AxisThresholds{p.rms_max, p.mse_max, p.contrast_min, p.rival_max};
 }
 
+void set_thresholds(AxisCredibilityParams& p, const AxisThresholds& t) {
+  p.rms_max = t.rms_max;
+  p.mse_max = t.mse_max;
+  p.contrast_min = t.contrast_min;
+  p.rival_max = t.rival_max;
+}
+
+Json to_json(const AxisThresholds& t) {
+  return Json{{"rms_max", t.rms_max}, {"mse_max", t.mse_max}, {"contrast_min", t.contrast_min}, {"rival_max", t.rival_max}};
+}
+
 std::array<bool, 3> CredibilityParams::tight_prior(const std::array<double, 9>& c) const {
   const bool position = std::sqrt(std::max(c[0], 0.0)) <= tracked_position_std_max &&
                         std::sqrt(std::max(c[4], 0.0)) <= tracked_position_std_max;
   return {position, position, std::sqrt(std::max(c[8], 0.0)) <= tracked_heading_std_max};
 }
 
+std::array<bool, 3> CredibilityParams::tracked_thresholds_apply(const std::array<double, 9>* prior_cov) const {
+  if (!prior_cov || !tracked) return {false, false, false};
+  return tight_prior(*prior_cov);
+}
+
 CredibilityParams CredibilityParams::for_match(const std::array<double, 9>* prior_cov) const {
   CredibilityParams q = *this;
-  if (!prior_cov || !tracked) return q;
-  const std::array<bool, 3> tight = tight_prior(*prior_cov);
+  const std::array<bool, 3> use = tracked_thresholds_apply(prior_cov);
   AxisCredibilityParams* axes[3] = {&q.x, &q.y, &q.theta};
-  for (size_t a = 0; a < 3; ++a) {
-    if (!tight[a]) continue;
-    const AxisThresholds& t = (*tracked)[a];
-    axes[a]->rms_max = t.rms_max;
-    axes[a]->mse_max = t.mse_max;
-    axes[a]->contrast_min = t.contrast_min;
-    axes[a]->rival_max = t.rival_max;
-  }
+  for (size_t a = 0; a < 3; ++a)
+    if (use[a]) set_thresholds(*axes[a], (*tracked)[a]);
   return q;
 }
 
@@ -297,11 +312,7 @@ Json CredibilityParams::to_json() const {
   if (tracked) {
     Json t;
     const char* axes[3] = {"x", "y", "theta"};
-    for (size_t a = 0; a < 3; ++a) {
-      const AxisThresholds& v = (*tracked)[a];
-      t[axes[a]] = Json{{"rms_max", v.rms_max}, {"mse_max", v.mse_max}, {"contrast_min", v.contrast_min},
-                        {"rival_max", v.rival_max}};
-    }
+    for (size_t a = 0; a < 3; ++a) t[axes[a]] = tileloc::to_json((*tracked)[a]);
     if (std::isfinite(tracked_position_std_max)) t["position_std_max"] = tracked_position_std_max;
     if (std::isfinite(tracked_heading_std_max)) t["heading_std_max"] = tracked_heading_std_max;
     j["tracked"] = t;

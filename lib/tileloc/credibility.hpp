@@ -94,6 +94,8 @@ struct AxisThresholds {
   double rival_max = 1;
 };
 AxisThresholds thresholds_of(const AxisCredibilityParams& p);
+void set_thresholds(AxisCredibilityParams& p, const AxisThresholds& t);  // the four, nothing else
+Json to_json(const AxisThresholds& t);  // {"rms_max", "mse_max", "contrast_min", "rival_max"}
 
 struct CredibilityParams {
   // Built-in defaults: the thesis variances (x 1e-5 m^2, y 2.25e-6 m^2, theta 0.0009 deg^2 in
@@ -124,6 +126,9 @@ struct CredibilityParams {
   // Per axis (x, y, theta), whether a prior with this covariance (row-major x, y, theta) is tight
   // enough for the tracked thresholds.
   std::array<bool, 3> tight_prior(const std::array<double, 9>& prior_cov) const;
+  // Per axis, whether the tracked thresholds apply to a match whose prior has this covariance
+  // (null: none): there are some and the prior is tight on the axis.
+  std::array<bool, 3> tracked_thresholds_apply(const std::array<double, 9>* prior_cov) const;
   // The parameters that apply to a match whose prior has this covariance (null: none): the
   // tracked thresholds in place of the axes' own on the axes where there are any and the prior
   // is tight.

@@ -42,6 +42,12 @@ Json match_record(long long frame, const Pose2& pose, const ConfidenceFunction& 
   return r;
 }
 
+// A tracked match's prior: the pose, with a covariance of var on the diagonal (1 mm, 0.06 deg).
+void set_prior(Json& rec, const Pose2& p, double var = 1e-6) {
+  rec["match"]["prior"] =
+      Json{{"x", p.x}, {"y", p.y}, {"theta", p.theta}, {"cov", {var, 0, 0, 0, var, 0, 0, 0, var}}};
+}
+
 }  // namespace
 
 TEST_CASE("cred_learn: threshold search on a separable set") {
@@ -438,8 +444,7 @@ std::vector<CredSample> tracked_set(const LearnOptions& opt, bool prior_at_truth
                             spike(0, P / 100, 100, P, 60, 0.0));
     if (tracked) {
       const Pose2 pr = prior_at_estimate ? est : truth;
-      rec["match"]["prior"] = Json{{"x", pr.x}, {"y", pr.y}, {"theta", pr.theta},
-                                   {"cov", {1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6}}};
+      set_prior(rec, pr);
     }
     samples.push_back(make_sample(rec, Where{"t.jsonl", f + 1}, truth, opt.label));
   };
@@ -570,7 +575,7 @@ TEST_CASE("cred_learn: tracked thresholds are no tighter than the axes' own") {
     for (size_t j = 30; j < 100; j += 2) x.values[j] = 5 * floor_v;  // clutter the baseline does not remove
     Json rec = match_record(f, est, spike(-0.015, 0.00175, 21, 0, 11, 0.0), x, spike(0, P / 100, 100, P, 60, 0.0));
     if (tracked)
-      rec["match"]["prior"] = Json{{"x", 1.0}, {"y", 0.5}, {"theta", 0.0}, {"cov", {1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6}}};
+      set_prior(rec, truth);
     samples.push_back(make_sample(rec, Where{"t.jsonl", f + 1}, truth, opt.label));
   }
   const LearnResult r = learn_credibility(samples, opt);
