@@ -97,7 +97,8 @@ MatchView read_match(const Json& rec, const Where& w) {
 CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
   if (!m.has_conf) return untrusted_credibility();
   CredibilityResult r =
-      assess_credibility(m.theta, m.x, m.y, m.contrast, p.for_match(m.prior ? &m.prior->cov : nullptr), m.uncertainty);
+      assess_credibility(m.theta, m.x, m.y, m.contrast, p.for_match(m.prior ? &m.prior->cov : nullptr), m.uncertainty,
+                         m.prior ? &m.prior->cov : nullptr);
   if (!m.ok) {
     for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) {
       a->trusted = false;
@@ -130,6 +131,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.mse.fill(kNaN);
   s.contrast = {m.contrast.x, m.contrast.y, m.contrast.theta()};
   s.rival.fill(kNaN);
+  s.rival_full.fill(kNaN);
   s.sigma = {m.uncertainty.x, m.uncertainty.y, m.uncertainty.theta};
   if (std::isfinite(m.uncertainty.xy) && std::isfinite(m.uncertainty.xtheta) && std::isfinite(m.uncertainty.ytheta))
     s.correlation = std::array<double, 3>{m.uncertainty.xy, m.uncertainty.xtheta, m.uncertainty.ytheta};
@@ -142,11 +144,17 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   if (m.has_conf) {
     const ConfidenceFunction* fs[3] = {&m.x, &m.y, &m.theta};
     const AxisCredibilityParams* ps[3] = {&scoring.x, &scoring.y, &scoring.theta};
+    // the rivals as assess_match() looks for them (within the prior's reach when it has a covariance)
+    const double inf = std::numeric_limits<double>::infinity();
+    const double window[3] = {
+        m.prior ? rival_window(m.prior->cov[0], m.uncertainty.x, scoring.prior_gate) : inf,
+        m.prior ? rival_window(m.prior->cov[4], m.uncertainty.y, scoring.prior_gate) : inf, inf};
     for (int a = 0; a < 3; ++a) {
-      const AxisCredibility ac = assess_axis(*fs[a], s.contrast[a], *ps[a]);
+      const AxisCredibility ac = assess_axis(*fs[a], s.contrast[a], *ps[a], window[a]);
       s.rms[a] = ac.rms;
       s.mse[a] = ac.mse;
       s.rival[a] = ac.rival;
+      s.rival_full[a] = std::isinf(window[a]) ? ac.rival : assess_axis(*fs[a], s.contrast[a], *ps[a]).rival;
     }
   }
   if (!s.ok) return s;
@@ -440,10 +448,13 @@ namespace {
 // The threshold search of the three axes, each over the samples with use[axis][i], leaving out
 // the bad samples of an axis with skip_bad[axis][i]: theta first, then x and y on the samples
 // whose theta passes (they need it anyway): the theta being learned where use[theta][i],
-// theta_otherwise elsewhere. Writes the thresholds into params and the search's findings into
-// stats.
+// theta_otherwise elsewhere. The rival of a sample is the one over the whole period where
+// full_rival[axis][i] (a sample whose axis the tracked thresholds will score: the axes' own
+// thresholds learn from it as from an untracked one), else the one tilecred looks for. Writes the
+// thresholds into params and the search's findings into stats.
 void search_thresholds(const std::vector<CredSample>& samples, const std::array<std::vector<bool>, 3>& use,
-                       const std::array<std::vector<bool>, 3>& skip_bad, const LearnOptions& opt,
+                       const std::array<std::vector<bool>, 3>& skip_bad,
+                       const std::array<std::vector<bool>, 3>& full_rival, const LearnOptions& opt,
                        CredibilityParams& params, std::array<AxisLearnStats, 3>& stats,
                        const AxisCredibilityParams& theta_otherwise) {
   std::vector<bool> theta_trusted(samples.size(), false);
@@ -460,7 +471,7 @@ void search_thresholds(const std::vector<CredSample>& samples, const std::array<
       r.push_back(s.rms[a]);
       m.push_back(s.mse[a]);
       k.push_back(opt.use_contrast ? s.contrast[a] : kNaN);
-      q.push_back(opt.use_rival ? s.rival[a] : kNaN);
+      q.push_back(opt.use_rival ? (full_rival[a][i] ? s.rival_full[a] : s.rival[a]) : kNaN);
       g.push_back(s.good[a]);
     }
     st.learn_samples = r.size();
@@ -688,8 +699,14 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
     for (size_t a = 0; a < 3; ++a) use_tracked[a][i] = tight[a];
     res.tracked_samples += tight[0] || tight[1] || tight[2];
   }
-  search_thresholds(samples, use_all, skip_none, opt, res.params, res.axes, res.params.theta);
-  if (!opt.learn_tracked || res.tracked_samples < std::max<size_t>(opt.min_tracked_samples, 1)) {
+  const bool learn_tracked = opt.learn_tracked && res.tracked_samples >= std::max<size_t>(opt.min_tracked_samples, 1);
+  // The axes' own thresholds, learned on every sample. A tracked sample that the tracked
+  // thresholds will score counts with the rival over the whole period, as an untracked one: its
+  // bad measurements are what keep the own thresholds safe on untracked matches. Without tracked
+  // thresholds every sample counts as tilecred will score it.
+  search_thresholds(samples, use_all, skip_none, learn_tracked ? use_tracked : skip_none, opt, res.params, res.axes,
+                    res.params.theta);
+  if (!learn_tracked) {
     assess_learned(samples, opt, res);
     return res;
   }
@@ -706,7 +723,7 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
   while (true) {
     res = searched;
     CredibilityParams tp = res.params;
-    search_thresholds(samples, use_tracked, skip, opt, tp, res.tracked_axes, res.params.theta);
+    search_thresholds(samples, use_tracked, skip, skip_none, opt, tp, res.tracked_axes, res.params.theta);
     // an axis with no good tracked sample to learn from keeps its own thresholds
     for (int a = 0; a < 3; ++a)
       if (res.tracked_axes[a].learn_good == 0) set_thresholds(axis_params(tp, a), thresholds_of(axis_params(res.params, a)));

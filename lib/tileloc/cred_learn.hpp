@@ -71,7 +71,10 @@ struct CredSample {
                           // nor bad, not learned on; counted as "no_result")
   std::array<double, 3> rms{}, mse{};   // per axis (x, y, theta); NaN when absent
   std::array<double, 3> contrast{};      // grid-line contrast per axis (theta: the smaller); NaN when absent
-  std::array<double, 3> rival{};         // rival peak (x, y; NaN for theta and when absent)
+  std::array<double, 3> rival{};         // rival peak (x, y; NaN for theta and when absent), looked
+                                         // for as tilecred does: within the prior's reach when the
+                                         // prior has a covariance (rival_window())
+  std::array<double, 3> rival_full{};    // the same over the whole tile period
   std::array<double, 3> sigma{};         // the fit's standard error per axis; NaN when absent
   std::array<double, 3> est{}, truth{};  // world pose estimate and truth
   std::array<double, 3> err{};           // labelling error (mod-space unless world_error)

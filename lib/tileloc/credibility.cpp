@@ -59,7 +59,8 @@ double credibility_mse(const ConfidenceFunction& f, size_t peak_index) {
   return den > 0 ? num / den : 0.0;
 }
 
-double credibility_rival(const ConfidenceFunction& f, size_t peak_index, double min_separation) {
+double credibility_rival(const ConfidenceFunction& f, size_t peak_index, double min_separation,
+                         double max_separation) {
   if (f.values.empty()) throw std::invalid_argument("credibility_rival: empty confidence function");
   if (peak_index >= f.values.size()) throw std::invalid_argument("credibility_rival: peak index out of range");
   const auto& v = f.values;
@@ -75,11 +76,17 @@ double credibility_rival(const ConfidenceFunction& f, size_t peak_index, double 
   for (size_t i = 0; i < n; ++i) {
     double d = std::abs(f.at(i) - f.at(peak_index));
     if (cyclic) d = std::min(d, f.period - d);
-    if (d < min_separation) continue;
+    if (d < min_separation || d > max_separation) continue;
     const double x = finite_or_zero(v[i]);
     if (x >= value(long(i) - 1) && x >= value(long(i) + 1)) best = std::max(best, x);
   }
   return std::min(1.0, best / top);
+}
+
+double rival_window(double prior_variance, double fit_sigma, double gate) {
+  if (!(gate > 0) || !(prior_variance >= 0) || !std::isfinite(prior_variance) || !std::isfinite(fit_sigma))
+    return std::numeric_limits<double>::infinity();
+  return 2 * gate * std::sqrt(prior_variance + fit_sigma * fit_sigma);
 }
 
 size_t find_peak(const ConfidenceFunction& f) {
@@ -334,23 +341,25 @@ bool passes_thresholds(double rms, double mse, double contrast, double rival, co
 }
 
 AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, double contrast,
-                            const AxisCredibilityParams& p) {
+                            const AxisCredibilityParams& p, double rival_window) {
   AxisCredibility a;
   a.contrast = contrast;
+  a.rival_window = rival_window;
   // scored after the baseline is removed (without one, f itself: no copy)
   ConfidenceFunction without_baseline;
   const ConfidenceFunction* g = &f;
   if (p.baseline != CredibilityBaseline::none) g = &(without_baseline = subtract_baseline(f, p.baseline));
   a.rms = credibility_rms(*g, peak_index);
   a.mse = credibility_mse(*g, peak_index);
-  if (g->period > 0) a.rival = credibility_rival(*g, peak_index, kRivalSeparation);
+  if (g->period > 0) a.rival = credibility_rival(*g, peak_index, kRivalSeparation, rival_window);
   a.trusted = passes_thresholds(a.rms, a.mse, contrast, a.rival, p);
   if (a.trusted) a.variance = p.variance;
   return a;
 }
 
-AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const AxisCredibilityParams& p) {
-  return assess_axis(f, find_peak(f), contrast, p);
+AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const AxisCredibilityParams& p,
+                            double rival_window) {
+  return assess_axis(f, find_peak(f), contrast, p, rival_window);
 }
 
 double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast) {
@@ -364,11 +373,13 @@ double trusted_variance(const AxisCredibilityParams& p, double sigma, double con
 
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
                                      const ConfidenceFunction& y, const LineContrast& contrast,
-                                     const CredibilityParams& params, const FitUncertainty& fit) {
+                                     const CredibilityParams& params, const FitUncertainty& fit,
+                                     const std::array<double, 9>* prior_cov) {
   CredibilityResult r;
+  const double inf = std::numeric_limits<double>::infinity();
   r.theta = assess_axis(theta, contrast.theta(), params.theta);
-  r.x = assess_axis(x, contrast.x, params.x);
-  r.y = assess_axis(y, contrast.y, params.y);
+  r.x = assess_axis(x, contrast.x, params.x, prior_cov ? rival_window((*prior_cov)[0], fit.x, params.prior_gate) : inf);
+  r.y = assess_axis(y, contrast.y, params.y, prior_cov ? rival_window((*prior_cov)[4], fit.y, params.prior_gate) : inf);
   for (auto [a, p, s, c] :
        {std::tuple{&r.x, &params.x, fit.x, contrast.x}, std::tuple{&r.y, &params.y, fit.y, contrast.y},
         std::tuple{&r.theta, &params.theta, fit.theta, contrast.theta()}})
@@ -438,6 +449,7 @@ Json to_json(const AxisCredibility& a) {
   j["mse"] = std::isfinite(a.mse) ? Json(a.mse) : Json(nullptr);
   j["contrast"] = std::isfinite(a.contrast) ? Json(a.contrast) : Json(nullptr);
   j["rival"] = std::isfinite(a.rival) ? Json(a.rival) : Json(nullptr);
+  j["rival_window"] = std::isfinite(a.rival) && std::isfinite(a.rival_window) ? Json(a.rival_window) : Json(nullptr);
   j["trusted"] = a.trusted;
   j["variance"] = (a.trusted && a.variance) ? Json(*a.variance) : Json(nullptr);
   j["innovation"] = std::isfinite(a.innovation) ? Json(a.innovation) : Json(nullptr);

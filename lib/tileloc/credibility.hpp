@@ -6,8 +6,9 @@
 // trusted axis gets.
 //
 // Record object written by tilecred (tileloc-records(5)):
-//   "cred": {"x": {"rms":r, "mse":m, "contrast":c | null, "rival":q | null, "trusted":bool,
-//                  "variance":m^2 | null},
+//   "cred": {"x": {"rms":r, "mse":m, "contrast":c | null, "rival":q | null,
+//                  "rival_window":m | null, "trusted":bool, "variance":m^2 | null,
+//                  "innovation":z | null},
 //            "y": {...}, "theta": {..., "variance": rad^2 | null},
 //            "correlation": {"xy": r, "xtheta": r, "ytheta": r} | null}
 // rms/mse are null when they could not be computed (e.g. a match that is not ok and has no
@@ -38,11 +39,22 @@ double credibility_rms(const ConfidenceFunction& f, size_t peak_index);
 // as flat (uniform weights). Units: the square of the abscissa's unit.
 double credibility_mse(const ConfidenceFunction& f, size_t peak_index);
 
-// The rival peak: the largest local maximum of f at least min_separation from the peak (cyclic
-// distances when f.period > 0) over the peak's value; 0 when there is none, 1 when f has no
-// positive value. A distracter line that won shows as a second peak about as high as the
-// grid's; the MSE credibility misses it when both sit on a broad floor of background votes.
-double credibility_rival(const ConfidenceFunction& f, size_t peak_index, double min_separation);
+// The rival peak: the largest local maximum of f at least min_separation and at most
+// max_separation from the peak (cyclic distances when f.period > 0) over the peak's value; 0 when
+// there is none, 1 when f has no positive value. A distracter line that won shows as a second
+// peak about as high as the grid's; the MSE credibility misses it when both sit on a broad floor
+// of background votes.
+double credibility_rival(const ConfidenceFunction& f, size_t peak_index, double min_separation,
+                         double max_separation = std::numeric_limits<double>::infinity());
+// How far from the chosen peak a rival can matter for a match whose prior carries a covariance,
+// when the prior gate is on: 2 * gate * sqrt(prior_variance + fit_sigma^2) (m). The gate passes
+// the chosen peak only within gate * sqrt(prior + measurement variance) of the prior, and the
+// truth lies within about gate * sqrt(prior variance) of it, so a peak further from the chosen one
+// than the sum cannot be the truth's without the prior being wrong, which the gate is there to
+// notice. A tight prior (a few mm) thus leaves no room for a rival beyond the peak's shoulders
+// (kRivalSeparation), where a random prior leaves the whole period. Infinite (the whole period)
+// when the gate is off or either value is missing.
+double rival_window(double prior_variance, double fit_sigma, double gate);
 // The separation credibility_rival() uses for the offset functions: beyond the peak's own
 // shoulders (the confidence functions are smoothed over +-18 mm by default).
 inline constexpr double kRivalSeparation = 0.03;  // m
@@ -154,6 +166,8 @@ struct AxisCredibility {
   double mse = std::numeric_limits<double>::quiet_NaN();
   double contrast = std::numeric_limits<double>::quiet_NaN();  // NaN = the match carries none
   double rival = std::numeric_limits<double>::quiet_NaN();     // offset functions only (x, y)
+  // the farthest a rival was looked for from the peak (rival_window(); m); infinite = the period
+  double rival_window = std::numeric_limits<double>::infinity();
   bool trusted = false;
   std::optional<double> variance;  // set only when trusted
   // apply_prior_gate: |measured - prior| / sqrt(prior variance + assigned variance) of an axis
@@ -199,15 +213,21 @@ struct FitUncertainty {
 bool passes_thresholds(double rms, double mse, double contrast, double rival, const AxisCredibilityParams& p);
 
 // Scores one axis with its own thresholds and baseline (no dependency on theta); peak = argmax.
-AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const AxisCredibilityParams& p);
+// A rival counts only within rival_window of the peak (infinite: anywhere in the period).
+AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const AxisCredibilityParams& p,
+                            double rival_window = std::numeric_limits<double>::infinity());
 AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, double contrast,
-                            const AxisCredibilityParams& p);
+                            const AxisCredibilityParams& p,
+                            double rival_window = std::numeric_limits<double>::infinity());
 
 // All three axes; x and y are trusted only when theta is trusted too. Peaks = argmax. The
-// trusted variances are trusted_variance() of each axis's sigma and contrast.
+// trusted variances are trusted_variance() of each axis's sigma and contrast. With the covariance
+// of the match's prior (row-major x, y, theta), the rivals of x and y are looked for within
+// rival_window() of the prior's variance on that axis, the fit's sigma and params.prior_gate.
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
                                      const ConfidenceFunction& y, const LineContrast& contrast,
-                                     const CredibilityParams& params, const FitUncertainty& fit = FitUncertainty{});
+                                     const CredibilityParams& params, const FitUncertainty& fit = FitUncertainty{},
+                                     const std::array<double, 9>* prior_cov = nullptr);
 
 // The prior a match was made against with the covariance of its error (row-major x, y, theta;
 // m^2, m rad, rad^2), as tilematch's tracking mode carries it along the odometry.

@@ -58,6 +58,68 @@ TEST_CASE("credibility: the rival peak is the next local maximum beyond the sepa
   CHECK(std::isnan(assess_axis(heading, 3.0, AxisCredibilityParams{}).rival));
 }
 
+TEST_CASE("credibility: with a prior covariance and the gate, a rival counts only within the prior's reach") {
+  // rival_window = 2 gate sqrt(prior variance + fit sigma^2); the whole period without a gate,
+  // a covariance or a sigma
+  CHECK(rival_window(0.003 * 0.003, 0.004, 4.0) == doctest::Approx(0.04));
+  CHECK(std::isinf(rival_window(1e-6, 0.001, 0.0)));
+  CHECK(std::isinf(rival_window(1e-6, std::numeric_limits<double>::quiet_NaN(), 4.0)));
+  CHECK(std::isinf(rival_window(std::numeric_limits<double>::quiet_NaN(), 0.001, 4.0)));
+  ConfidenceFunction f = make(100, 0.0015, 0.003, 0.3, 1.0);
+  f.values[10] = 10;  // the peak at 31.5 mm
+  f.values[21] = 9;   // a rival 33 mm away
+  f.values[40] = 9.5;  // and one 90 mm away
+  CHECK(credibility_rival(f, 10, kRivalSeparation, 0.05) == doctest::Approx(0.9));
+  CHECK(credibility_rival(f, 10, kRivalSeparation, 0.02) == 0.0);  // nothing beyond the shoulders
+  CHECK(credibility_rival(f, 10, kRivalSeparation) == doctest::Approx(0.95));
+  // through assess_credibility: x has both rivals, y is clean; theta a clean spike
+  ConfidenceFunction th = make(41, 0.0, 0.001745, 0.0, 1.0);
+  th.values[20] = 10;
+  ConfidenceFunction y = f;
+  y.values[21] = y.values[40] = 1.0;
+  CredibilityParams p;
+  for (AxisCredibilityParams* a : {&p.x, &p.y, &p.theta}) {
+    a->rms_max = a->mse_max = 1, a->rival_max = 0.8, a->contrast_min = 0;
+    a->baseline = CredibilityBaseline::min;  // the rivals over the floor of 1: 8 / 9 and 8.5 / 9
+  }
+  p.theta.rival_max = 1;  // the heading has no rival
+  p.prior_gate = 4;
+  FitUncertainty fit;
+  fit.x = fit.y = 0.001;
+  fit.theta = 0.0005;
+  CredibilityResult r = assess_credibility(th, f, y, LineContrast{}, p, fit);  // no prior covariance
+  CHECK(r.x.rival == doctest::Approx(8.5 / 9));
+  CHECK_FALSE(r.x.trusted);
+  CHECK(std::isinf(r.x.rival_window));
+  CHECK(r.y.trusted);
+  // a tight prior (1 mm): window 2 * 4 * sqrt(1 + 1) mm = 11.3 mm, inside the peak's shoulders
+  std::array<double, 9> tight{};
+  tight[0] = tight[4] = 1e-6;
+  tight[8] = 1e-6;
+  r = assess_credibility(th, f, y, LineContrast{}, p, fit, &tight);
+  CHECK(r.x.rival_window == doctest::Approx(0.008 * std::sqrt(2.0)));
+  CHECK(r.x.rival == 0.0);
+  CHECK(r.x.trusted);
+  // a prior of 5 mm: window 40.8 mm, which holds the rival at 33 mm but not the one at 90 mm
+  std::array<double, 9> medium = tight;
+  medium[0] = 25e-6;
+  r = assess_credibility(th, f, y, LineContrast{}, p, fit, &medium);
+  CHECK(r.x.rival_window == doctest::Approx(0.008 * std::sqrt(26.0)));
+  CHECK(r.x.rival == doctest::Approx(8.0 / 9));
+  CHECK_FALSE(r.x.trusted);
+  // the gate off: the whole period again
+  p.prior_gate = 0;
+  r = assess_credibility(th, f, y, LineContrast{}, p, fit, &tight);
+  CHECK(std::isinf(r.x.rival_window));
+  CHECK_FALSE(r.x.trusted);
+  // the record says how far the rival was looked for (null: the whole period)
+  p.prior_gate = 4;
+  r = assess_credibility(th, f, y, LineContrast{}, p, fit, &tight);
+  const Json j = to_json(r);
+  CHECK(j["x"]["rival_window"].get<double>() == doctest::Approx(0.008 * std::sqrt(2.0)));
+  CHECK(j["theta"]["rival_window"].is_null());
+}
+
 TEST_CASE("credibility: spike gives rms 0 and mse 0") {
   auto f = make(100, 0.0, 0.003, 0.3);
   f.values[37] = 5.0;
