@@ -651,3 +651,33 @@ TEST_CASE("cred apply: a tracked record is tested against the tracked thresholds
   plain["match"]["prior"].erase("cov");
   CHECK_FALSE(assess_match(read_match(plain, w), p).x.trusted);
 }
+
+TEST_CASE("cred_learn: a sample's rival is the one tilecred tests, and the whole period's beside it") {
+  // x: the peak at index 10 and a rival of 90% at index 50 (120 mm away); a tracked prior of
+  // 1 mm and a fit sigma of 1 mm put the rival's window at 2 * 4 * sqrt(2) mm = 11.3 mm
+  const ConfidenceFunction th = spike(-0.035, 0.00175, 41, 0, 20, 1);
+  const ConfidenceFunction x = spike(0.0015, 0.003, 100, 0.3, 10, 1, 50);
+  const ConfidenceFunction y = spike(0.0015, 0.003, 100, 0.3, 30, 1);
+  const Pose2 truth{1.0, 2.0, 0.1};
+  Json rec = match_record(0, truth, th, x, y);
+  rec["match"]["refine"] = Json{{"sigma_x", 0.001}, {"sigma_y", 0.001}, {"sigma_theta", 0.0002}};
+  LabelOptions lo;
+  CredibilityParams scoring;
+  scoring.prior_gate = 4;
+  CredSample s = make_sample(rec, Where{"a", 1}, truth, lo, scoring);
+  CHECK(s.rival[0] > 0.8);  // no prior: the whole period
+  CHECK(s.rival_full[0] == s.rival[0]);
+  set_prior(rec, truth);
+  s = make_sample(rec, Where{"a", 1}, truth, lo, scoring);
+  CHECK(s.rival[0] == 0.0);  // nothing within 11.3 mm beyond the shoulders
+  CHECK(s.rival_full[0] > 0.8);
+  CHECK(std::isnan(s.rival[2]));
+  // what tilecred writes for the same record
+  const CredibilityResult r = assess_match(read_match(rec, Where{"a", 1}), scoring);
+  CHECK(r.x.rival == s.rival[0]);
+  CHECK(r.x.rival_window == doctest::Approx(0.008 * std::sqrt(2.0)));
+  // the gate off: the whole period again
+  scoring.prior_gate = 0;
+  s = make_sample(rec, Where{"a", 1}, truth, lo, scoring);
+  CHECK(s.rival[0] > 0.8);
+}
