@@ -89,9 +89,12 @@ int main(int argc, char** argv) {
     if (!start_std.empty()) opt.start_std = parse_pose_std(start_std, "--start-std");
     if (opt.filter.gate < 0) throw UsageError("--gate: must be >= 0");
     if (!(opt.filter.history > 0)) throw UsageError("--history: must be positive");
-    opt.filter.noise = noise.resolve();
     if (!learn_noise.empty()) {
       if (truth.empty()) throw UsageError("--learn-noise needs --truth (the true poses to compare the odometry with)");
+      // the model is what this run estimates: one given as well would be silently ignored
+      if (!noise.file.empty() || std::any_of(noise.overrides.begin(), noise.overrides.end(),
+                                             [](const std::optional<double>& v) { return v.has_value(); }))
+        throw UsageError("--learn-noise estimates the process noise: --noise and --noise-* do not apply");
       NoiseLearnOptions lo;
       lo.segment = segment;
       const NoiseLearnResult r =
@@ -106,6 +109,7 @@ int main(int argc, char** argv) {
       log_info(m.str());
       return;
     }
+    opt.filter.noise = noise.resolve();
     opt.skip_invalid = common.skip_invalid;
     opt.root = common.root;
     opt.keep = !plot.empty() || !truth.empty() || !report.empty();

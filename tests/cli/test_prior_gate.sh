@@ -20,6 +20,12 @@ PY
 expect_exit 2 tilefuse --odom run/odom.jsonl --learn-noise x.json
 expect_err 'needs --truth'
 [ ! -e x.json ] || fail "a failed --learn-noise wrote its file"
+# a model given along with the one being learned is an error, not silently ignored (before, a
+# bad --noise file even stopped the learning)
+expect_exit 2 tilefuse --odom run/odom.jsonl --truth run/truth.jsonl --learn-noise x.json --noise noise.json
+expect_err 'do not apply'
+expect_exit 2 tilefuse --odom run/odom.jsonl --truth run/truth.jsonl --learn-noise x.json --noise-turn 1e-4
+[ ! -e x.json ] || fail "a refused --learn-noise wrote its file"
 echo '{"version":1,"forward":-1}' > neg.json
 expect_exit 3 tilefuse --odom run/odom.jsonl --noise neg.json run/odom.jsonl
 expect_err 'neg.json.*forward'
