@@ -202,14 +202,24 @@ struct Acc {
 
 // The variance tilecred assigned to trusted measurements against their mean squared error (the
 // issue's target: within a factor of 2).
+// Besides, frame by frame over the trusted frames within the tolerance (a false trust is counted
+// as such, not as a calibration error): the sum of e^2 / assigned variance (its mean, the
+// normalized estimation error squared, is 1 for a calibrated model) and the frames beyond
+// 3 standard deviations (0.27% for Gaussian errors).
 struct VarCheck {
-  double assigned = 0, sq = 0;
-  long n = 0;
-  void add(double err, double var) { assigned += var, sq += err * err, ++n; }
+  double assigned = 0, sq = 0, nees = 0;
+  long n = 0, n_good = 0, beyond3 = 0;
+  void add(double err, double var, double tol) {
+    assigned += var, sq += err * err, ++n;
+    if (std::abs(err) <= tol && var > 0) nees += err * err / var, ++n_good, beyond3 += err * err > 9 * var;
+  }
   Json to_json(double scale2) const {
-    if (n == 0) return Json{{"n", 0}, {"assigned", nullptr}, {"measured", nullptr}, {"ratio", nullptr}};
+    Json j = {{"n", n}, {"assigned", nullptr}, {"measured", nullptr}, {"ratio", nullptr},
+              {"nees_sum", nees}, {"nees_n", n_good}, {"beyond_3sigma", beyond3}};
+    if (n == 0) return j;
     const double a = assigned / n, m = sq / n;
-    return Json{{"n", n}, {"assigned", a * scale2}, {"measured", m * scale2}, {"ratio", m > 0 ? Json(a / m) : Json(nullptr)}};
+    j["assigned"] = a * scale2, j["measured"] = m * scale2, j["ratio"] = m > 0 ? Json(a / m) : Json(nullptr);
+    return j;
   }
 };
 
@@ -252,9 +262,9 @@ int cmd_stats(const std::vector<std::string>& args) {
     const Pose2 e = pose_of(m.at("pose")), g = it->second;
     const double dx = e.x - g.x, dy = e.y - g.y, dth = angle_diff(e.theta, g.theta);
     auto var_of = [&](const char* k) { const Json& v = c.at(k).at("variance"); return v.is_number() ? v.get<double>() : 0.0; };
-    if (trx) vx.add(dx, var_of("x"));
-    if (trY) vy.add(dy, var_of("y"));
-    if (trth) vth.add(dth, var_of("theta"));
+    if (trx) vx.add(dx, var_of("x"), tol_pos);
+    if (trY) vy.add(dy, var_of("y"), tol_pos);
+    if (trth) vth.add(dth, var_of("theta"), tol_th);
     (trx ? t_x : u_x).add(dx);
     (trY ? t_y : u_y).add(dy);
     (trth ? t_th : u_th).add(dth);
@@ -450,6 +460,9 @@ int cmd_summary(const std::vector<std::string>& args) {
     long ratios = 0, ratios_in = 0;
     double worst_ratio = 1;
     std::string wr;
+    // the variance model's calibration pooled over the runs, per axis (VarCheck)
+    double nees[3] = {0, 0, 0};
+    long nees_n[3] = {0, 0, 0}, beyond3[3] = {0, 0, 0};
   };
   auto aggregate = [](const std::string& dir) {
     Aggregate a;
@@ -470,7 +483,14 @@ int cmd_summary(const std::vector<std::string>& args) {
         const double f = nf > 0 ? s["trusted"][ax].get<double>() / nf : 0.0;
         if (f < a.worst_frac[cls]) a.worst_frac[cls] = f, a.wf[cls] = name + " " + ax;
       }
+      int axis_index = 0;
       for (auto [key, axis] : {std::pair{"x_mm2", "x"}, std::pair{"y_mm2", "y"}, std::pair{"theta_deg2", "theta"}}) {
+        const int ai = axis_index++;
+        if (const double ns = getd(s, {"variance", key, "nees_sum"}); std::isfinite(ns)) {
+          a.nees[ai] += ns;
+          a.nees_n[ai] += static_cast<long>(getd(s, {"variance", key, "nees_n"}));
+          a.beyond3[ai] += static_cast<long>(getd(s, {"variance", key, "beyond_3sigma"}));
+        }
         const double r = getd(s, {"variance", key, "ratio"});
         if (!std::isfinite(r) || !(r > 0)) continue;
         ++a.ratios;
@@ -496,6 +516,29 @@ int cmd_summary(const std::vector<std::string>& args) {
       o << "| assigned variance / trusted error variance within 2x" << where << " | all | " << a.ratios_in << " of "
         << a.ratios << " axis ratios (furthest " << fmt(a.worst_ratio, 2) << ", " << a.wr << ") | "
         << verdict(a.ratios_in == a.ratios) << " |\n";
+    // The same target pooled frame by frame, where a preset's 10 to 24 frames no longer decide
+    // it: the mean of e^2 / assigned variance over every trusted frame within the tolerance.
+    if (a.nees_n[0] > 0 && a.nees_n[1] > 0 && a.nees_n[2] > 0) {
+      double mean[3];
+      bool within = true;
+      std::string values, counts, chance, tails, expected;
+      for (int k = 0; k < 3; ++k) {
+        mean[k] = a.nees[k] / static_cast<double>(a.nees_n[k]);
+        within = within && mean[k] >= 0.5 && mean[k] <= 2.0;
+        const std::string sep = k ? " / " : "";
+        values += sep + fmt(mean[k], 2);
+        counts += sep + std::to_string(a.nees_n[k]);
+        // independent Gaussian errors: n * mean ~ chi^2(n), about 1 +- 1.96 sqrt(2 / n)
+        chance += sep + fmt(1.96 * std::sqrt(2.0 / static_cast<double>(a.nees_n[k])), 2);
+        tails += sep + std::to_string(a.beyond3[k]);
+        expected += sep + fmt(0.0027 * static_cast<double>(a.nees_n[k]), 1);
+      }
+      o << "| variance model calibration" << where
+        << ": mean squared error / assigned variance, frame by frame, pooled, x / y / θ | 1, within 2x | " << values
+        << " (trusted frames within 1/2 in or 0.5 deg: " << counts << "; independent errors would scatter it by +-"
+        << chance << "; beyond 3 sigma: " << tails << " of them, Gaussian errors: " << expected << ") | "
+        << verdict(within) << " |\n";
+    }
   };
   if (!stats_dir.empty() && fs::exists(stats_dir)) {
     const Aggregate a = aggregate(stats_dir);
