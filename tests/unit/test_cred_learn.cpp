@@ -681,3 +681,56 @@ TEST_CASE("cred_learn: a sample's rival is the one tilecred tests, and the whole
   s = make_sample(rec, Where{"a", 1}, truth, lo, scoring);
   CHECK(s.rival[0] > 0.8);
 }
+
+TEST_CASE("cred_learn: the axes' own thresholds learn from a tracked failure with its whole-period rival") {
+  // Untracked goods whose x functions carry clutter from none to heavy (rms spread wide) and a
+  // low rival (0.3, 122 mm away); tracked failures (5 cm off a tight prior) whose x functions
+  // look like a mid-range good one but for a rival of 0.9 at 122 mm. Within the tight prior's
+  // reach (11 mm) the failures have no rival, so only their whole-period rival tells them from
+  // the goods without the rms bound cutting into the cluttered goods; the gate rejects them.
+  const double P = 12 * kInch;
+  LearnOptions opt;
+  opt.base.prior_gate = 4;
+  std::vector<CredSample> samples;
+  auto x_function = [&](double floor_v, double rival) {
+    ConfidenceFunction x = spike(0, P / 100, 100, P, 20, 0.0);
+    for (size_t j = 30; j < 100; j += 2) x.values[j] = 5 * floor_v;
+    x.values[60] = rival;
+    return x;
+  };
+  auto record = [&](int f, const Pose2& est, const ConfidenceFunction& x) {
+    Json rec = match_record(f, est, spike(-0.015, 0.00175, 21, 0, 11, 0.0), x, spike(0, P / 100, 100, P, 60, 0.0));
+    rec["match"]["refine"] = Json{{"sigma_x", 0.001}, {"sigma_y", 0.001}, {"sigma_theta", 0.0002}};
+    return rec;
+  };
+  const Pose2 truth{1.0, 0.5, 0.0};
+  for (int f = 0; f < 40; ++f)
+    samples.push_back(make_sample(record(f, {1.0005, 0.5, 0.0}, x_function(0.025 * f, 3)), Where{"t.jsonl", f + 1},
+                                  truth, opt.label, opt.base));
+  for (int f = 40; f < 80; ++f) {  // tracked goods, enough for tracked thresholds
+    Json rec = record(f, {1.0005, 0.5, 0.0}, x_function(0.005 * (f - 40), 0));
+    set_prior(rec, truth);
+    samples.push_back(make_sample(rec, Where{"t.jsonl", f + 1}, truth, opt.label, opt.base));
+  }
+  std::vector<size_t> bads;
+  for (int f = 80; f < 85; ++f) {
+    Json rec = record(f, {1.05, 0.5, 0.0}, x_function(0.5, 9));
+    set_prior(rec, truth);
+    bads.push_back(samples.size());
+    samples.push_back(make_sample(rec, Where{"t.jsonl", f + 1}, truth, opt.label, opt.base));
+  }
+  REQUIRE(samples[bads[0]].rival[kAxisX] == 0.0);
+  REQUIRE(samples[bads[0]].rival_full[kAxisX] == doctest::Approx(0.9));
+  const LearnResult r = learn_credibility(samples, opt);
+  REQUIRE(r.params.tracked);
+  // the own x thresholds: the rival bound between the goods' 0.3 and the failures' 0.9, every
+  // good kept
+  CHECK(r.params.x.rival_max > 0.3);
+  CHECK(r.params.x.rival_max < 0.9);
+  CHECK(r.axes[kAxisX].lost_good == 0);
+  CHECK(r.params.x.rms_max >= samples[39].rms[kAxisX]);
+  // applied: every good trusted, the failures gated
+  CHECK(r.axes[kAxisX].trusted_good == 80);
+  CHECK(r.axes[kAxisX].trusted_bad == 0);
+  for (size_t i : bads) CHECK(r.assessed[i].prior_gated);
+}
