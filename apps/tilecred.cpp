@@ -108,7 +108,7 @@ void set_baseline(CredibilityParams& p, const std::string& b) {
 struct ApplyOptions {
   std::string input = "-", output = "-", params, plot_dir, baseline;
   AxisOverride x, y, theta;
-  std::optional<double> prior_gate;
+  std::optional<double> prior_gate, gate_variance_cap;
 };
 
 void run_apply(const ApplyOptions& o, const CommonOptions& common) {
@@ -122,6 +122,11 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
   if (o.prior_gate) {
     if (!(*o.prior_gate >= 0) || !std::isfinite(*o.prior_gate)) throw UsageError("--prior-gate: must be a number >= 0");
     p.prior_gate = *o.prior_gate;
+  }
+  if (o.gate_variance_cap) {
+    if (!(*o.gate_variance_cap >= 0) || !std::isfinite(*o.gate_variance_cap))
+      throw UsageError("--gate-variance-cap: must be a number >= 0");
+    p.gate_variance_cap = *o.gate_variance_cap;
   }
   RecordOutput out(o.output);
   std::vector<EstimatePoint> pts;
@@ -294,6 +299,10 @@ int main(int argc, char** argv) {
                  "Untrust a match whose trusted axes lie more than Z (Mahalanobis distance) from a prior that "
                  "carries a covariance (default: the parameter file's, 4; 0 = off)")
       ->type_name("Z");
+  app.add_option("--gate-variance-cap", ap.gate_variance_cap,
+                 "In the prior gate, count an axis's assigned variance as at most K times its constant variance "
+                 "(default: the parameter file's, 2; 0 = no bound)")
+      ->type_name("K");
 
   CLI::App* learn = app.add_subcommand("learn", "Learn thresholds and variances from measurements with ground truth");
   LearnCli lc;

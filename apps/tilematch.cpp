@@ -145,6 +145,9 @@ int main(int argc, char** argv) {
                  "covariance (default 3; 0 = never)")
       ->type_name("N")
       ->check(CLI::NonNegativeNumber);
+  double gate_reset_time = 2.0;
+  add_duration_option(app, "--gate-reset-time", gate_reset_time,
+                      "Tracking mode: and only when the gated measurements span at least this (default 2s)");
   add_angle_option(app, "--window", opt.window, "Half-width of the heading window around the prior (default 2deg)");
   add_angle_option(app, "--theta-step", opt.theta_step, "Heading bin (default 0.1deg)");
   add_length_option(app, "--rho-step", opt.rho_step, "Hough rho bin (default: the plan cell)");
@@ -212,7 +215,8 @@ int main(int argc, char** argv) {
       const Eigen::Vector3d sd = parse_pose_std(start_std, "--start-std");
       tracker.emplace(*odom, parse_pose(start_text), std::nullopt, noise.resolve(),
                       Eigen::Matrix3d(sd.cwiseProduct(sd).asDiagonal()));
-      tracker->set_gate_reset(gate_reset);
+      if (!(gate_reset_time >= 0)) throw UsageError("--gate-reset-time: must be >= 0");
+      tracker->set_gate_reset(gate_reset, gate_reset_time);
       cred = CredibilityParams::load(cred_path.empty() ? share_file("credibility.json") : cred_path);
     } else if (!cred_path.empty()) {
       throw UsageError("--cred-params is for tracking mode (--odom, --start)");

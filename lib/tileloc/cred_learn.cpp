@@ -105,7 +105,7 @@ CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
       a->variance.reset();
     }
   } else if (m.prior) {
-    apply_prior_gate(r, m.pose, *m.prior, p.prior_gate);
+    apply_prior_gate(r, m.pose, *m.prior, p);
   }
   return r;
 }
@@ -601,7 +601,7 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
     if (s.ok) tracked_axis = res.params.tracked_thresholds_apply(prior_cov(s));
     if (s.ok && s.prior) {
       const CredibilityResult before = cr;
-      apply_prior_gate(cr, Pose2{s.est[0], s.est[1], s.est[2]}, *s.prior, res.params.prior_gate);
+      apply_prior_gate(cr, Pose2{s.est[0], s.est[1], s.est[2]}, *s.prior, res.params);
       res.gated += cr.prior_gated;
       if (cr.prior_gated)
         for (int a = 0; a < 3; ++a) {

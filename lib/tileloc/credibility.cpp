@@ -258,6 +258,11 @@ CredibilityParams CredibilityParams::from_json(const Json& doc, const std::strin
       throw InputError(name, 0, "prior_gate", "must be a finite number >= 0");
     p.prior_gate = g->get<double>();
   }
+  if (auto g = doc.find("gate_variance_cap"); g != doc.end() && !g->is_null()) {
+    if (!g->is_number() || !std::isfinite(g->get<double>()) || g->get<double>() < 0)
+      throw InputError(name, 0, "gate_variance_cap", "must be a finite number >= 0");
+    p.gate_variance_cap = g->get<double>();
+  }
   if (auto t = doc.find("tracked"); t != doc.end() && !t->is_null()) {
     p.tracked = tracked_from_json(*t, name, p);
     for (auto [key, target] : {std::pair{"position_std_max", &p.tracked_position_std_max},
@@ -316,6 +321,7 @@ Json CredibilityParams::to_json() const {
   j["y"] = axis_to_json(y);
   j["theta"] = axis_to_json(theta);
   j["prior_gate"] = prior_gate;
+  j["gate_variance_cap"] = gate_variance_cap;
   if (tracked) {
     Json t;
     const char* axes[3] = {"x", "y", "theta"};
@@ -402,27 +408,48 @@ double axis_covariance(const std::array<double, 3>& variance, const std::array<d
   return correlation[k] * std::sqrt(variance[static_cast<size_t>(a)] * variance[static_cast<size_t>(b)]);
 }
 
-std::array<double, 9> measurement_covariance(const CredibilityResult& r) {
+namespace {
+// measurement_covariance() with each variance at most max_variance[axis]
+std::array<double, 9> bounded_measurement_covariance(const CredibilityResult& r, const std::array<double, 3>& max_variance) {
   const AxisCredibility* axes[3] = {&r.x, &r.y, &r.theta};
   std::array<double, 3> var{};
-  for (size_t a = 0; a < 3; ++a) var[a] = axes[a]->trusted && axes[a]->variance ? *axes[a]->variance : 0.0;
+  for (size_t a = 0; a < 3; ++a)
+    var[a] = axes[a]->trusted && axes[a]->variance ? std::min(*axes[a]->variance, max_variance[a]) : 0.0;
   const std::array<double, 3> corr = r.correlation.value_or(std::array<double, 3>{0, 0, 0});
   std::array<double, 9> c{};
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) c[static_cast<size_t>(3 * a + b)] = axis_covariance(var, corr, a, b);
   return c;
 }
+}  // namespace
 
-void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWithCovariance& prior, double gate) {
+std::array<double, 9> measurement_covariance(const CredibilityResult& r) {
+  const double inf = std::numeric_limits<double>::infinity();
+  return bounded_measurement_covariance(r, {inf, inf, inf});
+}
+
+std::array<double, 3> CredibilityParams::gate_variance_bounds() const {
+  const double inf = std::numeric_limits<double>::infinity();
+  if (!(gate_variance_cap > 0)) return {inf, inf, inf};
+  return {gate_variance_cap * x.variance, gate_variance_cap * y.variance, gate_variance_cap * theta.variance};
+}
+
+void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWithCovariance& prior,
+                      const CredibilityParams& params) {
+  apply_prior_gate(r, measured, prior, params.prior_gate, params.gate_variance_bounds());
+}
+
+void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWithCovariance& prior, double gate,
+                      const std::array<double, 3>& max_variance) {
   const double innov[3] = {measured.x - prior.pose.x, measured.y - prior.pose.y,
                            angle_diff(measured.theta, prior.pose.theta)};
   AxisCredibility* axes[3] = {&r.x, &r.y, &r.theta};
-  const std::array<double, 9> R = measurement_covariance(r);
+  const std::array<double, 9> R = bounded_measurement_covariance(r, max_variance);
   std::array<bool, 3> use{};  // the axes that passed the other tests
   for (int a = 0; a < 3; ++a) {
     AxisCredibility& ac = *axes[a];
     if (!ac.trusted || !ac.variance) continue;
-    const double var = prior.cov[static_cast<size_t>(4 * a)] + *ac.variance;
+    const double var = prior.cov[static_cast<size_t>(4 * a)] + std::min(*ac.variance, max_variance[static_cast<size_t>(a)]);
     if (!(var > 0)) continue;
     ac.innovation = std::abs(innov[a]) / std::sqrt(var);
     use[static_cast<size_t>(a)] = true;

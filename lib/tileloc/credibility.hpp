@@ -122,6 +122,14 @@ struct CredibilityParams {
   // (Mahalanobis distance) from the prior; 0 = off. Matches against a prior without a covariance (the
   // record's own "prior") are never gated.
   double prior_gate = 4.0;
+  // In the prior gate, a trusted axis's assigned variance counts at most gate_variance_cap times
+  // the axis's constant `variance` (gate_variance_bounds()); 0 = no bound. The variance model
+  // gives a frame whose fit looks weak (low contrast, few points) a large variance, and a grid
+  // taken over by clutter looks weak: with the per-frame variance in it, the gate would widen
+  // for exactly the frames most likely to have failed. The filter still gets the per-frame
+  // variance.
+  double gate_variance_cap = 2.0;
+  std::array<double, 3> gate_variance_bounds() const;
   // Thresholds for tracked matches (their prior carries a covariance, so the prior gate applies),
   // x, y, theta: `tilecred learn` learns them on the tracked measurements alone, whose failures
   // the thresholds need not separate when the gate rejects them. Absent: every match is tested
@@ -149,7 +157,7 @@ struct CredibilityParams {
   // File format (JSON document, SI units):
   //   {"version":1, "x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..,
   //                       "variance":..,"variance_scale":..,"baseline":"none"|"min"|"median"},
-  //    "y":{...}, "theta":{...}, optional "prior_gate":z (>= 0),
+  //    "y":{...}, "theta":{...}, optional "prior_gate":z (>= 0), optional "gate_variance_cap":k (>= 0),
   //    optional "tracked":{"x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..},
   //                        "y":{...}, "theta":{...}, "position_std_max":m, "heading_std_max":rad}
   //                        (a missing threshold: the axis's own; a missing std bound: none),
@@ -237,13 +245,21 @@ struct PriorWithCovariance {
 };
 
 // The prior gate: for each axis trusted by the other tests, innovation = |measured - prior|
-// (heading wrapped) / sqrt(prior variance + the axis's assigned variance); prior_distance = the
-// Mahalanobis distance of those axes' innovations jointly (prior covariance + measurement
-// covariance with its correlations). When it exceeds `gate`, every axis becomes untrusted. A
-// measurement that jumps away from where the odometry says the robot is, by more than both
-// uncertainties allow, is a grid that clutter has taken over (tilecred(1) CAVEATS), which the
-// credibility functions alone cannot see. gate <= 0: innovations are filled in, nothing is gated.
-void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWithCovariance& prior, double gate);
+// (heading wrapped) / sqrt(prior variance + the axis's assigned variance, at most
+// max_variance[axis]); prior_distance = the Mahalanobis distance of those axes' innovations
+// jointly (prior covariance + measurement covariance with its correlations, the variances bounded
+// alike). When it exceeds `gate`, every axis becomes untrusted. A measurement that jumps away from
+// where the odometry says the robot is, by more than both uncertainties allow, is a grid that
+// clutter has taken over (tilecred(1) CAVEATS), which the credibility functions alone cannot see.
+// gate <= 0: innovations are filled in, nothing is gated. The assigned variances themselves are
+// left as they are.
+void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWithCovariance& prior, double gate,
+                      const std::array<double, 3>& max_variance = {std::numeric_limits<double>::infinity(),
+                                                                   std::numeric_limits<double>::infinity(),
+                                                                   std::numeric_limits<double>::infinity()});
+// The same with the parameters' gate and bounds (prior_gate, gate_variance_bounds()).
+void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWithCovariance& prior,
+                      const CredibilityParams& params);
 
 // The covariance between axes a and b (0, 1, 2 = x, y, theta) of a measurement with these
 // variances and error correlations (xy, xtheta, ytheta): the variance on the diagonal,

@@ -861,7 +861,7 @@ CredibilityResult assess_match_result(const MatchResult& m, const CredibilityPar
   CredibilityResult c = assess_credibility(m.conf_theta, m.conf_x, m.conf_y, LineContrast{m.contrast_x, m.contrast_y},
                                            params.for_match(m.prior_cov ? &*m.prior_cov : nullptr), m.uncertainty,
                                            m.prior_cov ? &*m.prior_cov : nullptr);
-  if (m.ok && m.prior_cov) apply_prior_gate(c, m.pose, PriorWithCovariance{m.prior, *m.prior_cov}, params.prior_gate);
+  if (m.ok && m.prior_cov) apply_prior_gate(c, m.pose, PriorWithCovariance{m.prior, *m.prior_cov}, params);
   return c;
 }
 

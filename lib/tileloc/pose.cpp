@@ -57,7 +57,9 @@ Pose2 PoseTracker::prior_at(double t, const std::string& what) {
 
 void PoseTracker::update(double t, const Pose2& measured, bool trusted, const Eigen::Matrix3d& cov, bool gated) {
   if (!trusted) {
-    if (gated && gate_reset_ > 0 && ++gated_run_ >= gate_reset_) {
+    if (!gated || gate_reset_ <= 0) return;
+    if (gated_run_++ == 0) gated_since_ = t;
+    if (gated_run_ >= gate_reset_ && t - gated_since_ >= gate_reset_time_) {
       anchor_cov_ += start_cov_;
       cache_ok_ = false;
       gated_run_ = 0;

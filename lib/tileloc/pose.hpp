@@ -45,13 +45,20 @@ class PoseTracker {
   const Eigen::Matrix3d& prior_cov() const { return prior_cov_; }
   // A measurement at time t with covariance cov; re-anchors when trusted. `gated`: it passed the
   // credibility functions but lay too far from its prior (apply_prior_gate). After gate_reset
-  // such measurements in a row, the tracker takes itself to be lost rather than the vision: the
-  // start covariance is added to the anchor's, so the next priors are wide enough for the next
-  // good measurement to pass (0: never; the odometry's systematic errors outgrow any random-walk
-  // model over a long enough gap).
+  // such measurements in a row spanning at least gate_reset_time seconds, the tracker takes itself
+  // to be lost rather than the vision: the start covariance is added to the anchor's, so the next
+  // priors are wide enough for the next good measurement to pass (0: never; the odometry's
+  // systematic errors outgrow any random-walk model over a long enough gap). The time keeps the
+  // rule the same at any frame rate: a patch of floor on which the matcher is consistently wrong
+  // (a distracter it locks onto) gates a run of frames that at 10 frames/s lasts a fraction of a
+  // second, too short for the odometry to have gone wrong, and a reset there re-anchors the
+  // tracker on the failure.
   void update(double t, const Pose2& measured, bool trusted, const Eigen::Matrix3d& cov = Eigen::Matrix3d::Zero(),
               bool gated = false);
-  void set_gate_reset(int n) { gate_reset_ = n; }
+  void set_gate_reset(int n, double min_time = 0) {
+    gate_reset_ = n;
+    gate_reset_time_ = min_time;
+  }
   long anchors() const { return anchors_; }
   long gate_resets() const { return gate_resets_; }
 
@@ -68,6 +75,7 @@ class PoseTracker {
   Pose2 cache_pose_;
   Eigen::Matrix3d cache_cov_;
   int gate_reset_ = 3, gated_run_ = 0;
+  double gate_reset_time_ = 0, gated_since_ = 0;  // the run's first gated measurement's time
   long anchors_ = 0, gate_resets_ = 0;
 };
 

@@ -86,6 +86,30 @@ expect_exit 0 tilecred -o gn.jsonl nocov.jsonl
 [ "$(jq_py gn.jsonl 'recs[0]["cred"]["prior_distance"] is None and recs[0]["cred"]["x"]["trusted"]')" = True ] \
   || fail "a prior without covariance was tested"
 expect_exit 2 tilecred --prior-gate -1 moved.jsonl
+# the gate counts an assigned variance as at most --gate-variance-cap times the constant one:
+# 2 assigned standard deviations off a prior of 0.1 mm pass with the frame's own variance and are
+# gated when the bound is a hundredth of the constant variance
+python3 - <<'PY'
+import json
+recs = [json.loads(l) for l in open("c.jsonl")]
+k = next(i for i, r in enumerate(recs) if i > 2 and r["cred"]["x"]["trusted"] and r["cred"]["theta"]["trusted"])
+r = recs[k]
+v = r["cred"]["x"]["variance"]
+del r["cred"]
+r["match"]["prior"]["cov"] = [1e-8, 0, 0, 0, 1e-8, 0, 0, 0, 1e-10]
+r["match"]["prior"]["x"], r["match"]["prior"]["y"], r["match"]["prior"]["theta"] = (
+    r["match"]["pose"]["x"] - 2 * v ** 0.5, r["match"]["pose"]["y"], r["match"]["pose"]["theta"])
+json.dump(r, open("weak.jsonl", "w")); open("weak.jsonl", "a").write("\n")
+PY
+expect_exit 0 tilecred --gate-variance-cap 0 -o w0.jsonl weak.jsonl
+[ "$(jq_py w0.jsonl 'recs[0]["cred"]["x"]["trusted"] and 1.9 < recs[0]["cred"]["x"]["innovation"] < 2.01')" = True ] \
+  || fail "--gate-variance-cap 0: not the frame's own variance"
+expect_exit 0 tilecred --gate-variance-cap 0.01 -o w1.jsonl weak.jsonl
+[ "$(jq_py w1.jsonl 'recs[0]["cred"]["x"]["trusted"] or recs[0]["cred"]["prior_distance"] < 4')" = False ] \
+  || fail "--gate-variance-cap 0.01 did not gate"
+expect_exit 2 tilecred --gate-variance-cap -1 weak.jsonl
+expect_exit 2 tilematch --calib run/calib-exact.json --odom run/odom.jsonl --start "$start" --gate-reset-time -1s \
+  run/frames.jsonl
 sed 's/"cov": *\[/"cov": ["a", /' moved.jsonl > badcov.jsonl
 expect_exit 3 tilecred badcov.jsonl
 expect_err 'badcov.jsonl:1.*match.prior.cov'

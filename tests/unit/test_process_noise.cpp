@@ -147,6 +147,50 @@ TEST_CASE("prior gate: the joint Mahalanobis distance of the trusted axes decide
   CHECK(std::isnan(part.y.innovation));
 }
 
+TEST_CASE("prior gate: a frame's large assigned variance widens the gate only up to the cap") {
+  // x assigned 8 mm (a weak-looking frame) and 15 mm off a 1 mm prior: 1.9 sd with the frame's
+  // own variance, passed; with the variance counted as at most 2 x the axis's constant variance
+  // (4e-6: at most 8e-6, 2.8 mm), 5 sd: gated
+  CredibilityResult r;
+  for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) a->trusted = true;
+  r.x.variance = 64e-6;
+  r.y.variance = 4e-6;
+  r.theta.variance = 1e-6;
+  PriorWithCovariance prior;
+  prior.pose = {1.0, 2.0, 0.5};
+  prior.cov = {1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6};
+  CredibilityParams p;
+  p.x.variance = 4e-6;
+  p.y.variance = 4e-6;
+  p.theta.variance = 1e-6;
+  p.prior_gate = 4;
+  p.gate_variance_cap = 0;  // no bound: the frame's own variance
+  CredibilityResult loose = r;
+  apply_prior_gate(loose, Pose2{1.015, 2.0, 0.5}, prior, p);
+  CHECK(loose.x.innovation == rel(0.015 / std::sqrt(65e-6)));
+  CHECK_FALSE(loose.prior_gated);
+  CHECK(loose.x.trusted);
+  CHECK(*loose.x.variance == 64e-6);
+  p.gate_variance_cap = 2;
+  CHECK(p.gate_variance_bounds()[0] == rel(8e-6));
+  CredibilityResult capped = r;
+  apply_prior_gate(capped, Pose2{1.015, 2.0, 0.5}, prior, p);
+  CHECK(capped.x.innovation == rel(5.0));
+  CHECK(capped.prior_distance == rel(5.0));
+  CHECK(capped.prior_gated);
+  CHECK_FALSE(capped.x.trusted);
+  // a small innovation passes with the frame's own (large) variance handed on to the filter
+  CredibilityResult near = r;
+  apply_prior_gate(near, Pose2{1.003, 2.0, 0.5}, prior, p);
+  CHECK(near.x.trusted);
+  CHECK(*near.x.variance == 64e-6);
+  // the file keeps the cap; a bad one names its field
+  CHECK(CredibilityParams::from_json(p.to_json()).gate_variance_cap == 2);
+  Json bad = p.to_json();
+  bad["gate_variance_cap"] = -1;
+  CHECK_THROWS_AS(CredibilityParams::from_json(bad, "c.json"), InputError);
+}
+
 TEST_CASE("prior gate: the tracker's prior covariance grows along the odometry and after gated runs") {
   OdometryTrack odom;
   for (int i = 0; i <= 100; ++i) odom.push({0.1 * i, Pose2{0.05 * i, 0.0, 0.0}});
@@ -178,6 +222,19 @@ TEST_CASE("prior gate: the tracker's prior covariance grows along the odometry a
   tr2.set_gate_reset(1);
   tr2.update(0.5, Pose2{9, 9, 0}, false, meas, false);
   CHECK(tr2.gate_resets() == 0);
+  // with a minimum span: three gated frames 0.1 s apart are not enough, the run goes on until
+  // it spans 0.5 s; a trusted frame ends the run
+  PoseTracker tr3(odom, Pose2{0, 0, 0}, 0.0, q, start);
+  tr3.set_gate_reset(3, 0.5);
+  for (double t : {1.0, 1.1, 1.2, 1.3, 1.4}) tr3.update(t, Pose2{9, 9, 0}, false, meas, true);
+  CHECK(tr3.gate_resets() == 0);
+  tr3.update(1.5, Pose2{9, 9, 0}, false, meas, true);
+  CHECK(tr3.gate_resets() == 1);
+  tr3.update(2.0, Pose2{9, 9, 0}, false, meas, true);
+  tr3.update(2.6, Pose2{9, 9, 0}, false, meas, true);
+  tr3.update(2.7, Pose2{1.35, 0, 0}, true, meas);  // trusted: the run is over
+  tr3.update(3.0, Pose2{9, 9, 0}, false, meas, true);
+  CHECK(tr3.gate_resets() == 1);
 }
 
 TEST_CASE("prior gate: the parameter file's prior_gate and a record's prior covariance are checked") {
