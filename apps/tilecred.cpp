@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -119,14 +120,11 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
   if (p.tracked)
     for (size_t a = 0; a < 3; ++a) apply_override((*p.tracked)[a], a == 0 ? o.x : a == 1 ? o.y : o.theta);
   set_baseline(p, o.baseline);
-  if (o.prior_gate) {
-    if (!(*o.prior_gate >= 0) || !std::isfinite(*o.prior_gate)) throw UsageError("--prior-gate: must be a number >= 0");
-    p.prior_gate = *o.prior_gate;
-  }
-  if (o.gate_variance_cap) {
-    if (!(*o.gate_variance_cap >= 0) || !std::isfinite(*o.gate_variance_cap))
-      throw UsageError("--gate-variance-cap: must be a number >= 0");
-    p.gate_variance_cap = *o.gate_variance_cap;
+  for (auto [option, value, target] : {std::tuple{"--prior-gate", &o.prior_gate, &p.prior_gate},
+                                        std::tuple{"--gate-variance-cap", &o.gate_variance_cap, &p.gate_variance_cap}}) {
+    if (!*value) continue;
+    if (!(**value >= 0) || !std::isfinite(**value)) throw UsageError(std::string(option) + ": must be a number >= 0");
+    *target = **value;
   }
   RecordOutput out(o.output);
   std::vector<EstimatePoint> pts;

@@ -145,10 +145,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
     const ConfidenceFunction* fs[3] = {&m.x, &m.y, &m.theta};
     const AxisCredibilityParams* ps[3] = {&scoring.x, &scoring.y, &scoring.theta};
     // the rivals as assess_match() looks for them (within the prior's reach when it has a covariance)
-    const double inf = std::numeric_limits<double>::infinity();
-    const double window[3] = {
-        m.prior ? rival_window(m.prior->cov[0], m.uncertainty.x, scoring.prior_gate) : inf,
-        m.prior ? rival_window(m.prior->cov[4], m.uncertainty.y, scoring.prior_gate) : inf, inf};
+    const std::array<double, 3> window = rival_windows(m.prior ? &m.prior->cov : nullptr, m.uncertainty, scoring.prior_gate);
     for (int a = 0; a < 3; ++a) {
       const AxisCredibility ac = assess_axis(*fs[a], s.contrast[a], *ps[a], window[a]);
       s.rms[a] = ac.rms;

@@ -89,6 +89,12 @@ double rival_window(double prior_variance, double fit_sigma, double gate) {
   return 2 * gate * std::sqrt(prior_variance + fit_sigma * fit_sigma);
 }
 
+std::array<double, 3> rival_windows(const std::array<double, 9>* prior_cov, const FitUncertainty& fit, double gate) {
+  const double inf = std::numeric_limits<double>::infinity();
+  if (!prior_cov) return {inf, inf, inf};
+  return {rival_window((*prior_cov)[0], fit.x, gate), rival_window((*prior_cov)[4], fit.y, gate), inf};
+}
+
 size_t find_peak(const ConfidenceFunction& f) {
   if (f.values.empty()) throw std::invalid_argument("find_peak: empty confidence function");
   size_t best = 0;
@@ -253,15 +259,12 @@ CredibilityParams CredibilityParams::from_json(const Json& doc, const std::strin
   p.x = axis_from_json(doc, "x", name, def.x);
   p.y = axis_from_json(doc, "y", name, def.y);
   p.theta = axis_from_json(doc, "theta", name, def.theta);
-  if (auto g = doc.find("prior_gate"); g != doc.end() && !g->is_null()) {
+  for (auto [key, target] : {std::pair{"prior_gate", &p.prior_gate}, std::pair{"gate_variance_cap", &p.gate_variance_cap}}) {
+    auto g = doc.find(key);
+    if (g == doc.end() || g->is_null()) continue;
     if (!g->is_number() || !std::isfinite(g->get<double>()) || g->get<double>() < 0)
-      throw InputError(name, 0, "prior_gate", "must be a finite number >= 0");
-    p.prior_gate = g->get<double>();
-  }
-  if (auto g = doc.find("gate_variance_cap"); g != doc.end() && !g->is_null()) {
-    if (!g->is_number() || !std::isfinite(g->get<double>()) || g->get<double>() < 0)
-      throw InputError(name, 0, "gate_variance_cap", "must be a finite number >= 0");
-    p.gate_variance_cap = g->get<double>();
+      throw InputError(name, 0, key, "must be a finite number >= 0");
+    *target = g->get<double>();
   }
   if (auto t = doc.find("tracked"); t != doc.end() && !t->is_null()) {
     p.tracked = tracked_from_json(*t, name, p);
@@ -382,10 +385,10 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
                                      const CredibilityParams& params, const FitUncertainty& fit,
                                      const std::array<double, 9>* prior_cov) {
   CredibilityResult r;
-  const double inf = std::numeric_limits<double>::infinity();
+  const std::array<double, 3> window = rival_windows(prior_cov, fit, params.prior_gate);
   r.theta = assess_axis(theta, contrast.theta(), params.theta);
-  r.x = assess_axis(x, contrast.x, params.x, prior_cov ? rival_window((*prior_cov)[0], fit.x, params.prior_gate) : inf);
-  r.y = assess_axis(y, contrast.y, params.y, prior_cov ? rival_window((*prior_cov)[4], fit.y, params.prior_gate) : inf);
+  r.x = assess_axis(x, contrast.x, params.x, window[0]);
+  r.y = assess_axis(y, contrast.y, params.y, window[1]);
   for (auto [a, p, s, c] :
        {std::tuple{&r.x, &params.x, fit.x, contrast.x}, std::tuple{&r.y, &params.y, fit.y, contrast.y},
         std::tuple{&r.theta, &params.theta, fit.theta, contrast.theta()}})
@@ -449,7 +452,7 @@ void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWi
   for (int a = 0; a < 3; ++a) {
     AxisCredibility& ac = *axes[a];
     if (!ac.trusted || !ac.variance) continue;
-    const double var = prior.cov[static_cast<size_t>(4 * a)] + std::min(*ac.variance, max_variance[static_cast<size_t>(a)]);
+    const double var = prior.cov[static_cast<size_t>(4 * a)] + R[static_cast<size_t>(4 * a)];  // bounded
     if (!(var > 0)) continue;
     ac.innovation = std::abs(innov[a]) / std::sqrt(var);
     use[static_cast<size_t>(a)] = true;

@@ -220,6 +220,11 @@ struct FitUncertainty {
 // only when contrast_min is 0, NaN rival only when rival_max is 1).
 bool passes_thresholds(double rms, double mse, double contrast, double rival, const AxisCredibilityParams& p);
 
+// rival_window() of x and y, and an infinite one for theta (it has no rival), for a match whose
+// prior has this covariance (row-major x, y, theta; null: none, every window infinite) and these
+// fit sigmas.
+std::array<double, 3> rival_windows(const std::array<double, 9>* prior_cov, const FitUncertainty& fit, double gate);
+
 // Scores one axis with its own thresholds and baseline (no dependency on theta); peak = argmax.
 // A rival counts only within rival_window of the peak (infinite: anywhere in the period).
 AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const AxisCredibilityParams& p,
