@@ -96,17 +96,13 @@ MatchView read_match(const Json& rec, const Where& w) {
 
 CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
   if (!m.has_conf) return untrusted_credibility();
-  CredibilityResult r =
-      assess_credibility(m.theta, m.x, m.y, m.contrast, p.for_match(m.prior ? &m.prior->cov : nullptr), m.uncertainty,
-                         m.prior ? &m.prior->cov : nullptr);
-  if (!m.ok) {
+  CredibilityResult r = assess_against_prior(m.theta, m.x, m.y, m.contrast, m.uncertainty, p, m.prior,
+                                             m.ok ? &m.pose : nullptr);
+  if (!m.ok)
     for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) {
       a->trusted = false;
       a->variance.reset();
     }
-  } else if (m.prior) {
-    apply_prior_gate(r, m.pose, *m.prior, p);
-  }
   return r;
 }
 

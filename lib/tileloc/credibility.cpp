@@ -473,6 +473,16 @@ void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWi
     }
 }
 
+CredibilityResult assess_against_prior(const ConfidenceFunction& theta, const ConfidenceFunction& x,
+                                       const ConfidenceFunction& y, const LineContrast& contrast,
+                                       const FitUncertainty& fit, const CredibilityParams& params,
+                                       const std::optional<PriorWithCovariance>& prior, const Pose2* measured) {
+  const std::array<double, 9>* cov = prior ? &prior->cov : nullptr;
+  CredibilityResult r = assess_credibility(theta, x, y, contrast, params.for_match(cov), fit, cov);
+  if (measured && prior) apply_prior_gate(r, *measured, *prior, params);
+  return r;
+}
+
 Json to_json(const AxisCredibility& a) {
   Json j;
   j["rms"] = std::isfinite(a.rms) ? Json(a.rms) : Json(nullptr);

@@ -266,6 +266,15 @@ void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWi
 void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWithCovariance& prior,
                       const CredibilityParams& params);
 
+// The test tilecred applies to a record and tilematch's tracker to a match: assess_credibility()
+// with the thresholds for_match() picks for the prior's covariance and the rival windows of that
+// prior, then, for a measured pose (null: the match has no result) against a prior with a
+// covariance, the prior gate with the parameters' gate and bounds.
+CredibilityResult assess_against_prior(const ConfidenceFunction& theta, const ConfidenceFunction& x,
+                                       const ConfidenceFunction& y, const LineContrast& contrast,
+                                       const FitUncertainty& fit, const CredibilityParams& params,
+                                       const std::optional<PriorWithCovariance>& prior, const Pose2* measured);
+
 // The covariance between axes a and b (0, 1, 2 = x, y, theta) of a measurement with these
 // variances and error correlations (xy, xtheta, ytheta): the variance on the diagonal,
 // rho_ab sqrt(var_a var_b) off it.

@@ -858,11 +858,10 @@ Json pose_json(const Pose2& p) { return Json{{"x", p.x}, {"y", p.y}, {"theta", p
 
 CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params) {
   if (!m.has_conf) return untrusted_credibility();
-  CredibilityResult c = assess_credibility(m.conf_theta, m.conf_x, m.conf_y, LineContrast{m.contrast_x, m.contrast_y},
-                                           params.for_match(m.prior_cov ? &*m.prior_cov : nullptr), m.uncertainty,
-                                           m.prior_cov ? &*m.prior_cov : nullptr);
-  if (m.ok && m.prior_cov) apply_prior_gate(c, m.pose, PriorWithCovariance{m.prior, *m.prior_cov}, params);
-  return c;
+  std::optional<PriorWithCovariance> prior;
+  if (m.prior_cov) prior = PriorWithCovariance{m.prior, *m.prior_cov};
+  return assess_against_prior(m.conf_theta, m.conf_x, m.conf_y, LineContrast{m.contrast_x, m.contrast_y},
+                              m.uncertainty, params, prior, m.ok ? &m.pose : nullptr);
 }
 
 Json to_json(const MatchResult& r, const MatchOptions& o) {
