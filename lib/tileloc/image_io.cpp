@@ -44,6 +44,10 @@ constexpr unsigned char kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1
 bool png_signature(const unsigned char* d, size_t n) { return n >= 8 && std::memcmp(d, kPngSignature, 8) == 0; }
 bool pnm_signature(const unsigned char* d, size_t n) { return n >= 2 && d[0] == 'P' && (d[1] == '5' || d[1] == '6'); }
 bool jpeg_signature(const unsigned char* d, size_t n) { return n >= 3 && d[0] == 0xff && d[1] == 0xd8 && d[2] == 0xff; }
+bool tiff_signature(const unsigned char* d, size_t n) {
+  return n >= 4 && ((d[0] == 'I' && d[1] == 'I' && d[2] == 42 && d[3] == 0) || (d[0] == 'M' && d[1] == 'M' && d[2] == 0 && d[3] == 42));
+}
+bool bmp_signature(const unsigned char* d, size_t n) { return n >= 2 && d[0] == 'B' && d[1] == 'M'; }
 
 }  // namespace
 
@@ -146,6 +150,10 @@ std::string read_image_file(const fs::path& path, cv::Mat& img) {
   else if (jpeg_signature(d, n))
     format = "JPEG", why = jpeg_structure_error(d, n);
   if (!why.empty()) return "unreadable or corrupt image (" + format + " " + why + ")";
+  // Only formats OpenCV decodes from memory reach it: for the others (PFM, Sun raster, ...) it
+  // writes the bytes to a temporary file, and a decoder that throws leaves that file behind.
+  if (format.empty() && n > 0 && !tiff_signature(d, n) && !bmp_signature(d, n))
+    return "unreadable or corrupt image (not a PGM, PPM, PNG, TIFF, BMP or JPEG file)";
   if (format == "PGM" && pnm.maxval == 255) {  // 8-bit binary PGM (plan views, raw frames): as is
     const int w = static_cast<int>(pnm.width), h = static_cast<int>(pnm.height);
     img.create(h, w, CV_8UC1);

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <csignal>
+#include <cstdlib>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -288,6 +289,33 @@ TEST_CASE("reliability: a PNG's chunk structure is checked before libpng decodes
   CHECK(read_image_file(put("flipped.png", flipped), back).rfind("unreadable or corrupt image (PNG CRC error", 0) == 0);
   CHECK(read_image_file(dir / "missing.png", back) == "image not found");
   CHECK(read_image_file(put("empty.png", {}), back) == "unreadable or corrupt image");
+}
+
+TEST_CASE("reliability: formats OpenCV cannot decode from memory are refused, leaving no temporary file") {
+  const fs::path dir = fresh_dir("format_check");
+  const fs::path tmp = fresh_dir("format_check_tmp");
+  auto put = [&](const std::string& name, const std::vector<uchar>& bytes) {
+    std::ofstream(dir / name, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    return dir / name;
+  };
+  const cv::Mat img = ramp_image();
+  cv::Mat back;
+  for (const std::string ext : {".tiff", ".bmp"}) {  // documented formats still decode
+    std::vector<uchar> enc;
+    REQUIRE(cv::imencode(ext, img, enc));
+    REQUIRE(read_image_file(put("sound" + ext, enc), back) == "");
+    CHECK(cv::norm(back, img, cv::NORM_INF) == 0);
+  }
+  // a damaged PFM header: OpenCV's decoder of it reads from a temporary file and throws
+  const char* old = std::getenv("OPENCV_TEMP_PATH");
+  const std::string saved = old ? old : "";
+  setenv("OPENCV_TEMP_PATH", tmp.c_str(), 1);
+  const std::string pfm = "Pf\n9 :\n25:\n";
+  const std::string why = read_image_file(put("odd.pfm", std::vector<uchar>(pfm.begin(), pfm.end())), back);
+  if (old) setenv("OPENCV_TEMP_PATH", saved.c_str(), 1); else unsetenv("OPENCV_TEMP_PATH");
+  CHECK(why == "unreadable or corrupt image (not a PGM, PPM, PNG, TIFF, BMP or JPEG file)");
+  CHECK(fs::is_empty(tmp));
 }
 
 TEST_CASE("reliability: a PGM's header and raster size and a JPEG's end marker are checked before decoding") {
