@@ -54,8 +54,9 @@ struct Matcher {
   fs::path base_dir;
   fs::path overlay_dir;
 
-  PlanEdges edges_of(Json& rec, const Where& w, long index) const {
-    if (runner) return runner->process(rec, w, base_dir, index);
+  // heading: the prior's, for the direction filter of the in-process edges
+  PlanEdges edges_of(Json& rec, const Where& w, long index, double heading) const {
+    if (runner) return runner->process(rec, w, base_dir, index, heading);
     if (!has_field(rec, "plan.image"))
       throw InputError(w.file, w.line, "plan.image",
                        has_field(rec, "image") ? "missing (a frame record: give --calib to find its edges in-process)"
@@ -82,7 +83,7 @@ struct Matcher {
 
   void run(Job& j, MatchWorkspace& ws) const {
     try {
-      PlanEdges e = edges_of(j.rec, j.where, j.index);
+      PlanEdges e = edges_of(j.rec, j.where, j.index, j.prior->theta);
       j.result = match_frame(e, *j.prior, opt, &ws);
       j.result.prior_cov = j.prior_cov;
       j.rec["match"] = to_json(j.result, opt);
@@ -153,7 +154,7 @@ int main(int argc, char** argv) {
   add_length_option(app, "--rho-step", opt.rho_step, "Hough rho bin (default: the plan cell)");
   app.add_option("--alpha", opt.alpha, "Band normalization weight in [0, 1] (default 0.5)")->type_name("A");
   add_length_option(app, "--smooth", opt.smooth, "Cyclic smoothing half-width of the mod-space rows and offset functions (default 18mm)");
-  app.add_flag("--weighted", opt.weighted, "Vote with the edge strength instead of 1");
+  app.add_flag("--weighted", opt.weighted, "Vote with the points' weights (a plan-view image's edge strength) instead of 1; with --calib, --weight implies it");
   app.add_option("--hough-stride", opt.hough_stride, "Heading search on every N-th edge point (default 1)")
       ->type_name("N");
   app.add_flag("--no-refine", no_refine, "Skip the least-squares refinement (Hough peaks only)");
@@ -194,11 +195,18 @@ int main(int argc, char** argv) {
       calib = std::make_unique<CalibTable>(CalibTable::load(calib_path));
       PlanRunOptions ro;
       apply_edge_cli_options(edge_cli, ro);
+      // In-process edges carry the weights --weight gives them, and voting with them is what
+      // --weight asks for; --weighted alone would vote with weights that are all 1.
+      if (edge_cli.weight != "none")
+        m.opt.weighted = true;
+      else if (opt.weighted)
+        throw UsageError("--weighted with --calib: give the points' weight with --weight strength, area or strength+area");
       ro.timing = !no_timing;
       ro.calib_name = calib_path;
       m.runner = std::make_unique<PlanRunner>(*calib, ro);
     } else if (edge_cli_options_given(edge_cli)) {
-      throw UsageError("the edge options (--detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask) need --calib");
+      throw UsageError("the edge options (--detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask, "
+                       "--edge-smooth, --weight, --direction-filter) need --calib");
     }
     if (!overlay.empty()) {
       std::error_code ec;

@@ -25,38 +25,24 @@ int main(int argc, char** argv) {
   CommonOptions common;
   add_common_options(app, common);
 
-  std::string input = "-", output = "-", calib_path, save_plan, preview, weight = "none";
-  double direction = 0, smooth = EdgeOptions{}.smooth;
+  std::string input = "-", output = "-", calib_path, save_plan, preview;
   bool no_timing = false;
-  EdgeCliOptions edge;  // --detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask
+  EdgeCliOptions edge;  // the edge options shared with tilematch --calib (edge_cli.hpp)
   app.add_option("input", input, "Frame records (JSON Lines); - or absent = stdin")->type_name("FILE");
   app.add_option("-o,--output", output, "Write the records to FILE (atomically) instead of stdout")->type_name("FILE");
   app.add_option("--calib", calib_path, "Calibration (tilecalib build, or a tilesim run's calib-exact.json)")
       ->type_name("FILE")
       ->required();
-  add_edge_cli_options(app, edge);
-  app.add_option("--smooth", smooth, "Gaussian pre-smoothing sigma in pixels (default 2; 0 = none)")
-      ->type_name("SIGMA")
-      ->check(CLI::Range(0.0, 20.0));
-  app.add_option("--weight", weight, "Vote weight of an edge point: none (default), strength, area, strength+area")
-      ->type_name("W")
-      ->check(CLI::IsMember({"none", "strength", "area", "strength+area"}));
-  add_angle_option(app, "--direction-filter", direction,
-                   "Keep edges whose floor gradient is within ANGLE of a grid normal (uses prior.theta)");
+  add_edge_cli_options(app, edge, "", "--smooth,--edge-smooth");
   app.add_option("--save-plan", save_plan, "Write each frame's plan-view edge image (PGM) into DIR")->type_name("DIR");
   app.add_option("--preview", preview, "Write each frame's gray plan view (PNG) into DIR")->type_name("DIR");
   app.add_flag("--no-timing", no_timing, "Leave time_ms out of the plan object (byte-identical reruns)");
 
   return run_tool(app, argc, argv, common, [&] {
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
-    if (!(direction >= 0) || direction >= deg2rad(45)) throw UsageError("--direction-filter: must be in [0, 45deg)");
     const CalibTable calib = CalibTable::load(calib_path);
     PlanRunOptions ro;
     apply_edge_cli_options(edge, ro);
-    ro.plan.edges.smooth = smooth;
-    ro.plan.edges.direction_tolerance = direction;
-    ro.plan.weight_strength = weight == "strength" || weight == "strength+area";
-    ro.plan.weight_area = weight == "area" || weight == "strength+area";
     ro.save_plan_dir = save_plan;
     ro.preview_dir = preview;
     ro.timing = !no_timing;

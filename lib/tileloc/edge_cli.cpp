@@ -2,11 +2,14 @@
 
 #include <cmath>
 
+#include "tileloc/cli.hpp"
+#include "tileloc/errors.hpp"
 #include "tileloc/image_io.hpp"
+#include "tileloc/units.hpp"
 
 namespace tileloc {
 
-void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& prefix) {
+void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& prefix, const std::string& smooth_names) {
   app.add_option("--detector", o.detector, prefix + "edge detector sobel (default), canny, laplace, wlv")
       ->type_name("NAME")
       ->check(CLI::IsMember({"sobel", "canny", "laplace", "wlv"}));
@@ -30,6 +33,14 @@ void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& p
       ->check(CLI::IsMember({"direct", "demosaic"}));
   app.add_option("--mask", o.mask, prefix + "static mask image (calibration size; nonzero = never floor)")
       ->type_name("FILE");
+  app.add_option(smooth_names, o.smooth, prefix + "Gaussian pre-smoothing sigma in pixels (default 2; 0 = none)")
+      ->type_name("SIGMA")
+      ->check(CLI::Range(0.0, 20.0));
+  app.add_option("--weight", o.weight, prefix + "vote weight of an edge point: none (default), strength, area, strength+area")
+      ->type_name("W")
+      ->check(CLI::IsMember({"none", "strength", "area", "strength+area"}));
+  add_angle_option(app, "--direction-filter", o.direction,
+                   prefix + "keep edges whose floor gradient is within ANGLE of a grid normal (uses the prior's heading)");
 }
 
 void apply_edge_cli_options(const EdgeCliOptions& o, PlanRunOptions& ro) {
@@ -40,13 +51,19 @@ void apply_edge_cli_options(const EdgeCliOptions& o, PlanRunOptions& ro) {
   ro.plan.edges.guard.factor = o.guard;
   ro.plan.edges.guard.radius = o.guard_radius;
   ro.bayer = parse_bayer_method(o.bayer);
+  if (!(o.direction >= 0) || o.direction >= deg2rad(45)) throw UsageError("--direction-filter: must be in [0, 45deg)");
+  ro.plan.edges.smooth = o.smooth;
+  ro.plan.edges.direction_tolerance = o.direction;
+  ro.plan.weight_strength = o.weight == "strength" || o.weight == "strength+area";
+  ro.plan.weight_area = o.weight == "area" || o.weight == "strength+area";
   if (!o.mask.empty()) ro.plan.edges.mask = load_mono8(o.mask, "--mask");
 }
 
 bool edge_cli_options_given(const EdgeCliOptions& o) {
   const EdgeCliOptions d;
   return o.detector != d.detector || !std::isnan(o.low) || !std::isnan(o.high) || o.fixed_threshold != d.fixed_threshold ||
-         o.guard != d.guard || o.guard_radius != d.guard_radius || o.bayer != d.bayer || !o.mask.empty();
+         o.guard != d.guard || o.guard_radius != d.guard_radius || o.bayer != d.bayer || !o.mask.empty() ||
+         o.smooth != d.smooth || o.weight != d.weight || o.direction != d.direction;
 }
 
 }  // namespace tileloc

@@ -19,14 +19,21 @@ struct EdgeCliOptions {
   int guard_radius = EdgeGuardOptions{}.radius;
   std::string bayer = "direct";
   std::string mask;  // path of the static mask image, empty = none
+  double smooth = EdgeOptions{}.smooth;  // Gaussian pre-smoothing sigma, pixels
+  std::string weight = "none";           // none, strength, area, strength+area
+  double direction = 0;                  // direction filter tolerance (rad); 0 = off
 };
 
-// Adds --detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer and --mask.
-// `prefix` starts every description (e.g. "With --calib: ").
-void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& prefix = "");
+// Adds --detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask,
+// --edge-smooth, --weight and --direction-filter. `prefix` starts every description (e.g. "With
+// --calib: "). `smooth_names` names the pre-smoothing option: tileplan keeps its own --smooth as
+// well ("--smooth,--edge-smooth"), tilematch's --smooth being its mod-space smoothing.
+void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& prefix = "",
+                          const std::string& smooth_names = "--edge-smooth");
 
-// Fills the edge part of `ro` (detector, thresholds, guard, Bayer method, mask). Throws
-// UsageError / InputError for a bad detector name or an unreadable mask.
+// Fills the edge part of `ro` (detector, thresholds, guard, Bayer method, mask, pre-smoothing,
+// point weights, direction filter). Throws UsageError / InputError for a bad detector name, a
+// direction filter outside [0, 45deg) or an unreadable mask.
 void apply_edge_cli_options(const EdgeCliOptions& o, PlanRunOptions& ro);
 
 // Whether any of these options differs from its default (for "needs --calib" checks).

@@ -480,10 +480,11 @@ PlanRunner::PlanRunner(const CalibTable& calib, PlanRunOptions opt) : calib_(cal
     calib_.check_image_size(opt_.plan.edges.mask.cols, opt_.plan.edges.mask.rows, "mask");
 }
 
-PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_dir, long index) {
+PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_dir, long index, double heading) {
   const auto t0 = std::chrono::steady_clock::now();
   PlanOptions po = opt_.plan;
-  if (po.edges.direction_tolerance > 0) po.edges.heading = require_number(rec, "prior.theta", w);
+  if (po.edges.direction_tolerance > 0)
+    po.edges.heading = std::isnan(heading) ? require_number(rec, "prior.theta", w) : heading;
   long long frame = index;
   if (rec.contains("frame")) frame = require_int(rec, "frame", w);
   const FrameImage fi = load_frame_gray(rec, w, base_dir, opt_.bayer);

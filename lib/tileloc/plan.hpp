@@ -8,6 +8,7 @@
 // cells its pixel covers (|det J| / cell^2, J = local Jacobian of image -> floor), so the votes
 // add up as those of a full remap; by default every edge pixel is one vote.
 #include <filesystem>
+#include <limits>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -76,7 +77,9 @@ class PlanRunner {
   // index: the record's position in its input (names the images when the record has no
   // "frame"). Paths in rec resolve against base_dir, and the written image paths are stored
   // relative to it. Throws InputError "file:line: field: ..." for bad records/images.
-  PlanEdges process(Json& rec, const Where& w, const std::filesystem::path& base_dir, long index);
+  // heading: the robot's world heading for the direction filter; NaN = the record's prior.theta.
+  PlanEdges process(Json& rec, const Where& w, const std::filesystem::path& base_dir, long index,
+                    double heading = std::numeric_limits<double>::quiet_NaN());
 
  private:
   const CalibTable& calib_;
