@@ -206,7 +206,7 @@ int main(int argc, char** argv) {
       m.runner = std::make_unique<PlanRunner>(*calib, ro);
     } else if (edge_cli_options_given(edge_cli)) {
       throw UsageError("the edge options (--detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask, "
-                       "--edge-smooth, --weight, --direction-filter) need --calib");
+                       "--edge-smooth, --weight, --direction-filter, --thin) need --calib");
     }
     if (!overlay.empty()) {
       std::error_code ec;

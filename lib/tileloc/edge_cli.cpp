@@ -41,6 +41,7 @@ void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& p
       ->check(CLI::IsMember({"none", "strength", "area", "strength+area"}));
   add_angle_option(app, "--direction-filter", o.direction,
                    prefix + "keep edges whose floor gradient is within ANGLE of a grid normal (uses the prior's heading)");
+  app.add_flag("--thin", o.thin, prefix + "sobel: keep only the gradient maxima across each edge, at sub-pixel positions");
 }
 
 void apply_edge_cli_options(const EdgeCliOptions& o, PlanRunOptions& ro) {
@@ -54,6 +55,8 @@ void apply_edge_cli_options(const EdgeCliOptions& o, PlanRunOptions& ro) {
   if (!(o.direction >= 0) || o.direction >= deg2rad(45)) throw UsageError("--direction-filter: must be in [0, 45deg)");
   ro.plan.edges.smooth = o.smooth;
   ro.plan.edges.direction_tolerance = o.direction;
+  if (o.thin && ro.plan.edges.detector != EdgeDetector::sobel) throw UsageError("--thin: the sobel detector only");
+  ro.plan.edges.thin = o.thin;
   ro.plan.weight_strength = o.weight == "strength" || o.weight == "strength+area";
   ro.plan.weight_area = o.weight == "area" || o.weight == "strength+area";
   if (!o.mask.empty()) ro.plan.edges.mask = load_mono8(o.mask, "--mask");
@@ -63,7 +66,7 @@ bool edge_cli_options_given(const EdgeCliOptions& o) {
   const EdgeCliOptions d;
   return o.detector != d.detector || !std::isnan(o.low) || !std::isnan(o.high) || o.fixed_threshold != d.fixed_threshold ||
          o.guard != d.guard || o.guard_radius != d.guard_radius || o.bayer != d.bayer || !o.mask.empty() ||
-         o.smooth != d.smooth || o.weight != d.weight || o.direction != d.direction;
+         o.smooth != d.smooth || o.weight != d.weight || o.direction != d.direction || o.thin;
 }
 
 }  // namespace tileloc

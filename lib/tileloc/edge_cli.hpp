@@ -22,10 +22,11 @@ struct EdgeCliOptions {
   double smooth = EdgeOptions{}.smooth;  // Gaussian pre-smoothing sigma, pixels
   std::string weight = "none";           // none, strength, area, strength+area
   double direction = 0;                  // direction filter tolerance (rad); 0 = off
+  bool thin = false;                     // sobel: thin edges at sub-pixel positions
 };
 
 // Adds --detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask,
-// --edge-smooth, --weight and --direction-filter. `prefix` starts every description (e.g. "With
+// --edge-smooth, --weight, --direction-filter and --thin. `prefix` starts every description (e.g. "With
 // --calib: "). `smooth_names` names the pre-smoothing option: tileplan keeps its own --smooth as
 // well ("--smooth,--edge-smooth"), tilematch's --smooth being its mod-space smoothing.
 void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& prefix = "",

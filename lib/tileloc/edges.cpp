@@ -53,8 +53,10 @@ void check_inputs(const cv::Mat& gray, const EdgeOptions& o) {
 // 3x3 Sobel derivatives in integer arithmetic; borders 0.
 void sobel3(const cv::Mat& gray, cv::Mat& gx, cv::Mat& gy) {
   const int w = gray.cols, h = gray.rows;
-  gx = cv::Mat::zeros(h, w, CV_16SC1);
-  gy = cv::Mat::zeros(h, w, CV_16SC1);
+  gx.create(h, w, CV_16SC1);  // reuses the caller's buffers (detect_edges_into)
+  gy.create(h, w, CV_16SC1);
+  gx.setTo(0);
+  gy.setTo(0);
   for (int v = 1; v < h - 1; ++v) {
     const uchar* r0 = gray.ptr<uchar>(v - 1);
     const uchar* r1 = gray.ptr<uchar>(v);
@@ -173,14 +175,68 @@ EdgeThresholds resolve_thresholds(const cv::Mat& gray, const EdgeOptions& o) {
   return resolve_thresholds_smoothed(smooth_for_edges(gray, o), o);
 }
 
-EdgeMap detect_edges(const cv::Mat& gray_in, const EdgeOptions& o) {
-  const cv::Mat gray = smooth_for_edges(gray_in, o);
+namespace {
+
+// EdgeOptions::thin on a detected map: clears the pixels that are not a maximum of the Sobel
+// magnitude across the edge and fills e.offset. The magnitudes compared are the full ones (a
+// neighbour outside the [low, high] band still counts), so a ridge whose top is above the upper
+// threshold keeps no shoulder pixel. Only the passing pixels and their two neighbours are looked
+// at: no full-image magnitude or offset buffer (fresh ones per frame cost more in page faults
+// than the whole pass).
+void thin_edges(EdgeMap& e) {
+  const int w = e.strength.cols, h = e.strength.rows;
+  e.offset.clear();
+  auto mag = [&](int v, int u) {
+    const float a = e.gx.ptr<short>(v)[u], b = e.gy.ptr<short>(v)[u];
+    return std::sqrt(a * a + b * b);
+  };
+  // tan(22.5 deg): the gradient's octant picks the neighbour pair
+  constexpr float kTan225 = 0.41421356f;
+  for (int v = 1; v < h - 1; ++v) {
+    float* s = e.strength.ptr<float>(v);
+    const short* a = e.gx.ptr<short>(v);
+    const short* b = e.gy.ptr<short>(v);
+    for (int u = 1; u < w - 1; ++u) {
+      if (!(s[u] > 0)) continue;
+      const float gu = a[u], gv = b[u], au = std::abs(gu), av = std::abs(gv);
+      int du = 0, dv = 0;
+      if (av <= kTan225 * au)
+        du = 1;
+      else if (au <= kTan225 * av)
+        dv = 1;
+      else
+        du = 1, dv = (gu > 0) == (gv > 0) ? 1 : -1;
+      const float m0 = std::sqrt(gu * gu + gv * gv), mp = mag(v + dv, u + du), mm = mag(v - dv, u - du);
+      // a plateau keeps its first pixel along the direction
+      if (!(m0 > mm && m0 >= mp)) {
+        s[u] = 0;
+        continue;
+      }
+      const float curv = mm - 2 * m0 + mp;
+      const float t = curv < 0 ? std::clamp(0.5f * (mm - mp) / curv, -0.5f, 0.5f) : 0.0f;
+      e.offset.emplace_back(t * static_cast<float>(du), t * static_cast<float>(dv));
+    }
+  }
+}
+
+}  // namespace
+
+EdgeMap detect_edges(const cv::Mat& gray, const EdgeOptions& o) {
   EdgeMap e;
+  detect_edges_into(gray, o, e);
+  return e;
+}
+
+void detect_edges_into(const cv::Mat& gray_in, const EdgeOptions& o, EdgeMap& e) {
+  const cv::Mat gray = smooth_for_edges(gray_in, o);
+  e.thin = false;
+  e.offset.clear();
   const int w = gray.cols, h = gray.rows;
   sobel3(gray, e.gx, e.gy);
   const EdgeThresholds t = resolve_thresholds_smoothed(gray, o);
   e.thresholds = t;
-  e.strength = cv::Mat::zeros(h, w, CV_32FC1);
+  e.strength.create(h, w, CV_32FC1);
+  e.strength.setTo(0);
   const double lo2 = t.low * t.low, hi2 = t.high * t.high;
 
   switch (o.detector) {
@@ -262,8 +318,12 @@ EdgeMap detect_edges(const cv::Mat& gray_in, const EdgeOptions& o) {
     }
   }
   if (!o.mask.empty()) e.strength.setTo(0, o.mask);
+  if (o.thin) {
+    if (o.detector != EdgeDetector::sobel) throw UsageError("thin edges: the sobel detector only");
+    thin_edges(e);
+    e.thin = true;
+  }
   e.count = cv::countNonZero(e.strength);
-  return e;
 }
 
 DirectionFilter::DirectionFilter(double heading, double tolerance)

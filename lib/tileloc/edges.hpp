@@ -65,6 +65,13 @@ struct EdgeOptions {
   // Strong-edge guard of the sobel detector (edge_guard.hpp): no edge within guard.radius pixels
   // of a gradient above guard.factor * high. Other detectors ignore it.
   EdgeGuardOptions guard;
+  // Sobel only: thin edges. Of the pixels that pass, keep those whose gradient magnitude is a
+  // maximum across the edge (non-maximum suppression along the gradient direction, quantized to
+  // the 8 neighbours), each placed at the sub-pixel position of the maximum (a parabola through
+  // the magnitudes of the pixel and its two neighbours along that direction). A smoothed edge
+  // passes the thresholds over a band of 2-4 pixels whose extent the noise moves; its ridge is
+  // one point per crossing, where the edge is.
+  bool thin = false;
 };
 
 struct EdgeMap {
@@ -72,6 +79,10 @@ struct EdgeMap {
   cv::Mat gx, gy;    // CV_16SC1 3x3 Sobel derivatives (for the direction filter)
   EdgeThresholds thresholds;  // what was applied
   long count = 0;             // nonzero pixels of strength
+  // EdgeOptions::thin: the sub-pixel displacement (du, dv) of the edge from the pixel centre,
+  // |du|, |dv| <= 0.5, of every nonzero pixel of strength in row-major order; empty otherwise.
+  bool thin = false;
+  std::vector<cv::Vec2f> offset;
 };
 
 // The pre-smoothed image the detectors work on (gray itself when o.smooth <= 0).
@@ -88,6 +99,9 @@ EdgeThresholds auto_thresholds(const std::vector<long>& hist, const EdgeOptions&
 // Runs the selected detector on an 8-bit gray image. Throws InputError when the image is not
 // CV_8UC1 or the mask has the wrong size/type.
 EdgeMap detect_edges(const cv::Mat& gray, const EdgeOptions& o);
+// The same into e, reusing its buffers when they have the size (and no other owner): fresh
+// image-sized buffers per frame cost more in page faults than the detection itself.
+void detect_edges_into(const cv::Mat& gray, const EdgeOptions& o, EdgeMap& e);
 
 // The grid-direction test of the direction filter.
 class DirectionFilter {

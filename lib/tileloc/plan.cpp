@@ -294,12 +294,33 @@ PlanEdges plan_edges_from_map(const EdgeMap& e, const CalibTable& calib, const P
     calib.check_image_size(e.strength.cols, e.strength.rows, "image");
   out.points.reserve(static_cast<size_t>(e.count));
   PointSink sink(calib, opt, e.thresholds, out, st);
+  const bool thin = e.thin;
+  size_t k = 0;  // thin: the index of the pixel's entry in e.offset
+  const cv::Mat& F = calib.image_to_floor;
   for (int v = 0; v < e.strength.rows; ++v) {
     const float* s = e.strength.ptr<float>(v);
     const short* a = e.gx.ptr<short>(v);
     const short* b = e.gy.ptr<short>(v);
-    for (int u = 0; u < e.strength.cols; ++u)
-      if (s[u] > 0) sink.add(u, v, a[u], b[u], s[u]);
+    for (int u = 0; u < e.strength.cols; ++u) {
+      if (!(s[u] > 0)) continue;
+      if (!thin) {
+        sink.add(u, v, a[u], b[u], s[u]);
+        continue;
+      }
+      // Thin edges: the floor point of the edge's sub-pixel position, bilinear in the table
+      // (the pixel's own where a corner sees no floor).
+      const cv::Vec2f d = e.offset.at(k++);
+      const float uf = static_cast<float>(u) + d[0], vf = static_cast<float>(v) + d[1];
+      const int u0 = std::clamp(static_cast<int>(std::floor(uf)), 0, F.cols - 2);
+      const int v0 = std::clamp(static_cast<int>(std::floor(vf)), 0, F.rows - 2);
+      const float fu = uf - static_cast<float>(u0), fv = vf - static_cast<float>(v0);
+      const cv::Vec2f p00 = F.at<cv::Vec2f>(v0, u0), p10 = F.at<cv::Vec2f>(v0, u0 + 1);
+      const cv::Vec2f p01 = F.at<cv::Vec2f>(v0 + 1, u0), p11 = F.at<cv::Vec2f>(v0 + 1, u0 + 1);
+      cv::Vec2f f = p00 * ((1 - fu) * (1 - fv)) + p10 * (fu * (1 - fv)) + p01 * ((1 - fu) * fv) + p11 * (fu * fv);
+      const cv::Vec2f own = F.at<cv::Vec2f>(v, u);
+      if (std::isnan(f[0]) || std::isnan(f[1]) || std::isnan(own[0])) f = own;
+      sink.add(u, v, f, a[u], b[u], s[u]);
+    }
   }
   st.plan_edges = static_cast<long>(out.points.size());
   st.plan_ms = ms_since(t0);
@@ -310,9 +331,10 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   check_sizes(gray, calib, opt);
   PlanStats local;
   PlanStats& st = stats ? *stats : local;
-  if (opt.edges.detector != EdgeDetector::sobel) {
+  if (opt.edges.detector != EdgeDetector::sobel || opt.edges.thin) {  // the generic path
     const auto t0 = std::chrono::steady_clock::now();
-    const EdgeMap e = detect_edges(gray, opt.edges);
+    thread_local EdgeMap e;  // one per worker thread, its buffers reused frame after frame
+    detect_edges_into(gray, opt.edges, e);
     const double edges_ms = ms_since(t0);
     PlanEdges out = plan_edges_from_map(e, calib, opt, &st);
     st.edges_ms = edges_ms;
@@ -533,6 +555,7 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
     plan["direction_filter"] = Json{{"tolerance", po.edges.direction_tolerance},
                                     {"heading", *po.edges.heading},
                                     {"rejected", st.direction_rejected}};
+  plan["thin"] = po.edges.thin;
   plan["masked"] = !po.edges.mask.empty();
   plan["weight"] = weight_name(po);
   plan["pixel"] = to_string(fi.pixel);

@@ -80,3 +80,31 @@ for line in open("tracked.jsonl"):
 PY
 expect_exit 2 tilematch --calib run/calib-exact.json --direction-filter 50deg run/prior.jsonl
 expect_err 'direction-filter: must be in'
+
+# Thin edges: one point per edge crossing at its sub-pixel position, in both tools alike.
+with_truth_priors loop loop/prior.jsonl
+expect_exit 0 tilematch --calib loop/calib-exact.json --thin --no-timing -o thin.jsonl loop/prior.jsonl
+expect_exit 0 tilematch --calib loop/calib-exact.json --no-timing -o band.jsonl loop/prior.jsonl
+expect_exit 0 tileplan --calib loop/calib-exact.json --thin --no-timing -o thinplan.jsonl loop/prior.jsonl
+python3 - <<'PY' || fail "thin edges"
+import json, math
+truth = {t["frame"]: t for t in map(json.loads, open("loop/truth.jsonl")) if t["kind"] == "frame"}
+thin = [json.loads(l) for l in open("thin.jsonl")]
+band = [json.loads(l) for l in open("band.jsonl")]
+plan = [json.loads(l) for l in open("thinplan.jsonl")]
+assert len(thin) == len(band) == len(plan) == 2
+for t, b, p in zip(thin, band, plan):
+    assert t["plan"]["thin"] is True and b["plan"]["thin"] is False, (t["plan"], b["plan"])
+    assert t["plan"]["edges"] == p["plan"]["edges"], (t["plan"]["edges"], p["plan"]["edges"])
+    assert t["match"]["points"] < 0.6 * b["match"]["points"], (t["match"]["points"], b["match"]["points"])
+    m, g = t["match"], truth[t["frame"]]
+    assert m["ok"], m
+    e = math.hypot(m["pose"]["x"] - g["x"], m["pose"]["y"] - g["y"])
+    et = abs(math.degrees(math.remainder(m["pose"]["theta"] - g["theta"], 2 * math.pi)))
+    print("frame %d: thin %.2f mm %.3f deg, %d of %d points" % (t["frame"], e * 1e3, et, m["points"], b["match"]["points"]))
+    assert e < 0.0127 and et < 0.5, (e, et)
+PY
+expect_exit 2 tilematch --calib loop/calib-exact.json --thin --detector canny loop/prior.jsonl
+expect_err '^tilematch: --thin: the sobel detector only'
+expect_exit 2 tilematch --thin loop/prior.jsonl
+expect_err 'need --calib'

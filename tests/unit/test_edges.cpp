@@ -226,3 +226,50 @@ TEST_CASE("edges: detector names") {
   CHECK(to_string(EdgeDetector::laplace) == "laplace");
   CHECK_THROWS_AS(parse_edge_detector("prewitt"), UsageError);
 }
+
+namespace {
+// A blurred vertical step of height 60 whose edge is at column position x0 (pixel centres at
+// integers): value = 100 + 60 * Phi((u - x0) / sigma), Phi the normal CDF.
+cv::Mat soft_step(double x0, double sigma, int w = 80, int h = 30) {
+  cv::Mat img(h, w, CV_8UC1);
+  for (int u = 0; u < w; ++u) {
+    const double phi = 0.5 * std::erfc(-(u - x0) / (sigma * std::sqrt(2.0)));
+    img.col(u).setTo(cv::saturate_cast<uchar>(100 + 60 * phi));
+  }
+  return img;
+}
+}  // namespace
+
+TEST_CASE("edges: thin sobel edges keep one pixel per crossing, at the edge's sub-pixel position") {
+  EdgeOptions o;
+  o.smooth = 0;
+  o.auto_threshold = false;
+  o.low = 10, o.high = 1000;
+  for (const double x0 : {40.0, 40.3, 40.5, 39.8}) {
+    CAPTURE(x0);
+    const cv::Mat img = soft_step(x0, 1.5);
+    const EdgeMap band = detect_edges(img, o);
+    o.thin = true;
+    const EdgeMap thin = detect_edges(img, o);
+    o.thin = false;
+    CHECK(!band.thin);
+    CHECK(band.offset.empty());
+    REQUIRE(thin.thin);
+    REQUIRE(thin.offset.size() == static_cast<size_t>(thin.count));
+    // the band is several pixels wide, the thin map one pixel per row (rows 1 .. h-2)
+    CHECK(edge_cols(band, 15).size() >= 3);
+    size_t k = 0;
+    for (int v = 1; v < img.rows - 1; ++v) {
+      const std::vector<int> cols = edge_cols(thin, v);
+      REQUIRE(cols.size() == 1);
+      const cv::Vec2f d = thin.offset[k++];
+      CHECK(d[1] == 0.0f);  // a horizontal gradient: displaced along u only
+      // the 8-bit rounding of the ramp leaves a few hundredths of a pixel
+      CHECK(std::abs(cols[0] + d[0] - x0) < 0.08);
+    }
+  }
+  // Only the sobel detector has it.
+  o.thin = true;
+  o.detector = EdgeDetector::canny;
+  CHECK_THROWS_AS(detect_edges(soft_step(40, 1.5), o), UsageError);
+}

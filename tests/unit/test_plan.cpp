@@ -329,3 +329,48 @@ TEST_CASE("plan: gray plan view shows the grout lines; bad sizes are input error
   CHECK_THROWS_AS(plan_edges(img, rig().table, o), InputError);
   CHECK_THROWS_AS(plan_view_gray(small, rig().table), InputError);
 }
+
+TEST_CASE("plan: thin edges lie closer to their lines' edges than the thresholded band") {
+  const Scene s;
+  const cv::Mat img = render(s);
+  // The spread of |d| (d: distance from the x line) over the points near x lines, in 0.5 m
+  // stretches of range (the blurred edges lie further out where a pixel covers more floor):
+  // the RMS of |d| about its stretch's mean. The band spreads over the 2-4 pixels that pass the
+  // thresholds; a ridge is one point per crossing.
+  auto spread = [&](const PlanEdges& e, long* n) {
+    double s1[16] = {}, s2[16] = {}, c[16] = {};
+    *n = 0;
+    for (const EdgePoint& p : e.points) {
+      const Vec2 w = s.pose.apply({p.x, p.y});
+      const double dx = cyclic_diff(w.x, s.grid.origin_x, s.grid.period_x);
+      const double dy = cyclic_diff(w.y, s.grid.origin_y, s.grid.period_y);
+      if (!(std::abs(dx) < 0.015 && std::abs(dy) > 0.04)) continue;
+      const int k = std::clamp(static_cast<int>(p.x / 0.5), 0, 15);
+      s1[k] += std::abs(dx), s2[k] += dx * dx, c[k] += 1;
+      ++*n;
+    }
+    double ss = 0;
+    for (int k = 0; k < 16; ++k)
+      if (c[k] > 0) ss += s2[k] - s1[k] * s1[k] / c[k];
+    return std::sqrt(ss / double(*n));
+  };
+  PlanOptions o;
+  const PlanEdges band = plan_edges(img, rig().table, o, nullptr);
+  o.edges.thin = true;
+  PlanStats st;
+  const PlanEdges thin = plan_edges(img, rig().table, o, &st);
+  long nb = 0, nt = 0;
+  const double rb = spread(band, &nb), rt = spread(thin, &nt);
+  MESSAGE("near x lines: band " << nb << " points, spread " << rb * 1e3 << " mm; thin " << nt << ", " << rt * 1e3
+                                << " mm");
+  CHECK(st.plan_edges == long(thin.points.size()));
+  CHECK(nt > 300);
+  CHECK(nt < 0.6 * nb);
+  CHECK(rt < 0.75 * rb);
+  for (const EdgePoint& p : thin.points) {  // interpolated points stay inside the plan view
+    REQUIRE(p.x >= thin.plan.x_min);
+    REQUIRE(p.x < thin.plan.x_max);
+    REQUIRE(p.y > thin.plan.y_min);
+    REQUIRE(p.y <= thin.plan.y_max);
+  }
+}
