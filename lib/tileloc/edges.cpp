@@ -190,31 +190,17 @@ void thin_edges(EdgeMap& e) {
     const float a = e.gx.ptr<short>(v)[u], b = e.gy.ptr<short>(v)[u];
     return std::sqrt(a * a + b * b);
   };
-  // tan(22.5 deg): the gradient's octant picks the neighbour pair
-  constexpr float kTan225 = 0.41421356f;
   for (int v = 1; v < h - 1; ++v) {
     float* s = e.strength.ptr<float>(v);
     const short* a = e.gx.ptr<short>(v);
     const short* b = e.gy.ptr<short>(v);
     for (int u = 1; u < w - 1; ++u) {
       if (!(s[u] > 0)) continue;
-      const float gu = a[u], gv = b[u], au = std::abs(gu), av = std::abs(gv);
-      int du = 0, dv = 0;
-      if (av <= kTan225 * au)
-        du = 1;
-      else if (au <= kTan225 * av)
-        dv = 1;
+      float du = 0, dv = 0;
+      if (ridge_offset(u, v, a[u], b[u], mag, &du, &dv))
+        e.offset.emplace_back(du, dv);
       else
-        du = 1, dv = (gu > 0) == (gv > 0) ? 1 : -1;
-      const float m0 = std::sqrt(gu * gu + gv * gv), mp = mag(v + dv, u + du), mm = mag(v - dv, u - du);
-      // a plateau keeps its first pixel along the direction
-      if (!(m0 > mm && m0 >= mp)) {
         s[u] = 0;
-        continue;
-      }
-      const float curv = mm - 2 * m0 + mp;
-      const float t = curv < 0 ? std::clamp(0.5f * (mm - mp) / curv, -0.5f, 0.5f) : 0.0f;
-      e.offset.emplace_back(t * static_cast<float>(du), t * static_cast<float>(dv));
     }
   }
 }

@@ -15,6 +15,7 @@
 //  wlv     : weighted local variance: the Gaussian-weighted (sigma wlv_sigma) standard deviation
 //            of the gray levels around each pixel, kept within [low, high].
 // One-pixel image borders are never edges (no full neighbourhood).
+#include <cmath>
 #include <limits>
 #include <optional>
 #include <string>
@@ -99,6 +100,33 @@ EdgeThresholds auto_thresholds(const std::vector<long>& hist, const EdgeOptions&
 // Runs the selected detector on an 8-bit gray image. Throws InputError when the image is not
 // CV_8UC1 or the mask has the wrong size/type.
 EdgeMap detect_edges(const cv::Mat& gray, const EdgeOptions& o);
+
+// EdgeOptions::thin for one passing pixel (u, v) with Sobel gradient (gu, gv): whether its
+// magnitude is a maximum across the edge, i.e. along the gradient's octant (8 neighbours),
+// mag(v, u) giving the neighbours' magnitudes; if so, *off gets the sub-pixel displacement of
+// the maximum (parabola through the three magnitudes), |du|, |dv| <= 0.5. A plateau keeps its
+// first pixel along the direction. detect_edges and plan_edges' fused pass share it, so that
+// they keep the same points.
+template <class Mag>
+inline bool ridge_offset(int u, int v, float gu, float gv, const Mag& mag, float* du_out, float* dv_out) {
+  constexpr float kTan225 = 0.41421356f;  // tan(22.5 deg): the octant picks the neighbour pair
+  const float au = gu < 0 ? -gu : gu, av = gv < 0 ? -gv : gv;
+  int du = 0, dv = 0;
+  if (av <= kTan225 * au)
+    du = 1;
+  else if (au <= kTan225 * av)
+    dv = 1;
+  else
+    du = 1, dv = (gu > 0) == (gv > 0) ? 1 : -1;
+  const float m0 = std::sqrt(gu * gu + gv * gv), mp = mag(v + dv, u + du), mm = mag(v - dv, u - du);
+  if (!(m0 > mm && m0 >= mp)) return false;
+  const float curv = mm - 2 * m0 + mp;
+  float t = curv < 0 ? 0.5f * (mm - mp) / curv : 0.0f;
+  t = t < -0.5f ? -0.5f : (t > 0.5f ? 0.5f : t);
+  *du_out = t * static_cast<float>(du);
+  *dv_out = t * static_cast<float>(dv);
+  return true;
+}
 // The same into e, reusing its buffers when they have the size (and no other owner): fresh
 // image-sized buffers per frame cost more in page faults than the detection itself.
 void detect_edges_into(const cv::Mat& gray, const EdgeOptions& o, EdgeMap& e);

@@ -22,6 +22,21 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Thin edges: the floor point of an edge at pixel (u, v) displaced by (du, dv), bilinear in the
+// image-to-floor table; the pixel's own point where a corner of the interpolation sees no floor.
+cv::Vec2f floor_at_subpixel(const cv::Mat& F, int u, int v, float du, float dv) {
+  const cv::Vec2f own = F.at<cv::Vec2f>(v, u);
+  const float uf = static_cast<float>(u) + du, vf = static_cast<float>(v) + dv;
+  const int u0 = std::clamp(static_cast<int>(std::floor(uf)), 0, F.cols - 2);
+  const int v0 = std::clamp(static_cast<int>(std::floor(vf)), 0, F.rows - 2);
+  const float fu = uf - static_cast<float>(u0), fv = vf - static_cast<float>(v0);
+  const cv::Vec2f* r0 = F.ptr<cv::Vec2f>(v0);
+  const cv::Vec2f* r1 = F.ptr<cv::Vec2f>(v0 + 1);
+  const cv::Vec2f f = r0[u0] * ((1 - fu) * (1 - fv)) + r0[u0 + 1] * (fu * (1 - fv)) + r1[u0] * ((1 - fu) * fv) +
+                      r1[u0 + 1] * (fu * fv);
+  return std::isnan(f[0]) || std::isnan(f[1]) || std::isnan(own[0]) ? own : f;
+}
+
 // Maps accepted edge pixels to floor points: the part shared by the fused and the generic path.
 class PointSink {
  public:
@@ -307,19 +322,8 @@ PlanEdges plan_edges_from_map(const EdgeMap& e, const CalibTable& calib, const P
         sink.add(u, v, a[u], b[u], s[u]);
         continue;
       }
-      // Thin edges: the floor point of the edge's sub-pixel position, bilinear in the table
-      // (the pixel's own where a corner sees no floor).
       const cv::Vec2f d = e.offset.at(k++);
-      const float uf = static_cast<float>(u) + d[0], vf = static_cast<float>(v) + d[1];
-      const int u0 = std::clamp(static_cast<int>(std::floor(uf)), 0, F.cols - 2);
-      const int v0 = std::clamp(static_cast<int>(std::floor(vf)), 0, F.rows - 2);
-      const float fu = uf - static_cast<float>(u0), fv = vf - static_cast<float>(v0);
-      const cv::Vec2f p00 = F.at<cv::Vec2f>(v0, u0), p10 = F.at<cv::Vec2f>(v0, u0 + 1);
-      const cv::Vec2f p01 = F.at<cv::Vec2f>(v0 + 1, u0), p11 = F.at<cv::Vec2f>(v0 + 1, u0 + 1);
-      cv::Vec2f f = p00 * ((1 - fu) * (1 - fv)) + p10 * (fu * (1 - fv)) + p01 * ((1 - fu) * fv) + p11 * (fu * fv);
-      const cv::Vec2f own = F.at<cv::Vec2f>(v, u);
-      if (std::isnan(f[0]) || std::isnan(f[1]) || std::isnan(own[0])) f = own;
-      sink.add(u, v, f, a[u], b[u], s[u]);
+      sink.add(u, v, floor_at_subpixel(F, u, v, d[0], d[1]), a[u], b[u], s[u]);
     }
   }
   st.plan_edges = static_cast<long>(out.points.size());
@@ -331,7 +335,7 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   check_sizes(gray, calib, opt);
   PlanStats local;
   PlanStats& st = stats ? *stats : local;
-  if (opt.edges.detector != EdgeDetector::sobel || opt.edges.thin) {  // the generic path
+  if (opt.edges.detector != EdgeDetector::sobel) {
     const auto t0 = std::chrono::steady_clock::now();
     thread_local EdgeMap e;  // one per worker thread, its buffers reused frame after frame
     detect_edges_into(gray, opt.edges, e);
@@ -409,7 +413,19 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   }
   // Pass 2, every row: drop the guarded pixels (strong bits of the rows within the radius),
   // count, and map the accepted floor pixels in order.
-  const bool plain = sink.plain();
+  const bool thin = opt.edges.thin;
+  const bool plain = sink.plain() && !thin;
+  // thin: the Sobel magnitude at any pixel of the smoothed image, 0 on its border (as sobel3
+  // leaves it), for the two neighbours across the edge
+  auto magnitude = [&g, w, h](int v, int u) {
+    if (u < 1 || v < 1 || u >= w - 1 || v >= h - 1) return 0.0f;
+    const uchar* q0 = g.ptr<uchar>(v - 1);
+    const uchar* q1 = g.ptr<uchar>(v);
+    const uchar* q2 = g.ptr<uchar>(v + 1);
+    const float gx = static_cast<float>((q0[u + 1] - q0[u - 1]) + 2 * (q1[u + 1] - q1[u - 1]) + (q2[u + 1] - q2[u - 1]));
+    const float gy = static_cast<float>((q2[u - 1] + 2 * q2[u] + q2[u + 1]) - (q0[u - 1] + 2 * q0[u] + q0[u + 1]));
+    return std::sqrt(gx * gx + gy * gy);
+  };
   long image_edges = 0, off_floor = 0;
   for (int v = 1; v < h - 1; ++v) {
     const uint64_t* arow = &acc[static_cast<size_t>(v) * nw];
@@ -431,6 +447,28 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
         e &= ~gbits;
       }
       const uint64_t on = e & frow_bits[i];
+      if (thin) {
+        // Every accepted pixel is thinned first, on the floor or not, so that the counts are
+        // those of detect_edges' thin map (the generic path).
+        const uchar* p0 = g.ptr<uchar>(v - 1);
+        const uchar* p1 = g.ptr<uchar>(v);
+        const uchar* p2 = g.ptr<uchar>(v + 1);
+        for (uint64_t b = e; b; b &= b - 1) {
+          const int j = std::countr_zero(b), u = 1 + kWord * i + j;
+          const int gx = (p0[u + 1] - p0[u - 1]) + 2 * (p1[u + 1] - p1[u - 1]) + (p2[u + 1] - p2[u - 1]);
+          const int gy = (p2[u - 1] + 2 * p2[u] + p2[u + 1]) - (p0[u - 1] + 2 * p0[u] + p0[u + 1]);
+          float du = 0, dv = 0;
+          if (!ridge_offset(u, v, static_cast<float>(gx), static_cast<float>(gy), magnitude, &du, &dv)) continue;
+          ++image_edges;
+          if (!((on >> j) & 1u)) {
+            ++off_floor;
+            continue;
+          }
+          sink.add_floor(u, v, floor_at_subpixel(calib.image_to_floor, u, v, du, dv), gx, gy,
+                         std::sqrt(static_cast<float>(gx * gx + gy * gy)));
+        }
+        continue;
+      }
       image_edges += bits64(e);
       off_floor += bits64(e & ~on);
       for (uint64_t b = on; b; b &= b - 1) {

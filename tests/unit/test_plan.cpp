@@ -240,6 +240,19 @@ TEST_CASE("plan: the fast fused pass gives exactly the reference's edge points o
   o.edges.guard.radius = 2;
   o.weight_strength = true;
   check_same_as_reference(gray, table, o, "guard with the direction filter and strength weights");
+  // thin edges: the fused pass thins the accepted pixels as detect_edges does
+  o = PlanOptions{};
+  o.edges.thin = true;
+  check_same_as_reference(gray, table, o, "thin");
+  const PlanEdges thin = plan_edges(gray, table, o);
+  CHECK(thin.points.size() < 0.6 * def.points.size());
+  o.weight_area = true;
+  o.weight_strength = true;
+  o.edges.direction_tolerance = deg2rad(20);
+  o.edges.heading = pose.theta;
+  o.edges.mask = cv::Mat::zeros(gray.size(), CV_8UC1);
+  o.edges.mask(cv::Rect(101, 300, 233, 180)).setTo(255);
+  check_same_as_reference(gray, table, o, "thin, weights, direction filter and a mask");
 
   // A second table (its own buffer) with the left half and a hole off the floor: the per-table
   // floor lookup follows the table handed in, also when switching back and forth.
