@@ -143,6 +143,32 @@ for p in "${names[@]}"; do
     -o "$S/acc/$p.json"
 done
 
+# ------------------------------------------------------------------ thin edges, leave-one-out
+# The same folds with thin edges (tilematch --thin), their thresholds learned on thin matches.
+thin_names=()
+if [[ $HAVE_TILEMATCH == 1 ]]; then
+  mkdir -p "$S/learn-thin" "$S/acc-thin"
+  rm -f "$S"/acc-thin/*.json
+  for p in "${names[@]}"; do
+    log "matching $p with thin edges"
+    tilematch_run "$S/runs/$p" "$S/runs/$p/match-thin.jsonl" --thin
+  done
+  for p in "${names[@]}"; do
+    margs=()
+    for q in "${names[@]}"; do
+      [[ $q == "$p" ]] && continue
+      margs+=("$S/runs/$q/match-thin.jsonl" "$S/runs/$q/truth.jsonl")
+    done
+    "$BB/bench_accuracy" merge "$S/learn-thin/train-$p.jsonl" "$S/learn-thin/truth-$p.jsonl" "${margs[@]}"
+    tilecred learn --world-error --truth "$S/learn-thin/truth-$p.jsonl" -o "$S/learn-thin/params-$p.json" \
+      --report "$S/learn-thin/report-$p.json" "$S/learn-thin/train-$p.jsonl" 2>>"$S/learn.log"
+    tilecred --params "$S/learn-thin/params-$p.json" -o "$S/runs/$p/cred-thin.jsonl" "$S/runs/$p/match-thin.jsonl"
+    "$BB/bench_accuracy" stats --name "$p" --records "$S/runs/$p/cred-thin.jsonl" --truth "$S/runs/$p/truth.jsonl" \
+      -o "$S/acc-thin/$p.json"
+    thin_names+=("$p")
+  done
+fi
+
 # ------------------------------------------------------------------ unseen seeds, shipped thresholds
 # The shipped share/tileloc/credibility.json is learned on seeds 2 and 3 (learn_shipped_credibility.sh),
 # the folds above on seed 1; these runs use other seeds, so neither set of thresholds has seen them.
@@ -276,6 +302,18 @@ for p in "${names[@]}"; do acc_files+=("$S/acc/$p.json"); done
       "$S/learn/params-$p.json"
   done
   echo
+  if ((${#thin_names[@]} > 0)); then
+    echo "### Thin edges (\`--thin\`), leave-one-out"
+    echo
+    echo "The same runs matched with \`tilematch --thin\` (one point per edge crossing at its sub-pixel position,"
+    echo "see tileplan(1)), the folds' thresholds learned on those matches. The tracked runs' trackers still"
+    echo "decide their re-anchoring with the shipped thresholds, learned on the default edges."
+    echo
+    thin_files=()
+    for p in "${thin_names[@]}"; do thin_files+=("$S/acc-thin/$p.json"); done
+    "$BB/bench_accuracy" table "${thin_files[@]}"
+    echo
+  fi
   echo "## Unseen seeds"
   echo
   echo "The same presets rendered with seed(s) $FRESH_SEEDS, which no threshold was learned on. First with the"

@@ -26,8 +26,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     const cv::Mat img = tileloc::load_mono8(path, "image");
     if (img.empty() || img.depth() != CV_8U || img.channels() != 1) std::abort();
-    volatile int s = 0;
+    // touch the last pixel of every row (an undersized buffer shows under ASan)
+    int s = 0;
     for (int r = 0; r < img.rows; ++r) s += img.ptr<uchar>(r)[img.cols - 1];
+    static volatile int sink;
+    sink = s;
   } catch (const tileloc::InputError&) {
   }
   return 0;
