@@ -129,19 +129,26 @@ for pf in "${PRESETS[@]}"; do
 done
 
 # ------------------------------------------------------------------ leave-one-out credibility
-for p in "${names[@]}"; do
-  margs=()
-  for q in "${names[@]}"; do
-    [[ $q == "$p" ]] && continue
-    margs+=("$S/runs/$q/match.jsonl" "$S/runs/$q/truth.jsonl")
+# leave_one_out SUFFIX LEARN_DIR ACC_DIR: for every preset, thresholds learned on the other
+# presets' match$SUFFIX.jsonl judge its own (-> cred$SUFFIX.jsonl), and its stats go to ACC_DIR.
+leave_one_out() {
+  local sfx=$1 L=$2 A=$3 p q
+  local margs
+  for p in "${names[@]}"; do
+    margs=()
+    for q in "${names[@]}"; do
+      [[ $q == "$p" ]] && continue
+      margs+=("$S/runs/$q/match$sfx.jsonl" "$S/runs/$q/truth.jsonl")
+    done
+    "$BB/bench_accuracy" merge "$L/train-$p.jsonl" "$L/truth-$p.jsonl" "${margs[@]}"
+    tilecred learn --world-error --truth "$L/truth-$p.jsonl" -o "$L/params-$p.json" \
+      --report "$L/report-$p.json" "$L/train-$p.jsonl" 2>>"$S/learn.log"
+    tilecred --params "$L/params-$p.json" -o "$S/runs/$p/cred$sfx.jsonl" "$S/runs/$p/match$sfx.jsonl"
+    "$BB/bench_accuracy" stats --name "$p" --records "$S/runs/$p/cred$sfx.jsonl" --truth "$S/runs/$p/truth.jsonl" \
+      -o "$A/$p.json"
   done
-  "$BB/bench_accuracy" merge "$S/learn/train-$p.jsonl" "$S/learn/truth-$p.jsonl" "${margs[@]}"
-  tilecred learn --world-error --truth "$S/learn/truth-$p.jsonl" -o "$S/learn/params-$p.json" \
-    --report "$S/learn/report-$p.json" "$S/learn/train-$p.jsonl" 2>>"$S/learn.log"
-  tilecred --params "$S/learn/params-$p.json" -o "$S/runs/$p/cred.jsonl" "$S/runs/$p/match.jsonl"
-  "$BB/bench_accuracy" stats --name "$p" --records "$S/runs/$p/cred.jsonl" --truth "$S/runs/$p/truth.jsonl" \
-    -o "$S/acc/$p.json"
-done
+}
+leave_one_out "" "$S/learn" "$S/acc"
 
 # ------------------------------------------------------------------ thin edges, leave-one-out
 # The same folds with thin edges (tilematch --thin), their thresholds learned on thin matches.
@@ -153,20 +160,8 @@ if [[ $HAVE_TILEMATCH == 1 ]]; then
     log "matching $p with thin edges"
     tilematch_run "$S/runs/$p" "$S/runs/$p/match-thin.jsonl" --thin
   done
-  for p in "${names[@]}"; do
-    margs=()
-    for q in "${names[@]}"; do
-      [[ $q == "$p" ]] && continue
-      margs+=("$S/runs/$q/match-thin.jsonl" "$S/runs/$q/truth.jsonl")
-    done
-    "$BB/bench_accuracy" merge "$S/learn-thin/train-$p.jsonl" "$S/learn-thin/truth-$p.jsonl" "${margs[@]}"
-    tilecred learn --world-error --truth "$S/learn-thin/truth-$p.jsonl" -o "$S/learn-thin/params-$p.json" \
-      --report "$S/learn-thin/report-$p.json" "$S/learn-thin/train-$p.jsonl" 2>>"$S/learn.log"
-    tilecred --params "$S/learn-thin/params-$p.json" -o "$S/runs/$p/cred-thin.jsonl" "$S/runs/$p/match-thin.jsonl"
-    "$BB/bench_accuracy" stats --name "$p" --records "$S/runs/$p/cred-thin.jsonl" --truth "$S/runs/$p/truth.jsonl" \
-      -o "$S/acc-thin/$p.json"
-    thin_names+=("$p")
-  done
+  leave_one_out -thin "$S/learn-thin" "$S/acc-thin"
+  thin_names=("${names[@]}")
 fi
 
 # ------------------------------------------------------------------ unseen seeds, shipped thresholds
