@@ -33,8 +33,9 @@ void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& p
                           const std::string& smooth_names = "--edge-smooth");
 
 // Fills the edge part of `ro` (detector, thresholds, guard, Bayer method, mask, pre-smoothing,
-// point weights, direction filter). Throws UsageError / InputError for a bad detector name, a
-// direction filter outside [0, 45deg) or an unreadable mask.
+// point weights, direction filter, thin edges). Throws UsageError / InputError for a bad
+// detector name, a direction filter outside [0, 45deg), --thin with another detector than sobel
+// or an unreadable mask.
 void apply_edge_cli_options(const EdgeCliOptions& o, PlanRunOptions& ro);
 
 // Whether any of these options differs from its default (for "needs --calib" checks).

@@ -100,13 +100,16 @@ EdgeThresholds auto_thresholds(const std::vector<long>& hist, const EdgeOptions&
 // Runs the selected detector on an 8-bit gray image. Throws InputError when the image is not
 // CV_8UC1 or the mask has the wrong size/type.
 EdgeMap detect_edges(const cv::Mat& gray, const EdgeOptions& o);
+// The same into e, reusing its buffers when they have the size (and no other owner): fresh
+// image-sized buffers per frame cost more in page faults than the detection itself.
+void detect_edges_into(const cv::Mat& gray, const EdgeOptions& o, EdgeMap& e);
 
 // EdgeOptions::thin for one passing pixel (u, v) with Sobel gradient (gu, gv): whether its
 // magnitude is a maximum across the edge, i.e. along the gradient's octant (8 neighbours),
-// mag(v, u) giving the neighbours' magnitudes; if so, *off gets the sub-pixel displacement of
-// the maximum (parabola through the three magnitudes), |du|, |dv| <= 0.5. A plateau keeps its
-// first pixel along the direction. detect_edges and plan_edges' fused pass share it, so that
-// they keep the same points.
+// mag(v, u) giving the neighbours' magnitudes; if so, *du_out, *dv_out get the sub-pixel
+// displacement of the maximum (parabola through the three magnitudes), each at most 0.5. A
+// plateau keeps its first pixel along the direction. detect_edges and plan_edges' fused pass
+// share it, so that they keep the same points.
 template <class Mag>
 inline bool ridge_offset(int u, int v, float gu, float gv, const Mag& mag, float* du_out, float* dv_out) {
   constexpr float kTan225 = 0.41421356f;  // tan(22.5 deg): the octant picks the neighbour pair
@@ -127,9 +130,6 @@ inline bool ridge_offset(int u, int v, float gu, float gv, const Mag& mag, float
   *dv_out = t * static_cast<float>(dv);
   return true;
 }
-// The same into e, reusing its buffers when they have the size (and no other owner): fresh
-// image-sized buffers per frame cost more in page faults than the detection itself.
-void detect_edges_into(const cv::Mat& gray, const EdgeOptions& o, EdgeMap& e);
 
 // The grid-direction test of the direction filter.
 class DirectionFilter {
