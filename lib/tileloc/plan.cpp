@@ -178,6 +178,20 @@ const FloorBits& floor_bits_of(const CalibTable& calib, FloorBits& scratch) {
   return cache;
 }
 
+// The 3x3 Sobel gradient of g at (u, v), 1 <= u < cols - 1, 1 <= v < rows - 1 (detect_edges'
+// sobel3 at one pixel): pass 2 needs it only at the accepted pixels and, for thin edges, at their
+// neighbours across the edge.
+struct Gradient {
+  int gx, gy;
+};
+inline Gradient sobel_at(const cv::Mat& g, int u, int v) {
+  const uchar* p0 = g.ptr<uchar>(v - 1);
+  const uchar* p1 = g.ptr<uchar>(v);
+  const uchar* p2 = g.ptr<uchar>(v + 1);
+  return {(p0[u + 1] - p0[u - 1]) + 2 * (p1[u + 1] - p1[u - 1]) + (p2[u + 1] - p2[u - 1]),
+          (p2[u - 1] + 2 * p2[u] + p2[u + 1]) - (p0[u - 1] + 2 * p0[u] + p0[u + 1])};
+}
+
 // Horizontal Sobel parts of one image row: d[u] = r[u+1] - r[u-1], s[u] = r[u-1] + 2 r[u] + r[u+1]
 // for u in [1, w-1); the 3x3 gradient is then gx = d(v-1) + 2 d(v) + d(v+1), gy = s(v+1) - s(v-1).
 void sobel_parts_row(const uchar* r, int w, int16_t* d, int16_t* s) {
@@ -419,11 +433,8 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   // leaves it), for the two neighbours across the edge
   auto magnitude = [&g, w, h](int v, int u) {
     if (u < 1 || v < 1 || u >= w - 1 || v >= h - 1) return 0.0f;
-    const uchar* q0 = g.ptr<uchar>(v - 1);
-    const uchar* q1 = g.ptr<uchar>(v);
-    const uchar* q2 = g.ptr<uchar>(v + 1);
-    const float gx = static_cast<float>((q0[u + 1] - q0[u - 1]) + 2 * (q1[u + 1] - q1[u - 1]) + (q2[u + 1] - q2[u - 1]));
-    const float gy = static_cast<float>((q2[u - 1] + 2 * q2[u] + q2[u + 1]) - (q0[u - 1] + 2 * q0[u] + q0[u + 1]));
+    const Gradient d = sobel_at(g, u, v);
+    const float gx = static_cast<float>(d.gx), gy = static_cast<float>(d.gy);
     return std::sqrt(gx * gx + gy * gy);
   };
   long image_edges = 0, off_floor = 0;
@@ -450,13 +461,9 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
       if (thin) {
         // Every accepted pixel is thinned first, on the floor or not, so that the counts are
         // those of detect_edges' thin map (the generic path).
-        const uchar* p0 = g.ptr<uchar>(v - 1);
-        const uchar* p1 = g.ptr<uchar>(v);
-        const uchar* p2 = g.ptr<uchar>(v + 1);
         for (uint64_t b = e; b; b &= b - 1) {
           const int j = std::countr_zero(b), u = 1 + kWord * i + j;
-          const int gx = (p0[u + 1] - p0[u - 1]) + 2 * (p1[u + 1] - p1[u - 1]) + (p2[u + 1] - p2[u - 1]);
-          const int gy = (p2[u - 1] + 2 * p2[u] + p2[u + 1]) - (p0[u - 1] + 2 * p0[u] + p0[u + 1]);
+          const auto [gx, gy] = sobel_at(g, u, v);
           float du = 0, dv = 0;
           if (!ridge_offset(u, v, static_cast<float>(gx), static_cast<float>(gy), magnitude, &du, &dv)) continue;
           ++image_edges;
@@ -478,11 +485,7 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
           out.points.push_back({f[0], f[1], 1.0f});
           continue;
         }
-        const uchar* p0 = g.ptr<uchar>(v - 1);
-        const uchar* p1 = g.ptr<uchar>(v);
-        const uchar* p2 = g.ptr<uchar>(v + 1);
-        const int gx = (p0[u + 1] - p0[u - 1]) + 2 * (p1[u + 1] - p1[u - 1]) + (p2[u + 1] - p2[u - 1]);
-        const int gy = (p2[u - 1] + 2 * p2[u] + p2[u + 1]) - (p0[u - 1] + 2 * p0[u] + p0[u + 1]);
+        const auto [gx, gy] = sobel_at(g, u, v);
         sink.add_floor(u, v, f, gx, gy, std::sqrt(static_cast<double>(gx * gx + gy * gy)));
       }
     }
