@@ -25,7 +25,7 @@ using namespace tileloc;
 namespace {
 
 struct AxisOverride {
-  std::optional<double> rms_max, mse_max, contrast_min, rival_max, variance, variance_scale;
+  std::optional<double> rms_max, mse_max, contrast_min, rival_max, polarity_min, variance, variance_scale;
 };
 
 void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o, const std::string& unit2,
@@ -46,6 +46,10 @@ void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o,
                    "Trust " + axis + " only when its rival peak is <= this (1 = not tested)")
         ->type_name("Q")
         ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--" + axis + "-polarity-min", o.polarity_min,
+                 "Trust " + axis + " only when its edge polarity is >= this (-1 = not tested)")
+      ->type_name("S")
+      ->check(CLI::Range(-1.0, 1.0));
   app.add_option("--" + axis + "-variance", o.variance, "Variance of a trusted " + axis + " (" + unit2 + ")")
       ->type_name("VAR")
       ->check(CLI::PositiveNumber);
@@ -62,6 +66,7 @@ void apply_override(AxisThresholds& t, const AxisOverride& o) {
   if (o.mse_max) t.mse_max = *o.mse_max;
   if (o.contrast_min) t.contrast_min = *o.contrast_min;
   if (o.rival_max) t.rival_max = *o.rival_max;
+  if (o.polarity_min) t.polarity_min = *o.polarity_min;
 }
 
 void apply_override(AxisCredibilityParams& p, const AxisOverride& o) {
@@ -107,7 +112,7 @@ void set_baseline(CredibilityParams& p, const std::string& b) {
 }
 
 struct ApplyOptions {
-  std::string input = "-", output = "-", params, plot_dir, baseline;
+  std::string input = "-", output = "-", params, plot_dir, baseline, grout;
   AxisOverride x, y, theta;
   std::optional<double> prior_gate, gate_variance_cap;
 };
@@ -120,6 +125,7 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
   if (p.tracked)
     for (size_t a = 0; a < 3; ++a) apply_override((*p.tracked)[a], a == 0 ? o.x : a == 1 ? o.y : o.theta);
   set_baseline(p, o.baseline);
+  if (!o.grout.empty()) p.grout = parse_grout_polarity(o.grout);
   for (auto [option, value, target] : {std::tuple{"--prior-gate", &o.prior_gate, &p.prior_gate},
                                         std::tuple{"--gate-variance-cap", &o.gate_variance_cap, &p.gate_variance_cap}}) {
     if (!*value) continue;
@@ -156,7 +162,7 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
 
 struct LearnCli {
   std::vector<std::string> inputs{"-"};
-  std::string truth, static_pose, output, report, plot_dir, params, baseline;
+  std::string truth, static_pose, output, report, plot_dir, params, baseline, grout;
   std::optional<double> good_position, bad_position;
   int bins = 40;
   LearnOptions opt;
@@ -241,6 +247,7 @@ void run_learn(LearnCli& c, const CommonOptions& common) {
   if (c.bins < 1) throw UsageError("--bins: must be positive");
   c.opt.base = load_params(c.params);
   set_baseline(c.opt.base, c.baseline);
+  if (!c.grout.empty()) c.opt.base.grout = parse_grout_polarity(c.grout);
   std::map<long long, Pose2> truth;
   std::optional<Pose2> fixed;
   if (!c.truth.empty())
@@ -291,6 +298,11 @@ int main(int argc, char** argv) {
   app.add_option("--baseline", ap.baseline, "Subtract this from every confidence function before scoring")
       ->type_name("MODE")
       ->check(CLI::IsMember({"none", "min", "median"}));
+  app.add_option("--grout", ap.grout,
+                 "The floor's grout lines are darker or lighter than the tiles, for the edge polarity (default: the "
+                 "parameter file's, auto = per match)")
+      ->type_name("KIND")
+      ->check(CLI::IsMember({"auto", "dark", "light"}));
   app.add_option("--plot-dir", ap.plot_dir, "Write scatter pictures of the estimates coloured by trust into DIR")
       ->type_name("DIR");
   app.add_option("--prior-gate", ap.prior_gate,
@@ -319,6 +331,11 @@ int main(int argc, char** argv) {
                     "Subtract this from every confidence function before scoring (default: the base file's)")
       ->type_name("MODE")
       ->check(CLI::IsMember({"none", "min", "median"}));
+  learn->add_option("--grout", lc.grout,
+                    "The floor's grout lines are darker or lighter than the tiles, for the edge polarity (default: "
+                    "the base file's, auto = per match); written to the learned file")
+      ->type_name("KIND")
+      ->check(CLI::IsMember({"auto", "dark", "light"}));
   learn->add_option_function<std::string>(
            "--good-position",
            [&lc](const std::string& s) {
@@ -356,6 +373,8 @@ int main(int argc, char** argv) {
                   "Do not learn a contrast bound (contrast_min 0 on every axis)");
   learn->add_flag("--no-rival", [&lc](std::int64_t) { lc.opt.use_rival = false; },
                   "Do not learn a rival-peak bound (rival_max 1 on x and y)");
+  learn->add_flag("--no-polarity", [&lc](std::int64_t) { lc.opt.use_polarity = false; },
+                  "Do not learn an edge-polarity bound (polarity_min -1 on every axis)");
   learn->add_flag("--constant-variance", [&lc](std::int64_t) { lc.opt.scaled_variance = false; },
                   "Learn only the constant variances (variance_scale 0), not the scale of the fit's own sigma");
   learn->add_flag("--fixed-exponents", [&lc](std::int64_t) { lc.opt.fit_variance_exponents = false; },

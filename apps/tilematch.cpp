@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
 
   std::string input = "-", output = "-", calib_path, odom_path, start_text, cred_path, overlay;
   EdgeCliOptions edge_cli;
-  bool no_timing = false, no_refine = false;
+  bool no_timing = false, no_refine = false, no_polarity = false;
   int threads = 1;
   app.add_option("input", input, "Records (JSON Lines) from tileplan, or frame records with --calib; - or absent = stdin")
       ->type_name("FILE");
@@ -176,6 +176,9 @@ int main(int argc, char** argv) {
       ->type_name("N")
       ->check(CLI::Range(1, 64));
   app.add_option("--overlay", overlay, "Write match-FRAME.png and modspace-FRAME.png pictures into DIR")->type_name("DIR");
+  app.add_flag("--no-polarity", no_polarity,
+               "With --calib: do not measure the edge polarity (the points' gradients cost about 0.2 ms per frame; "
+               "tilecred then does not test it)");
   app.add_flag("--no-timing", no_timing, "Leave time_ms out of the match object (byte-identical reruns)");
 
   return run_tool(app, argc, argv, common, [&] {
@@ -195,6 +198,9 @@ int main(int argc, char** argv) {
       calib = std::make_unique<CalibTable>(CalibTable::load(calib_path));
       PlanRunOptions ro;
       apply_edge_cli_options(edge_cli, ro);
+      // Camera frames carry the gradient at every edge point; the fit measures the edge polarity
+      // with it (plan-view edge images carry none).
+      ro.plan.gradients = !no_polarity;
       // In-process edges carry the weights --weight gives them, and voting with them is what
       // --weight asks for; --weighted alone would vote with weights that are all 1.
       if (edge_cli.weight != "none")

@@ -61,9 +61,13 @@ MatchView read_match(const Json& rec, const Where& w) {
   }
   // the grid-line contrast (tilematch with refinement); absent = NaN (untrusted when a params
   // file asks for a contrast)
-  for (auto [path, target] :
-       {std::pair{"match.refine.contrast_x", &v.contrast.x}, std::pair{"match.refine.contrast_y", &v.contrast.y}})
+  for (auto [path, target] : {std::pair{"match.refine.contrast_x", &v.evidence.contrast_x},
+                              std::pair{"match.refine.contrast_y", &v.evidence.contrast_y}})
     read_optional(rec, w, path, *target, [](double x) { return x >= 0; }, "must be a non-negative number");
+  // the edge polarity (tilematch from camera frames); absent = NaN (not tested)
+  for (auto [path, target] : {std::pair{"match.refine.polarity_x", &v.evidence.polarity_x},
+                              std::pair{"match.refine.polarity_y", &v.evidence.polarity_y}})
+    read_optional(rec, w, path, *target, [](double x) { return x >= -1 && x <= 1; }, "must be a number in [-1, 1]");
   // the fit's standard errors and error correlations (tilematch with refinement); absent = NaN
   // (constant variance, no correlation)
   for (auto [path, target] : {std::pair{"match.refine.sigma_x", &v.uncertainty.x},
@@ -96,7 +100,7 @@ MatchView read_match(const Json& rec, const Where& w) {
 
 CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
   if (!m.has_conf) return untrusted_credibility();
-  CredibilityResult r = assess_against_prior(m.theta, m.x, m.y, m.contrast, m.uncertainty, p, m.prior,
+  CredibilityResult r = assess_against_prior(m.theta, m.x, m.y, m.evidence, m.uncertainty, p, m.prior,
                                              m.ok ? &m.pose : nullptr);
   if (!m.ok)
     for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) {
@@ -125,7 +129,8 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.truth = {truth.x, truth.y, truth.theta};
   s.rms.fill(kNaN);
   s.mse.fill(kNaN);
-  s.contrast = {m.contrast.x, m.contrast.y, m.contrast.theta()};
+  s.contrast = {m.evidence.contrast_x, m.evidence.contrast_y, m.evidence.contrast_theta()};
+  s.polarity = oriented_polarity(m.evidence, scoring.grout);
   s.rival.fill(kNaN);
   s.rival_full.fill(kNaN);
   s.sigma = {m.uncertainty.x, m.uncertainty.y, m.uncertainty.theta};
@@ -237,59 +242,77 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
 ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
                                   const std::vector<double>& contrast, const std::vector<double>& rival,
                                   const std::vector<bool>& good, double margin) {
+  return choose_thresholds(rms, mse, contrast, rival, {}, good, margin);
+}
+
+ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
+                                  const std::vector<double>& contrast, const std::vector<double>& rival,
+                                  const std::vector<double>& polarity, const std::vector<bool>& good, double margin) {
   const size_t n = rms.size();
   auto con = [&](size_t i) { return i < contrast.size() && std::isfinite(contrast[i]) ? contrast[i] : 0.0; };
   auto riv = [&](size_t i) { return i < rival.size() && std::isfinite(rival[i]) ? rival[i] : 1.0; };
-  auto subset = [&](double cmin, double qmax, std::vector<double>& r, std::vector<double>& m, std::vector<bool>& g) {
+  // a NaN polarity passes every bound, as when the thresholds are applied
+  auto pol = [&](size_t i) { return i < polarity.size() && std::isfinite(polarity[i]) ? polarity[i] : 1.0; };
+  auto within = [&](size_t i, double cmin, double qmax, double pmin) {
+    return con(i) >= cmin && riv(i) <= qmax && pol(i) >= pmin;
+  };
+  auto subset = [&](double cmin, double qmax, double pmin, std::vector<double>& r, std::vector<double>& m,
+                    std::vector<bool>& g) {
     r.clear(), m.clear(), g.clear();
     for (size_t i = 0; i < n; ++i)
-      if (con(i) >= cmin && riv(i) <= qmax) r.push_back(rms[i]), m.push_back(mse[i]), g.push_back(good[i]);
+      if (within(i, cmin, qmax, pmin)) r.push_back(rms[i]), m.push_back(mse[i]), g.push_back(good[i]);
   };
-  // candidate bounds: the goods' values, thinned to quantiles (the search is quadratic per pair)
-  auto candidates = [&](auto value, double none, bool use) {
+  // candidate bounds: the goods' values, thinned to quantiles (the search is quadratic per
+  // triple); the polarity, whose goods crowd near its top, gets fewer
+  auto candidates = [&](auto value, double none, bool use, size_t max_count) {
     std::vector<double> v;
     if (use)
       for (size_t i = 0; i < n; ++i)
         if (good[i]) v.push_back(value(i));
     std::sort(v.begin(), v.end());
     v.erase(std::unique(v.begin(), v.end()), v.end());
-    constexpr size_t kMax = 32;
     std::vector<double> out{none};
-    for (size_t k = 0; k < std::min(kMax, v.size()); ++k)
-      out.push_back(v.size() <= kMax ? v[k] : v[k * (v.size() - 1) / (kMax - 1)]);
+    for (size_t k = 0; k < std::min(max_count, v.size()); ++k)
+      out.push_back(v.size() <= max_count ? v[k] : v[k * (v.size() - 1) / (max_count - 1)]);
     return out;
   };
   const bool use_c = std::any_of(contrast.begin(), contrast.end(), [](double v) { return std::isfinite(v) && v > 0; });
   const bool use_q = std::any_of(rival.begin(), rival.end(), [](double v) { return std::isfinite(v); });
-  const std::vector<double> cs = candidates(con, 0.0, use_c), qs = candidates(riv, 1.0, use_q);
+  const bool use_p = std::any_of(polarity.begin(), polarity.end(), [](double v) { return std::isfinite(v); });
+  const std::vector<double> cs = candidates(con, 0.0, use_c, 32), qs = candidates(riv, 1.0, use_q, 32);
+  const std::vector<double> ps = candidates(pol, -1.0, use_p, 12);
   std::vector<double> r, m;
   std::vector<bool> g;
   size_t best = 0;
-  double best_c = 0, best_q = 1;
+  double best_c = 0, best_q = 1, best_p = -1;
   ThresholdChoice c;  // the (rms, mse) thresholds within the best bounds
-  for (double cb : cs)
-    for (double qb : qs) {
-      subset(cb, qb, r, m, g);
-      const ThresholdChoice t = choose_thresholds(r, m, g, margin);
-      if (t.trusted_good == 0) continue;
-      if (t.trusted_good > best || (t.trusted_good == best && (cb > best_c || (cb == best_c && qb < best_q))))
-        best = t.trusted_good, best_c = cb, best_q = qb, c = t;
-    }
-  double cmin = 0, qmax = 1;
-  if (best > 0 && (best_c > 0 || best_q < 1)) {
+  for (double pb : ps)
+    for (double cb : cs)
+      for (double qb : qs) {
+        subset(cb, qb, pb, r, m, g);
+        const ThresholdChoice t = choose_thresholds(r, m, g, margin);
+        if (t.trusted_good == 0) continue;
+        // ties: the tighter bounds (contrast, then rival, then polarity)
+        const bool tighter = cb > best_c || (cb == best_c && (qb < best_q || (qb == best_q && pb > best_p)));
+        if (t.trusted_good > best || (t.trusted_good == best && tighter))
+          best = t.trusted_good, best_c = cb, best_q = qb, best_p = pb, c = t;
+      }
+  double cmin = 0, qmax = 1, pmin = -1;
+  if (best > 0 && (best_c > 0 || best_q < 1 || best_p > -1)) {
     // the trusted goods' extremes, and the nearest bad values beyond them
-    double Cg = kInf, Qg = 0;
+    double Cg = kInf, Qg = 0, Pg = kInf;
     for (size_t i = 0; i < n; ++i)
-      if (good[i] && con(i) >= best_c && riv(i) <= best_q && rms[i] <= c.rms_max && mse[i] <= c.mse_max)
-        Cg = std::min(Cg, con(i)), Qg = std::max(Qg, riv(i));
-    double Cb = 0, Qb = kInf;
+      if (good[i] && within(i, best_c, best_q, best_p) && rms[i] <= c.rms_max && mse[i] <= c.mse_max)
+        Cg = std::min(Cg, con(i)), Qg = std::max(Qg, riv(i)), Pg = std::min(Pg, pol(i));
+    double Cb = 0, Qb = kInf, Pb = -kInf;
     for (size_t i = 0; i < n; ++i) {
       if (good[i]) continue;
       if (con(i) < Cg) Cb = std::max(Cb, con(i));
       if (riv(i) > Qg) Qb = std::min(Qb, riv(i));
+      if (pol(i) < Pg) Pb = std::max(Pb, pol(i));
     }
-    // Safe: no bad lies in (Cb, Cg) or in (Qg, Qb), so the bounds may move there; the (rms, mse)
-    // search below runs again on the samples within the moved bounds.
+    // Safe: no bad lies in (Cb, Cg), (Qg, Qb) or (Pb, Pg), so the bounds may move there; the
+    // (rms, mse) search below runs again on the samples within the moved bounds.
     if (best_c > 0) {
       const double floor = Cb > 0 ? Cb : 1.0;  // no bad below: towards a contrast of 1
       cmin = Cg > floor ? Cg * std::pow(floor / Cg, margin) : Cg;
@@ -300,17 +323,24 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
       qmax = Qg < ceil ? Qg + margin * (ceil - Qg) : Qg;
       if (std::isfinite(Qb) && !(qmax < Qb)) qmax = Qg;
     }
+    if (best_p > -1) {
+      // no bad below: towards 0, the polarity of edges that are clutter rather than lines
+      const double floor = std::isfinite(Pb) ? Pb : std::min(0.0, Pg);
+      pmin = Pg > floor ? Pg - margin * (Pg - floor) : Pg;
+      if (std::isfinite(Pb) && !(pmin > Pb)) pmin = Pg;
+    }
   }
-  subset(cmin, qmax, r, m, g);
+  subset(cmin, qmax, pmin, r, m, g);
   c = choose_thresholds(r, m, g, margin);
   c.contrast_min = cmin;
   c.rival_max = qmax;
+  c.polarity_min = pmin;
   c.trusted_good = 0;
   size_t goods = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!good[i] || !std::isfinite(rms[i]) || !std::isfinite(mse[i])) continue;
     ++goods;
-    if (con(i) >= cmin && riv(i) <= qmax && rms[i] <= c.rms_max && mse[i] <= c.mse_max) ++c.trusted_good;
+    if (within(i, cmin, qmax, pmin) && rms[i] <= c.rms_max && mse[i] <= c.mse_max) ++c.trusted_good;
   }
   c.lost_good = goods - c.trusted_good;
   return c;
@@ -453,7 +483,7 @@ void search_thresholds(const std::vector<CredSample>& samples, const std::array<
   std::vector<bool> theta_trusted(samples.size(), false);
   for (int a : {kAxisTheta, kAxisX, kAxisY}) {
     AxisLearnStats& st = stats[a];
-    std::vector<double> r, m, k, q;
+    std::vector<double> r, m, k, q, pv;
     std::vector<bool> g;
     for (size_t i = 0; i < samples.size(); ++i) {
       const auto& s = samples[i];
@@ -465,22 +495,26 @@ void search_thresholds(const std::vector<CredSample>& samples, const std::array<
       m.push_back(s.mse[a]);
       k.push_back(opt.use_contrast ? s.contrast[a] : kNaN);
       q.push_back(opt.use_rival ? (full_rival[a][i] ? s.rival_full[a] : s.rival[a]) : kNaN);
+      pv.push_back(opt.use_polarity ? s.polarity[a] : kNaN);
       g.push_back(s.good[a]);
     }
     st.learn_samples = r.size();
     st.learn_good = static_cast<size_t>(std::count(g.begin(), g.end(), true));
     // without contrasts and rivals (all NaN) this is the two-threshold search
-    const ThresholdChoice c = choose_thresholds(r, m, k, q, g, opt.margin);
+    const ThresholdChoice c = choose_thresholds(r, m, k, q, pv, g, opt.margin);
     AxisCredibilityParams& p = axis_params(params, a);
     p.rms_max = c.rms_max;
     p.mse_max = c.mse_max;
     p.contrast_min = c.contrast_min;
     p.rival_max = c.rival_max;
+    p.polarity_min = c.polarity_min;
     st.contrast_used = c.contrast_min > 0;
     st.rival_used = c.rival_max < 1;
+    st.polarity_used = c.polarity_min > -1;
     st.lost_good = c.lost_good;
     // single-function separability on the learn set
     double grm = -kInf, brm = kInf, gmm = -kInf, bmm = kInf, gkm = kInf, bkm = -kInf, gqm = -kInf, bqm = kInf;
+    double gpm = kInf, bpm = -kInf;
     size_t ng = 0, nb = 0;
     for (size_t i = 0; i < r.size(); ++i) {
       if (g[i]) {
@@ -489,14 +523,18 @@ void search_thresholds(const std::vector<CredSample>& samples, const std::array<
         gmm = std::max(gmm, m[i]);
         if (std::isfinite(k[i])) gkm = std::min(gkm, k[i]);
         if (std::isfinite(q[i])) gqm = std::max(gqm, q[i]);
+        if (std::isfinite(pv[i])) gpm = std::min(gpm, pv[i]);
       } else {
         ++nb;
         brm = std::min(brm, r[i]);
         bmm = std::min(bmm, m[i]);
         if (std::isfinite(k[i])) bkm = std::max(bkm, k[i]);
         if (std::isfinite(q[i])) bqm = std::min(bqm, q[i]);
+        if (std::isfinite(pv[i])) bpm = std::max(bpm, pv[i]);
       }
     }
+    st.good_polarity_min = std::isfinite(gpm) ? gpm : kNaN;
+    st.bad_polarity_max = std::isfinite(bpm) ? bpm : kNaN;
     st.good_rival_max = std::isfinite(gqm) ? gqm : kNaN;
     st.bad_rival_min = std::isfinite(bqm) ? bqm : kNaN;
     st.good_contrast_min = std::isfinite(gkm) ? gkm : kNaN;
@@ -512,7 +550,7 @@ void search_thresholds(const std::vector<CredSample>& samples, const std::array<
       for (size_t i = 0; i < samples.size(); ++i)
         theta_trusted[i] = samples[i].ok && passes_thresholds(samples[i].rms[a], samples[i].mse[a],
                                                               samples[i].contrast[a], samples[i].rival[a],
-                                                              use[a][i] ? p : theta_otherwise);
+                                                              samples[i].polarity[a], use[a][i] ? p : theta_otherwise);
   }
 }
 
@@ -534,7 +572,9 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
       ac.mse = s.mse[a];
       ac.contrast = s.contrast[a];
       ac.rival = s.rival[a];
-      ac.trusted = s.ok && passes_thresholds(s.rms[a], s.mse[a], s.contrast[a], s.rival[a], axis_params(applied, a));
+      ac.polarity = s.polarity[a];
+      ac.trusted = s.ok && passes_thresholds(s.rms[a], s.mse[a], s.contrast[a], s.rival[a], s.polarity[a],
+                                             axis_params(applied, a));
     }
     if (!cr.theta.trusted) cr.x.trusted = cr.y.trusted = false;
     cr.correlation = s.correlation;
@@ -748,8 +788,9 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
       t.mse_max = std::max(t.mse_max, o.mse_max);
       t.contrast_min = std::min(t.contrast_min, o.contrast_min);
       t.rival_max = std::max(t.rival_max, o.rival_max);
+      t.polarity_min = std::min(t.polarity_min, o.polarity_min);
       looser |= t.rms_max != before.rms_max || t.mse_max != before.mse_max || t.contrast_min != before.contrast_min ||
-                t.rival_max != before.rival_max;
+                t.rival_max != before.rival_max || t.polarity_min != before.polarity_min;
     }
     if (looser) {
       assess_learned(samples, opt, loose);
@@ -823,6 +864,9 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
     x["bad_rival_min"] = num_or_null(s.bad_rival_min);
     x["good_contrast_min"] = num_or_null(s.good_contrast_min);
     x["bad_contrast_max"] = num_or_null(s.bad_contrast_max);
+    x["polarity_used"] = s.polarity_used;
+    x["good_polarity_min"] = num_or_null(s.good_polarity_min);
+    x["bad_polarity_max"] = num_or_null(s.bad_polarity_max);
     x["error"] = Json{{"n", s.variance_samples},
                       {"mean", num_or_null(s.err_mean)},
                       {"std", num_or_null(s.err_std)},
@@ -955,8 +999,8 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
   for (size_t i = 0; i < samples.size(); ++i) theta_trusted[i] = r.assessed[i].theta.trusted;
   const char* unit2[3] = {"m^2", "m^2", "rad^2"};
   for (int a = 0; a < 3; ++a) {
-    std::vector<double> rv, mv, kv, qv;
-    std::vector<bool> gv, kg, qg;
+    std::vector<double> rv, mv, kv, qv, pv;
+    std::vector<bool> gv, kg, qg, pg;
     for (size_t i = 0; i < samples.size(); ++i) {
       const auto& s = samples[i];
       if (!s.ok || (a != kAxisTheta && !theta_trusted[i])) continue;
@@ -966,6 +1010,7 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
       gv.push_back(s.good[a]);
       if (std::isfinite(s.contrast[a])) kv.push_back(s.contrast[a]), kg.push_back(s.good[a]);
       if (std::isfinite(s.rival[a])) qv.push_back(s.rival[a]), qg.push_back(s.good[a]);
+      if (std::isfinite(s.polarity[a])) pv.push_back(s.polarity[a]), pg.push_back(s.good[a]);
     }
     const AxisCredibilityParams& p = axis_params(r.params, a);
     const std::string name = kCredAxisNames[a];
@@ -999,6 +1044,13 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
                                p.rival_max < 1 ? fmt(p.rival_max) : "not used", 0.0, 1.0, bins);
       hq.save(dir / ("hist_" + name + "_rival.svg"));
       all.push_back(hq);
+    }
+    if (!pv.empty()) {  // the edge polarity, when the records carry it
+      SvgChart hp = hist_chart("Edge polarity, " + name + suffix, "polarity (oriented to the grout)", pv, pg,
+                               p.polarity_min, p.polarity_min > -1 ? fmt(p.polarity_min) : "not used", -1.0, 1.0,
+                               bins);
+      hp.save(dir / ("hist_" + name + "_polarity.svg"));
+      all.push_back(hp);
     }
   }
   save_svg_grid(dir / "histograms.svg", all, all.size() > 6 ? 3 : 2);

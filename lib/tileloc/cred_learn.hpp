@@ -32,7 +32,7 @@ struct MatchView {
   bool has_conf = false;
   Pose2 pose;  // world pose (when ok)
   ConfidenceFunction theta, x, y;
-  LineContrast contrast;  // match.refine.contrast_x/y (NaN when absent)
+  LineEvidence evidence;  // match.refine.contrast_x/y and polarity_x/y (NaN when absent)
   FitUncertainty uncertainty;  // match.refine.sigma_* and corr_* (NaN when absent)
   std::optional<PriorWithCovariance> prior;  // match.prior with match.prior.cov (when it has one)
 };
@@ -71,6 +71,7 @@ struct CredSample {
                           // nor bad, not learned on; counted as "no_result")
   std::array<double, 3> rms{}, mse{};   // per axis (x, y, theta); NaN when absent
   std::array<double, 3> contrast{};      // grid-line contrast per axis (theta: the smaller); NaN when absent
+  std::array<double, 3> polarity{};      // oriented_polarity() with the scoring params' grout; NaN when absent
   std::array<double, 3> rival{};         // rival peak (x, y; NaN for theta and when absent), looked
                                          // for as tilecred does: within the prior's reach when the
                                          // prior has a covariance (rival_window())
@@ -99,6 +100,7 @@ struct LearnOptions {
                            // ones the samples were scored with)
   bool use_contrast = true;  // learn contrast_min too (off, or no sample with a contrast: 0)
   bool use_rival = true;     // learn rival_max too for x and y (off: 1)
+  bool use_polarity = true;  // learn polarity_min too (off, or no sample with a polarity: -1)
   bool scaled_variance = true;  // learn variance_scale too (off, or a good trusted sample without
                                 // a sigma: 0, the constant variance only)
   bool fit_variance_exponents = true;  // and the variance model's exponents of sigma and contrast
@@ -127,6 +129,8 @@ struct AxisLearnStats {
   double good_contrast_min = 0, bad_contrast_max = 0;  // NaN when none (or no contrasts)
   bool rival_used = false;     // rival_max < 1 was learned
   double good_rival_max = 0, bad_rival_min = 0;        // NaN when none
+  bool polarity_used = false;  // polarity_min > -1 was learned
+  double good_polarity_min = 0, bad_polarity_max = 0;  // NaN when none
   double good_rms_max = 0, bad_rms_min = 0, good_mse_max = 0, bad_mse_min = 0;  // NaN when none
   // errors of the good trusted measurements (labelling error)
   size_t variance_samples = 0;
@@ -159,6 +163,7 @@ struct ThresholdChoice {
   double rms_max = 0, mse_max = 0;
   double contrast_min = 0;  // the search with contrasts only; 0 = not used
   double rival_max = 1;     // the search with rivals only; 1 = not used
+  double polarity_min = -1;  // the search with polarities only; -1 = not used
   size_t trusted_good = 0, lost_good = 0;
 };
 ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
@@ -175,6 +180,13 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
 ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
                                   const std::vector<double>& contrast, const std::vector<double>& rival,
                                   const std::vector<bool>& good, double margin);
+// The same with a lower bound on the oriented edge polarity as a fifth threshold (the goods'
+// polarities thinned to at most 12 quantiles, plus no bound, -1); it moves into the gap towards
+// the nearest bad value below it linearly, towards 0 (edges that are clutter, not lines) when no
+// bad is below. A NaN polarity passes every bound (an empty or all-NaN `polarity`: not used).
+ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
+                                  const std::vector<double>& contrast, const std::vector<double>& rival,
+                                  const std::vector<double>& polarity, const std::vector<bool>& good, double margin);
 
 LearnResult learn_credibility(const std::vector<CredSample>& samples, const LearnOptions& opt);
 

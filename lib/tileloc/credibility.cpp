@@ -179,11 +179,14 @@ void read_number(const Json& obj, const char* key, const std::string& prefix, co
   target = v;
 }
 
-// The four thresholds of an axis object (each non-negative); absent ones keep their value.
+// The five thresholds of an axis object (polarity_min in [-1, 1], the others non-negative);
+// absent ones keep their value.
 void read_thresholds(const Json& obj, const std::string& prefix, const std::string& name, AxisThresholds& t) {
   for (auto [key, target] : {std::pair{"rms_max", &t.rms_max}, std::pair{"mse_max", &t.mse_max},
                              std::pair{"contrast_min", &t.contrast_min}, std::pair{"rival_max", &t.rival_max}})
     read_number(obj, key, prefix, name, *target, [](double v) { return v >= 0; }, "must be a non-negative number");
+  read_number(obj, "polarity_min", prefix, name, t.polarity_min, [](double v) { return v >= -1 && v <= 1; },
+              "must be a number in [-1, 1]");
 }
 
 AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const std::string& name,
@@ -266,6 +269,14 @@ CredibilityParams CredibilityParams::from_json(const Json& doc, const std::strin
       throw InputError(name, 0, key, "must be a finite number >= 0");
     *target = g->get<double>();
   }
+  if (auto g = doc.find("grout"); g != doc.end() && !g->is_null()) {
+    if (!g->is_string()) throw InputError(name, 0, "grout", "expected \"auto\", \"dark\" or \"light\"");
+    try {
+      p.grout = parse_grout_polarity(g->get<std::string>());
+    } catch (const std::invalid_argument& e) {
+      throw InputError(name, 0, "grout", e.what());
+    }
+  }
   if (auto t = doc.find("tracked"); t != doc.end() && !t->is_null()) {
     p.tracked = tracked_from_json(*t, name, p);
     for (auto [key, target] : {std::pair{"position_std_max", &p.tracked_position_std_max},
@@ -281,7 +292,7 @@ CredibilityParams CredibilityParams::from_json(const Json& doc, const std::strin
 }
 
 AxisThresholds thresholds_of(const AxisCredibilityParams& p) {
-  return AxisThresholds{p.rms_max, p.mse_max, p.contrast_min, p.rival_max};
+  return AxisThresholds{p.rms_max, p.mse_max, p.contrast_min, p.rival_max, p.polarity_min};
 }
 
 void set_thresholds(AxisCredibilityParams& p, const AxisThresholds& t) {
@@ -289,10 +300,30 @@ void set_thresholds(AxisCredibilityParams& p, const AxisThresholds& t) {
   p.mse_max = t.mse_max;
   p.contrast_min = t.contrast_min;
   p.rival_max = t.rival_max;
+  p.polarity_min = t.polarity_min;
 }
 
 Json to_json(const AxisThresholds& t) {
-  return Json{{"rms_max", t.rms_max}, {"mse_max", t.mse_max}, {"contrast_min", t.contrast_min}, {"rival_max", t.rival_max}};
+  return Json{{"rms_max", t.rms_max},
+              {"mse_max", t.mse_max},
+              {"contrast_min", t.contrast_min},
+              {"rival_max", t.rival_max},
+              {"polarity_min", t.polarity_min}};
+}
+
+std::string to_string(GroutPolarity g) {
+  switch (g) {
+    case GroutPolarity::dark: return "dark";
+    case GroutPolarity::light: return "light";
+    default: return "auto";
+  }
+}
+
+GroutPolarity parse_grout_polarity(const std::string& s) {
+  if (s == "auto") return GroutPolarity::automatic;
+  if (s == "dark") return GroutPolarity::dark;
+  if (s == "light") return GroutPolarity::light;
+  throw std::invalid_argument("grout must be auto, dark or light, got '" + s + "'");
 }
 
 std::array<bool, 3> CredibilityParams::tight_prior(const std::array<double, 9>& c) const {
@@ -325,6 +356,7 @@ Json CredibilityParams::to_json() const {
   j["theta"] = axis_to_json(theta);
   j["prior_gate"] = prior_gate;
   j["gate_variance_cap"] = gate_variance_cap;
+  j["grout"] = tileloc::to_string(grout);
   if (tracked) {
     Json t;
     const char* axes[3] = {"x", "y", "theta"};
@@ -340,19 +372,32 @@ void CredibilityParams::save(const std::string& path) const { write_json_file(pa
 
 // ---- assessment ---------------------------------------------------------------------------
 
-double LineContrast::theta() const {
-  return std::isnan(x) || std::isnan(y) ? std::numeric_limits<double>::quiet_NaN() : std::min(x, y);
+double LineEvidence::contrast_theta() const {
+  return std::isnan(contrast_x) || std::isnan(contrast_y) ? std::numeric_limits<double>::quiet_NaN()
+                                                          : std::min(contrast_x, contrast_y);
 }
 
-bool passes_thresholds(double rms, double mse, double contrast, double rival, const AxisCredibilityParams& p) {
+std::array<double, 3> oriented_polarity(const LineEvidence& e, GroutPolarity grout) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (!std::isfinite(e.polarity_x) || !std::isfinite(e.polarity_y)) return {nan, nan, nan};
+  double sign = 1;
+  if (grout == GroutPolarity::light) sign = -1;
+  if (grout == GroutPolarity::automatic) sign = e.polarity_x + e.polarity_y < 0 ? -1 : 1;
+  const double x = sign * e.polarity_x, y = sign * e.polarity_y;
+  return {x, y, std::max(x, y)};
+}
+
+bool passes_thresholds(double rms, double mse, double contrast, double rival, double polarity,
+                       const AxisCredibilityParams& p) {
   return rms <= p.rms_max && mse <= p.mse_max && (p.contrast_min <= 0 || contrast >= p.contrast_min) &&
-         (p.rival_max >= 1 || rival <= p.rival_max);
+         (p.rival_max >= 1 || rival <= p.rival_max) && !(polarity < p.polarity_min);
 }
 
 AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, double contrast,
-                            const AxisCredibilityParams& p, double rival_window) {
+                            const AxisCredibilityParams& p, double rival_window, double polarity) {
   AxisCredibility a;
   a.contrast = contrast;
+  a.polarity = polarity;
   a.rival_window = rival_window;
   // scored after the baseline is removed (without one, f itself: no copy)
   ConfidenceFunction without_baseline;
@@ -361,14 +406,14 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, doub
   a.rms = credibility_rms(*g, peak_index);
   a.mse = credibility_mse(*g, peak_index);
   if (g->period > 0) a.rival = credibility_rival(*g, peak_index, kRivalSeparation, rival_window);
-  a.trusted = passes_thresholds(a.rms, a.mse, contrast, a.rival, p);
+  a.trusted = passes_thresholds(a.rms, a.mse, contrast, a.rival, polarity, p);
   if (a.trusted) a.variance = p.variance;
   return a;
 }
 
 AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const AxisCredibilityParams& p,
-                            double rival_window) {
-  return assess_axis(f, find_peak(f), contrast, p, rival_window);
+                            double rival_window, double polarity) {
+  return assess_axis(f, find_peak(f), contrast, p, rival_window, polarity);
 }
 
 double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast) {
@@ -381,17 +426,19 @@ double trusted_variance(const AxisCredibilityParams& p, double sigma, double con
 }
 
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
-                                     const ConfidenceFunction& y, const LineContrast& contrast,
+                                     const ConfidenceFunction& y, const LineEvidence& evidence,
                                      const CredibilityParams& params, const FitUncertainty& fit,
                                      const std::array<double, 9>* prior_cov) {
   CredibilityResult r;
   const std::array<double, 3> window = rival_windows(prior_cov, fit, params.prior_gate);
-  r.theta = assess_axis(theta, contrast.theta(), params.theta);
-  r.x = assess_axis(x, contrast.x, params.x, window[0]);
-  r.y = assess_axis(y, contrast.y, params.y, window[1]);
-  for (auto [a, p, s, c] :
-       {std::tuple{&r.x, &params.x, fit.x, contrast.x}, std::tuple{&r.y, &params.y, fit.y, contrast.y},
-        std::tuple{&r.theta, &params.theta, fit.theta, contrast.theta()}})
+  const std::array<double, 3> pol = oriented_polarity(evidence, params.grout);
+  const double inf = std::numeric_limits<double>::infinity();
+  r.theta = assess_axis(theta, evidence.contrast_theta(), params.theta, inf, pol[2]);
+  r.x = assess_axis(x, evidence.contrast_x, params.x, window[0], pol[0]);
+  r.y = assess_axis(y, evidence.contrast_y, params.y, window[1], pol[1]);
+  for (auto [a, p, s, c] : {std::tuple{&r.x, &params.x, fit.x, evidence.contrast_x},
+                            std::tuple{&r.y, &params.y, fit.y, evidence.contrast_y},
+                            std::tuple{&r.theta, &params.theta, fit.theta, evidence.contrast_theta()}})
     if (a->trusted) a->variance = trusted_variance(*p, s, c);
   if (std::isfinite(fit.xy) && std::isfinite(fit.xtheta) && std::isfinite(fit.ytheta))
     r.correlation = std::array<double, 3>{fit.xy, fit.xtheta, fit.ytheta};
@@ -474,11 +521,11 @@ void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWi
 }
 
 CredibilityResult assess_against_prior(const ConfidenceFunction& theta, const ConfidenceFunction& x,
-                                       const ConfidenceFunction& y, const LineContrast& contrast,
+                                       const ConfidenceFunction& y, const LineEvidence& evidence,
                                        const FitUncertainty& fit, const CredibilityParams& params,
                                        const std::optional<PriorWithCovariance>& prior, const Pose2* measured) {
   const std::array<double, 9>* cov = prior ? &prior->cov : nullptr;
-  CredibilityResult r = assess_credibility(theta, x, y, contrast, params.for_match(cov), fit, cov);
+  CredibilityResult r = assess_credibility(theta, x, y, evidence, params.for_match(cov), fit, cov);
   if (measured && prior) apply_prior_gate(r, *measured, *prior, params);
   return r;
 }
@@ -488,6 +535,7 @@ Json to_json(const AxisCredibility& a) {
   j["rms"] = std::isfinite(a.rms) ? Json(a.rms) : Json(nullptr);
   j["mse"] = std::isfinite(a.mse) ? Json(a.mse) : Json(nullptr);
   j["contrast"] = std::isfinite(a.contrast) ? Json(a.contrast) : Json(nullptr);
+  j["polarity"] = std::isfinite(a.polarity) ? Json(a.polarity) : Json(nullptr);
   j["rival"] = std::isfinite(a.rival) ? Json(a.rival) : Json(nullptr);
   j["rival_window"] = std::isfinite(a.rival) && std::isfinite(a.rival_window) ? Json(a.rival_window) : Json(nullptr);
   j["trusted"] = a.trusted;

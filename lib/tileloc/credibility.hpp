@@ -6,13 +6,13 @@
 // trusted axis gets.
 //
 // Record object written by tilecred (tileloc-records(5)):
-//   "cred": {"x": {"rms":r, "mse":m, "contrast":c | null, "rival":q | null,
+//   "cred": {"x": {"rms":r, "mse":m, "contrast":c | null, "polarity":s | null, "rival":q | null,
 //                  "rival_window":m | null, "trusted":bool, "variance":m^2 | null,
 //                  "innovation":z | null},
 //            "y": {...}, "theta": {..., "variance": rad^2 | null},
 //            "correlation": {"xy": r, "xtheta": r, "ytheta": r} | null}
 // rms/mse are null when they could not be computed (e.g. a match that is not ok and has no
-// confidence functions), contrast when the match carries none. Units: mse in m^2 (x, y) and
+// confidence functions), contrast and polarity when the match carries none. Units: mse in m^2 (x, y) and
 // rad^2 (theta); contrast is a ratio of densities.
 #include <array>
 #include <cstddef>
@@ -77,7 +77,9 @@ ConfidenceFunction subtract_baseline(const ConfidenceFunction& f, CredibilityBas
 
 // Per-axis thresholds and trusted variance. Trusted when rms <= rms_max and mse <= mse_max
 // (both computed after subtracting the baseline) and, when contrast_min > 0, the grid-line
-// contrast is at least contrast_min (a match without one is then untrusted).
+// contrast is at least contrast_min (a match without one is then untrusted), and the edge
+// polarity (oriented_polarity()) is at least polarity_min (a match without one is not tested:
+// plan-view edge images carry no gradients).
 struct AxisCredibilityParams {
   double rms_max = 0.5;
   double mse_max = 1e-3;
@@ -85,6 +87,7 @@ struct AxisCredibilityParams {
   CredibilityBaseline baseline = CredibilityBaseline::none;
   double contrast_min = 0;  // 0 = the contrast is not tested (the thesis's two-value rule)
   double rival_max = 1;     // x, y: the rival peak at most this (1 = not tested; theta: never)
+  double polarity_min = -1;  // in [-1, 1]; -1 = the polarity is not tested
   // > 0: a trusted axis gets variance_scale * sigma^p * contrast^q (p, q the two exponents),
   // sigma being the fit's own standard error (tilematch's match.refine.sigma_*, in m or rad) and
   // contrast the axis's grid-line contrast, and `variance` only when the match carries no sigma
@@ -98,16 +101,25 @@ struct AxisCredibilityParams {
 // else the constant variance.
 double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast);
 
-// The four thresholds of one axis, apart from its variance model and baseline.
+// The five thresholds of one axis, apart from its variance model and baseline.
 struct AxisThresholds {
   double rms_max = 0.5;
   double mse_max = 1e-3;
   double contrast_min = 0;
   double rival_max = 1;
+  double polarity_min = -1;
 };
 AxisThresholds thresholds_of(const AxisCredibilityParams& p);
-void set_thresholds(AxisCredibilityParams& p, const AxisThresholds& t);  // the four, nothing else
-Json to_json(const AxisThresholds& t);  // {"rms_max", "mse_max", "contrast_min", "rival_max"}
+void set_thresholds(AxisCredibilityParams& p, const AxisThresholds& t);  // the five, nothing else
+Json to_json(const AxisThresholds& t);  // {"rms_max", "mse_max", "contrast_min", "rival_max", "polarity_min"}
+
+// Which way the floor's grout lines differ from the tiles in brightness, for the edge polarity:
+// darker (the usual joint), lighter, or found per match (auto: the sign of the two families'
+// polarities' sum, so that one family whose fit sits on the wrong edges still shows).
+enum class GroutPolarity { automatic, dark, light };
+std::string to_string(GroutPolarity g);
+// "auto", "dark", "light"; throws std::invalid_argument otherwise.
+GroutPolarity parse_grout_polarity(const std::string& s);
 
 struct CredibilityParams {
   // Built-in defaults: the thesis variances (x 1e-5 m^2, y 2.25e-6 m^2, theta 0.0009 deg^2 in
@@ -122,6 +134,8 @@ struct CredibilityParams {
   // (Mahalanobis distance) from the prior; 0 = off. Matches against a prior without a covariance (the
   // record's own "prior") are never gated.
   double prior_gate = 4.0;
+  // The floor's grout (the orientation of the edge polarities; "grout" in the file).
+  GroutPolarity grout = GroutPolarity::automatic;
   // In the prior gate, a trusted axis's assigned variance counts at most gate_variance_cap times
   // the axis's constant `variance` (gate_variance_bounds()); 0 = no bound. The variance model
   // gives a frame whose fit looks weak (low contrast, few points) a large variance, and a grid
@@ -155,10 +169,11 @@ struct CredibilityParams {
   CredibilityParams for_match(const std::array<double, 9>* prior_cov) const;
 
   // File format (JSON document, SI units):
-  //   {"version":1, "x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..,
+  //   {"version":1, "x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..,"polarity_min":..,
   //                       "variance":..,"variance_scale":..,"baseline":"none"|"min"|"median"},
   //    "y":{...}, "theta":{...}, optional "prior_gate":z (>= 0), optional "gate_variance_cap":k (>= 0),
-  //    optional "tracked":{"x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..},
+  //    optional "grout":"auto"|"dark"|"light",
+  //    optional "tracked":{"x":{"rms_max":..,"mse_max":..,"contrast_min":..,"rival_max":..,"polarity_min":..},
   //                        "y":{...}, "theta":{...}, "position_std_max":m, "heading_std_max":rad}
   //                        (a missing threshold: the axis's own; a missing std bound: none),
   //    optional "learned":{...} (provenance written by tilecred learn, ignored on load)}
@@ -173,6 +188,7 @@ struct AxisCredibility {
   double rms = std::numeric_limits<double>::quiet_NaN();  // NaN = not computed (JSON null)
   double mse = std::numeric_limits<double>::quiet_NaN();
   double contrast = std::numeric_limits<double>::quiet_NaN();  // NaN = the match carries none
+  double polarity = std::numeric_limits<double>::quiet_NaN();  // oriented_polarity(); NaN = none
   double rival = std::numeric_limits<double>::quiet_NaN();     // offset functions only (x, y)
   // the farthest a rival was looked for from the peak (rival_window(); m); infinite = the period
   double rival_window = std::numeric_limits<double>::infinity();
@@ -194,13 +210,27 @@ struct CredibilityResult {
   bool prior_gated = false;  // apply_prior_gate untrusted every axis (prior_distance > the gate)
 };
 
-// The grid-line contrast of a match's two line families (tilematch's match.refine.contrast_x/y;
-// NaN when absent). The heading rests on both families: its contrast is the smaller one.
-struct LineContrast {
-  double x = std::numeric_limits<double>::quiet_NaN();
-  double y = std::numeric_limits<double>::quiet_NaN();
-  double theta() const;  // min(x, y); NaN when either is NaN
+// What tilematch measured on the edge points of a match's two line families, beyond the
+// confidence functions (NaN when absent):
+// - the grid-line contrast (match.refine.contrast_x/y); the heading rests on both families, so
+//   its contrast is the smaller one;
+// - the edge polarity (match.refine.polarity_x/y, in [-1, 1]): +1 when the gradients at every
+//   fitted edge point away from the line's centre (lines darker than the tiles), -1 when towards
+//   it. A fit that sits on the wrong pair of edges (one edge of the grout line and clutter, or
+//   both edges of a light strip) shows the wrong sign.
+struct LineEvidence {
+  double contrast_x = std::numeric_limits<double>::quiet_NaN();
+  double contrast_y = std::numeric_limits<double>::quiet_NaN();
+  double polarity_x = std::numeric_limits<double>::quiet_NaN();
+  double polarity_y = std::numeric_limits<double>::quiet_NaN();
+  double contrast_theta() const;  // min(x, y); NaN when either is NaN
 };
+
+// The polarities oriented to the floor's grout, per axis (x, y, theta): positive = edges as the
+// grout's. Theta takes the larger of x and y: one family of true grout lines fixes the heading,
+// and a family fitted to the wrong edges of its lines still lies parallel to them. NaN when either
+// family has none.
+std::array<double, 3> oriented_polarity(const LineEvidence& e, GroutPolarity grout);
 
 // The uncertainty of a match's refined pose from its least-squares fit, each edge of a grout
 // line taken as one independent sample (match.cpp, fit_sigmas): standard errors (tilematch's
@@ -217,8 +247,9 @@ struct FitUncertainty {
 };
 
 // Whether the values pass an axis's thresholds (NaN rms or mse never passes; NaN contrast passes
-// only when contrast_min is 0, NaN rival only when rival_max is 1).
-bool passes_thresholds(double rms, double mse, double contrast, double rival, const AxisCredibilityParams& p);
+// only when contrast_min is 0, NaN rival only when rival_max is 1; NaN polarity always passes).
+bool passes_thresholds(double rms, double mse, double contrast, double rival, double polarity,
+                       const AxisCredibilityParams& p);
 
 // rival_window() of x and y, and an infinite one for theta (it has no rival), for a match whose
 // prior has this covariance (row-major x, y, theta; null: none, every window infinite) and these
@@ -227,18 +258,21 @@ std::array<double, 3> rival_windows(const std::array<double, 9>* prior_cov, cons
 
 // Scores one axis with its own thresholds and baseline (no dependency on theta); peak = argmax.
 // A rival counts only within rival_window of the peak (infinite: anywhere in the period).
+// polarity: the axis's oriented polarity (NaN: none).
 AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const AxisCredibilityParams& p,
-                            double rival_window = std::numeric_limits<double>::infinity());
+                            double rival_window = std::numeric_limits<double>::infinity(),
+                            double polarity = std::numeric_limits<double>::quiet_NaN());
 AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, double contrast,
                             const AxisCredibilityParams& p,
-                            double rival_window = std::numeric_limits<double>::infinity());
+                            double rival_window = std::numeric_limits<double>::infinity(),
+                            double polarity = std::numeric_limits<double>::quiet_NaN());
 
 // All three axes; x and y are trusted only when theta is trusted too. Peaks = argmax. The
 // trusted variances are trusted_variance() of each axis's sigma and contrast. With the covariance
 // of the match's prior (row-major x, y, theta), the rivals of x and y are looked for within
 // rival_window() of the prior's variance on that axis, the fit's sigma and params.prior_gate.
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
-                                     const ConfidenceFunction& y, const LineContrast& contrast,
+                                     const ConfidenceFunction& y, const LineEvidence& evidence,
                                      const CredibilityParams& params, const FitUncertainty& fit = FitUncertainty{},
                                      const std::array<double, 9>* prior_cov = nullptr);
 
@@ -271,7 +305,7 @@ void apply_prior_gate(CredibilityResult& r, const Pose2& measured, const PriorWi
 // prior, then, for a measured pose (null: the match has no result) against a prior with a
 // covariance, the prior gate with the parameters' gate and bounds.
 CredibilityResult assess_against_prior(const ConfidenceFunction& theta, const ConfidenceFunction& x,
-                                       const ConfidenceFunction& y, const LineContrast& contrast,
+                                       const ConfidenceFunction& y, const LineEvidence& evidence,
                                        const FitUncertainty& fit, const CredibilityParams& params,
                                        const std::optional<PriorWithCovariance>& prior, const Pose2* measured);
 

@@ -52,7 +52,8 @@ struct Refined {
   size_t nx = 0, ny = 0;
   double rms = 0;
   double hx = 0, hy = 0;  // edge-pair model: half-separation of each family's two edges
-  double contrast_x = kNaN, contrast_y = kNaN;  // line_contrast(), set on the last pass
+  double contrast_x = kNaN, contrast_y = kNaN;  // line_evidence(), set on the last pass
+  double polarity_x = kNaN, polarity_y = kNaN;  // line_evidence(), set on the last pass
   bool hold_hx = false, hold_hy = false;          // edge-pair model: h held (one-sided family)
   FitUncertainty uncertainty{};  // fit_sigmas(), set on the last pass
   size_t sel_x = 0, sel_all = 0;  // the pass's selected points: x family [0, sel_x), y [sel_x, sel_all)
@@ -402,26 +403,50 @@ SingleSums single_sums(const std::vector<float>& X, const std::vector<float>& Y,
 // the single-line model, h = 0) over the density of the selected points beyond the Tukey band
 // (band < |d| < kContrastBackgroundOuter band, which the fit does not use; 1.8 rather than the
 // selection band's 2 so that the zone stays inside the selection when the last pass moved the
-// grid). 1 when the
-// "lines" are no denser than the clutter around them. Measured on the tilesim presets: frames
-// whose grid the sensor noise has all but hidden (noise preset, read noise 10-12 DN) and frames
-// whose offset lost to a hump of near-range texture or a wall come out at 1.3-1.7, the clean
-// frames at 2-7, while their confidence functions look alike to the RMS and MSE credibility.
+// grid). 1 when the "lines" are no denser than the clutter around them. Measured on the tilesim
+// presets: frames whose grid the sensor noise has all but hidden (noise preset, read noise
+// 10-12 DN) and frames whose offset lost to a hump of near-range texture or a wall come out at
+// 1.3-1.7, the clean frames at 2-7, while their confidence functions look alike to the RMS and
+// MSE credibility.
+// Edge polarity of the family, over the same points on the fitted edges: the weighted mean of
+// sign(d) sign(g . n), g the point's floor gradient and n the family's normal (S, from the
+// selection; 0 = unknown, left out). +1 when every edge point's gradient points away from its
+// line's centre (lines darker than the tiles beside them: dark grout), -1 when towards it. The
+// edge-pair fit fails in one way the contrast hardly sees: it settles with one of its edges on
+// the far edge of the grout line and the other on the tile beyond (a shift of 2h, 16-19 mm),
+// where the background is dense enough; that edge's gradients then point the wrong way. Measured
+// on the tilesim presets (seeds 1, 4, 5): every x or y error of 12-70 mm had a polarity of -0.36
+// to -0.22 (its own sign), the frames within 1/2 in 0.45 or more at the 1st percentile, median
+// 0.8. NaN without gradients or points.
+struct LineEvidenceValues {
+  double contrast = kNaN, polarity = kNaN;
+};
 constexpr double kContrastEdgeZone = 0.004;      // m, half-width of the zone around each edge
 constexpr double kContrastBackgroundOuter = 1.8;  // inlier bands: outer edge of the background zone
 template <bool x_family>
-double line_contrast(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
-                     size_t begin, size_t end, double cs, double sn, double r, double h, double P, double band) {
+LineEvidenceValues line_evidence(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
+                                 const std::vector<float>& S, size_t begin, size_t end, double cs, double sn, double r,
+                                 double h, double P, double band) {
   const double ip = 1.0 / P, a = kContrastEdgeZone, outer = kContrastBackgroundOuter * band;
-  double on_edges = 0, background = 0;
+  const bool signs = S.size() >= end;
+  double on_edges = 0, background = 0, agree = 0, signed_weight = 0;
   for (size_t i = begin; i < end; ++i) {
-    const double d = std::abs(family_residual<double>(x_family, X[i], Y[i], cs, sn, r, P, ip));
-    if (std::abs(d - h) < a) on_edges += W[i];
+    const double ds = family_residual<double>(x_family, X[i], Y[i], cs, sn, r, P, ip), d = std::abs(ds);
+    if (std::abs(d - h) < a) {
+      on_edges += W[i];
+      if (signs && S[i] != 0) {
+        signed_weight += W[i];
+        agree += (ds < 0) == (S[i] < 0) ? W[i] : -W[i];
+      }
+    }
     if (d > band && d < outer) background += W[i];
   }
   const double edge_width = 2 * (std::min(h, a) + a), background_width = 2 * (outer - band);
+  LineEvidenceValues v;
   // an empty background counts as one point's weight: a finite, large contrast
-  return (on_edges / edge_width) / (std::max(background, 1.0) / background_width);
+  v.contrast = (on_edges / edge_width) / (std::max(background, 1.0) / background_width);
+  if (signed_weight > 0) v.polarity = agree / signed_weight;
+  return v;
 }
 
 // The spread of the points' pulls for fit_sigmas(): B = S_c g_c g_c^T, g_c the summed pull
@@ -566,9 +591,17 @@ Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, dou
   // Branch-free selection: x-family inliers fill the arrays from the front, y-family inliers
   // from the back (then moved down behind the x ones).
   X.resize(n), Y.resize(n), W.resize(n);
+  // The final pass also keeps, per point, the sign of its gradient along its family's normal
+  // (the edge polarity's input; 0 when unknown), from the start heading: within the selection's
+  // reach of the fitted one, far from turning a grout edge's gradient across the normal.
+  const bool grad = final_pass && e.gradient.size() == n && n > 0;
+  auto& G = ws.in_g;
+  if (grad) G.resize(n);
   size_t n_x = 0, n_y = 0;
   {
     const double c = std::cos(theta), s = std::sin(theta);
+    const float nxx = static_cast<float>(c), nxy = static_cast<float>(-s);  // x family normal
+    const float nyx = static_cast<float>(s), nyy = static_cast<float>(c);   // y family normal
     for (size_t i = 0; i < n; ++i) {
       const EdgePoint& p = e.points[i];
       const double ux = p.x * c - p.y * s, uy = p.x * s + p.y * c;
@@ -577,10 +610,20 @@ Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, dou
       const float w = weighted ? p.w : 1.0f;
       const size_t ix = n_x, iy = n - 1 - n_y;
       X[ix] = p.x, Y[ix] = p.y, W[ix] = w;
-      n_x += (inx && !iny);
       X[iy] = p.x, Y[iy] = p.y, W[iy] = w;  // overwritten by x inliers only when full
+      if (grad) {
+        const cv::Vec2f g = e.gradient[i];
+        const float gx = g[0] * nxx + g[1] * nxy, gy = g[0] * nyx + g[1] * nyy;
+        G[ix] = static_cast<float>((gx > 0) - (gx < 0));
+        G[iy] = static_cast<float>((gy > 0) - (gy < 0));
+      }
+      n_x += (inx && !iny);
       n_y += (iny && !inx);
     }
+    if (grad)
+      std::copy(G.begin() + (n - n_y), G.end(), G.begin() + n_x);
+    else
+      G.clear();
     // y inliers are at [n - n_y, n); move them to [n_x, n_x + n_y).
     std::copy(X.begin() + (n - n_y), X.end(), X.begin() + n_x);
     std::copy(Y.begin() + (n - n_y), Y.end(), Y.begin() + n_x);
@@ -660,7 +703,8 @@ Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, dou
   return res;
 }
 
-// One refinement pass; the last one also measures the grid-line contrast at its result.
+// One refinement pass; the last one also measures the grid-line contrast and edge polarity at its
+// result.
 Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, double ry, const MatchOptions& o,
                     MatchWorkspace& ws, bool final_pass) {
   Refined r = fit_grid(e, weighted, theta, rx, ry, o, ws, final_pass);
@@ -669,8 +713,12 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     const auto& X = ws.in_x;
     const auto& Y = ws.in_y;
     const auto& W = ws.in_w;
-    r.contrast_x = line_contrast<true>(X, Y, W, 0, r.sel_x, cs, sn, r.rx, r.hx, o.grid.period_x, band);
-    r.contrast_y = line_contrast<false>(X, Y, W, r.sel_x, r.sel_all, cs, sn, r.ry, r.hy, o.grid.period_y, band);
+    const LineEvidenceValues vx =
+        line_evidence<true>(X, Y, W, ws.in_g, 0, r.sel_x, cs, sn, r.rx, r.hx, o.grid.period_x, band);
+    const LineEvidenceValues vy =
+        line_evidence<false>(X, Y, W, ws.in_g, r.sel_x, r.sel_all, cs, sn, r.ry, r.hy, o.grid.period_y, band);
+    r.contrast_x = vx.contrast, r.polarity_x = vx.polarity;
+    r.contrast_y = vy.contrast, r.polarity_y = vy.polarity;
     fit_sigmas(X, Y, W, r.sel_x, r.sel_all, o, r);
   }
   return r;
@@ -804,6 +852,8 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
     r.edge_offset_x = f.hx;
     r.edge_offset_y = f.hy;
     r.contrast_x = f.contrast_x;
+    r.polarity_x = f.polarity_x;
+    r.polarity_y = f.polarity_y;
     r.contrast_y = f.contrast_y;
     r.uncertainty = f.uncertainty;
     // The least-squares fit and the Hough peak are two readings of the same edges; when the fit
@@ -860,7 +910,8 @@ CredibilityResult assess_match_result(const MatchResult& m, const CredibilityPar
   if (!m.has_conf) return untrusted_credibility();
   std::optional<PriorWithCovariance> prior;
   if (m.prior_cov) prior = PriorWithCovariance{m.prior, *m.prior_cov};
-  return assess_against_prior(m.conf_theta, m.conf_x, m.conf_y, LineContrast{m.contrast_x, m.contrast_y},
+  return assess_against_prior(m.conf_theta, m.conf_x, m.conf_y,
+                              LineEvidence{m.contrast_x, m.contrast_y, m.polarity_x, m.polarity_y},
                               m.uncertainty, params, prior, m.ok ? &m.pose : nullptr);
 }
 
@@ -886,6 +937,10 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
     if (std::isfinite(r.contrast_x) && std::isfinite(r.contrast_y)) {
       j["refine"]["contrast_x"] = r.contrast_x;
       j["refine"]["contrast_y"] = r.contrast_y;
+    }
+    if (std::isfinite(r.polarity_x) && std::isfinite(r.polarity_y)) {
+      j["refine"]["polarity_x"] = r.polarity_x;
+      j["refine"]["polarity_y"] = r.polarity_y;
     }
     const FitUncertainty& u = r.uncertainty;
     if (std::isfinite(u.theta) && std::isfinite(u.x) && std::isfinite(u.y)) {

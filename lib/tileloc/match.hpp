@@ -84,10 +84,14 @@ struct MatchResult {
   double residual_rms = 0;             // m, of the inliers after refinement
   double edge_offset_x = 0, edge_offset_y = 0;  // m, edge-pair model: fitted h per family (0: not used)
   double theta_coarse = 0;             // heading before refinement
-  // Grid-line contrast per family (match.cpp, line_contrast): density of the points on the
+  // Grid-line contrast per family (match.cpp, line_evidence): density of the points on the
   // fitted edges over that of the clutter beside the lines; NaN without refinement.
   double contrast_x = std::numeric_limits<double>::quiet_NaN();
   double contrast_y = std::numeric_limits<double>::quiet_NaN();
+  // Edge polarity per family (line_evidence), in [-1, 1]: + when the fitted edges' gradients
+  // point away from their lines (dark lines); NaN without refinement or point gradients.
+  double polarity_x = std::numeric_limits<double>::quiet_NaN();
+  double polarity_y = std::numeric_limits<double>::quiet_NaN();
   // Standard errors of the refined heading (rad) and offsets (m) and the correlations of the
   // world x, y, theta errors, from the fit's robust covariance with the points taken as
   // independent (match.cpp, fit_sigmas); NaN without refinement.
@@ -102,6 +106,7 @@ struct MatchWorkspace {
   HoughWindow hx, hy, hx1, hy1;
   ModSpace mx, my, mx1, my1;
   std::vector<float> in_x, in_y, in_w;  // refinement inliers
+  std::vector<float> in_g;              // final pass: sign of their gradient along their family's normal
   std::vector<double> side_hist;        // side balance: binned residuals of one family
 };
 

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
@@ -37,6 +38,76 @@ cv::Vec2f floor_at_subpixel(const cv::Mat& F, int u, int v, float du, float dv) 
   return std::isnan(f[0]) || std::isnan(f[1]) || std::isnan(own[0]) ? own : f;
 }
 
+// The image-to-floor Jacobian per block of kJacobianBlock x kJacobianBlock pixels, for the
+// points' floor gradients (PlanOptions::gradients): only the sign of a gradient's component along
+// a grid normal is used, and the Jacobian turns by a fraction of a degree across a block, while
+// the per-pixel central differences cost four table reads per point (0.2 ms per frame).
+// Built once per table and cached per thread like the floor bits below.
+constexpr int kJacobianBlock = 8;
+struct JacobianBlocks {
+  const uchar* data = nullptr;  // image_to_floor buffer this was built from
+  cv::Mat hold;                 // keeps that buffer alive, so its address cannot be reused
+  int w = 0, h = 0, bw = 0, bh = 0;
+  std::vector<cv::Vec4f> J;  // per block (xu, xv, yu, yv); NaN when no pixel of it has the four neighbours
+  const cv::Vec4f& at(int u, int v) const {
+    return J[static_cast<size_t>(v / kJacobianBlock) * bw + static_cast<size_t>(u / kJacobianBlock)];
+  }
+};
+
+void build_jacobian_blocks(const cv::Mat& F, JacobianBlocks& jb) {
+  jb.w = F.cols;
+  jb.h = F.rows;
+  jb.bw = (F.cols + kJacobianBlock - 1) / kJacobianBlock;
+  jb.bh = (F.rows + kJacobianBlock - 1) / kJacobianBlock;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  jb.J.assign(static_cast<size_t>(jb.bw) * jb.bh, cv::Vec4f(nan, nan, nan, nan));
+  auto valid = [&F](int u, int v) {
+    return u >= 0 && v >= 0 && u < F.cols && v < F.rows && !std::isnan(F.at<cv::Vec2f>(v, u)[0]);
+  };
+  for (int by = 0; by < jb.bh; ++by)
+    for (int bx = 0; bx < jb.bw; ++bx) {
+      // the pixel nearest the block's centre whose four neighbours see the floor
+      const int u0 = bx * kJacobianBlock, v0 = by * kJacobianBlock, c = kJacobianBlock / 2;
+      int best = -1, bu = 0, bv = 0;
+      for (int v = v0; v < std::min(v0 + kJacobianBlock, F.rows); ++v)
+        for (int u = u0; u < std::min(u0 + kJacobianBlock, F.cols); ++u) {
+          if (!valid(u - 1, v) || !valid(u + 1, v) || !valid(u, v - 1) || !valid(u, v + 1)) continue;
+          const int d = std::abs(u - u0 - c) + std::abs(v - v0 - c);
+          if (best < 0 || d < best) best = d, bu = u, bv = v;
+        }
+      if (best < 0) continue;
+      const cv::Vec2f r = F.at<cv::Vec2f>(bv, bu + 1), l = F.at<cv::Vec2f>(bv, bu - 1);
+      const cv::Vec2f dn = F.at<cv::Vec2f>(bv + 1, bu), up = F.at<cv::Vec2f>(bv - 1, bu);
+      jb.J[static_cast<size_t>(by) * jb.bw + static_cast<size_t>(bx)] =
+          cv::Vec4f(0.5f * (r[0] - l[0]), 0.5f * (dn[0] - up[0]), 0.5f * (r[1] - l[1]), 0.5f * (dn[1] - up[1]));
+    }
+}
+
+// What build(table, T&) makes of calib's table, cached per thread for the last table seen (T has
+// the members data, hold, w, h). The cache holds a reference to the table's buffer: while it
+// lives no other table can be allocated at the same address, so "same data pointer" means "same
+// table" (tables are not modified after loading). Tables over foreign, non-reference-counted
+// memory are built into scratch on every call.
+template <class T, class Build>
+const T& cached_for_table(const CalibTable& calib, T& scratch, Build build) {
+  thread_local T cache;
+  const cv::Mat& F = calib.image_to_floor;
+  if (F.u == nullptr) {
+    build(F, scratch);
+    return scratch;
+  }
+  if (cache.data != F.data || cache.w != F.cols || cache.h != F.rows) {
+    cache.hold = F;
+    cache.data = F.data;
+    build(F, cache);
+  }
+  return cache;
+}
+
+const JacobianBlocks& jacobian_blocks_of(const CalibTable& calib, JacobianBlocks& scratch) {
+  return cached_for_table(calib, scratch, build_jacobian_blocks);
+}
+
 // Maps accepted edge pixels to floor points: the part shared by the fused and the generic path.
 class PointSink {
  public:
@@ -46,6 +117,7 @@ class PointSink {
                     ? DirectionFilter(*opt.edges.heading, opt.edges.direction_tolerance)
                     : DirectionFilter()),
         need_jacobian_(filter_.enabled() || opt.weight_area),
+        blocks_(opt.gradients ? &jacobian_blocks_of(calib, blocks_scratch_) : nullptr),
         inv_cell2_(1.0 / (calib.plan.cell * calib.plan.cell)),
         inv_high_(thr.high > 0 ? 1.0 / thr.high : 0.0) {}
 
@@ -77,9 +149,25 @@ class PointSink {
     }
     if (opt_.weight_strength) w *= std::min(1.0, strength * inv_high_);
     out_.points.push_back({f[0], f[1], static_cast<float>(w)});
+    if (blocks_) add_gradient(u, v, gu, gv);
   }
-  // Whether add_floor() does more than append (f, weight 1).
+  // The floor gradient of the point just appended, at pixel (u, v) with image gradient (gu, gv):
+  // J^-T (gu, gv), the adjugate's product times the sign of det J; (0, 0) where the block has no
+  // Jacobian (the polarity then leaves the point out).
+  void add_gradient(int u, int v, int gu, int gv) {
+    const cv::Vec4f& J = blocks_->at(u, v);
+    const float xu = J[0], xv = J[1], yu = J[2], yv = J[3];
+    const float sg = xu * yv - xv * yu < 0 ? -1.0f : 1.0f;
+    const float fu = static_cast<float>(gu), fv = static_cast<float>(gv);
+    if (std::isnan(xu))
+      out_.gradient.emplace_back(0.0f, 0.0f);
+    else
+      out_.gradient.emplace_back(sg * (yv * fu - yu * fv), sg * (-xv * fu + xu * fv));
+  }
+  // Whether add_floor() does no more than append (f, weight 1) and, with gradients(), the
+  // gradient.
   bool plain() const { return !need_jacobian_ && !opt_.weight_strength; }
+  bool gradients() const { return blocks_ != nullptr; }
 
  private:
   // Central (or one-sided at a gap) difference of image_to_floor along (du, dv).
@@ -111,6 +199,8 @@ class PointSink {
   PlanStats& st_;
   DirectionFilter filter_;
   bool need_jacobian_;
+  JacobianBlocks blocks_scratch_;  // for a table over foreign memory (not cached)
+  const JacobianBlocks* blocks_;
   double inv_cell2_, inv_high_;
 };
 
@@ -159,23 +249,9 @@ void build_floor_bits(const cv::Mat& F, FloorBits& fb) {
   }
 }
 
-// The floor bits of calib's table, cached per thread for the last table seen. The cache holds a
-// reference to the table's buffer: while it lives no other table can be allocated at the same
-// address, so "same data pointer" means "same table" (tables are not modified after loading).
-// Tables over foreign, non-reference-counted memory are scanned on every call.
+// The floor bits of calib's table, cached per thread (cached_for_table).
 const FloorBits& floor_bits_of(const CalibTable& calib, FloorBits& scratch) {
-  thread_local FloorBits cache;
-  const cv::Mat& F = calib.image_to_floor;
-  if (F.u == nullptr) {
-    build_floor_bits(F, scratch);
-    return scratch;
-  }
-  if (cache.data != F.data || cache.w != F.cols || cache.h != F.rows) {
-    cache.hold = F;
-    cache.data = F.data;
-    build_floor_bits(F, cache);
-  }
-  return cache;
+  return cached_for_table(calib, scratch, build_floor_bits);
 }
 
 // The 3x3 Sobel gradient of g at (u, v), 1 <= u < cols - 1, 1 <= v < rows - 1 (detect_edges'
@@ -428,7 +504,8 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   // Pass 2, every row: drop the guarded pixels (strong bits of the rows within the radius),
   // count, and map the accepted floor pixels in order.
   const bool thin = opt.edges.thin;
-  const bool plain = sink.plain() && !thin;
+  const bool plain = sink.plain() && !thin, gradients = sink.gradients();
+  if (gradients) out.gradient.reserve(32768);
   // thin: the Sobel magnitude at any pixel of the smoothed image, 0 on its border (as sobel3
   // leaves it), for the two neighbours across the edge
   auto magnitude = [&g, w, h](int v, int u) {
@@ -483,6 +560,10 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
         const cv::Vec2f f = frow[u];
         if (plain) {
           out.points.push_back({f[0], f[1], 1.0f});
+          if (gradients) {
+            const auto [gx, gy] = sobel_at(g, u, v);
+            sink.add_gradient(u, v, gx, gy);
+          }
           continue;
         }
         const auto [gx, gy] = sobel_at(g, u, v);

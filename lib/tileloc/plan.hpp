@@ -25,6 +25,7 @@ struct PlanOptions {
   EdgeOptions edges;
   bool weight_strength = false;  // multiply the vote by min(1, strength / high threshold)
   bool weight_area = false;      // multiply the vote by the pixel's floor area in plan cells
+  bool gradients = false;        // PlanEdges::gradient: each point's floor-frame gradient direction
 };
 
 struct PlanStats {

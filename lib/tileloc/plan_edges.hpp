@@ -19,6 +19,9 @@ struct EdgePoint {
 struct PlanEdges {
   PlanGeometry plan;            // the plan-view area the points lie in
   std::vector<EdgePoint> points;
+  // Per point (when PlanOptions::gradients): the floor-frame direction in which the image grows
+  // brighter at the point (any scale); empty otherwise.
+  std::vector<cv::Vec2f> gradient;
 };
 
 // Plan-view edge image (CV_8UC1, plan.rows() x plan.cols()) -> points at the cell centres, with the

@@ -141,6 +141,38 @@ TEST_CASE("cred_learn: a rival-peak bound keeps out a distracter that won") {
   CHECK(no_rival.rival_max == 1);
 }
 
+TEST_CASE("cred_learn: a polarity bound keeps out fits one edge off") {
+  // goods: polarity 0.45..0.93; bad A looks good to rms, mse, contrast and rival but has a
+  // polarity of -0.3 (a fit on the wrong edges); bad B has rms 0.6 and a good polarity.
+  std::vector<double> r, m, k, q, s;
+  std::vector<bool> g;
+  for (int i = 0; i < 20; ++i)
+    r.push_back(0.10 + 0.02 * i), m.push_back(1e-5), k.push_back(3.0), q.push_back(0.2), s.push_back(0.45 + 0.025 * i),
+        g.push_back(true);
+  r.push_back(0.30), m.push_back(1e-5), k.push_back(3.0), q.push_back(0.2), s.push_back(-0.3), g.push_back(false);
+  r.push_back(0.60), m.push_back(1e-5), k.push_back(3.0), q.push_back(0.2), s.push_back(0.8), g.push_back(false);
+  const auto c = choose_thresholds(r, m, k, q, s, g, 0.5);
+  CHECK(c.trusted_good == 20);
+  CHECK(c.polarity_min == doctest::Approx(0.45 - 0.5 * (0.45 + 0.3)));
+  CHECK(c.rms_max == doctest::Approx(0.48 + 0.5 * (0.60 - 0.48)));
+  for (size_t i = 0; i < r.size(); ++i)
+    CHECK((r[i] <= c.rms_max && m[i] <= c.mse_max && s[i] >= c.polarity_min) == g[i]);
+  // without polarities the rms threshold has to stop below bad A
+  const auto none = choose_thresholds(r, m, k, q, {}, g, 0.5);
+  CHECK(none.trusted_good == 10);
+  CHECK(none.polarity_min == -1);
+  // a NaN polarity (a match from a plan-view image) passes any bound
+  s[20] = std::numeric_limits<double>::quiet_NaN();
+  const auto nan = choose_thresholds(r, m, k, q, s, g, 0.5);
+  CHECK(nan.trusted_good == 10);
+  // no bad below the goods: the bound moves towards 0
+  r[20] = 0.9;
+  s[20] = -0.3;
+  const auto free = choose_thresholds(r, m, k, q, s, g, 0.5);
+  CHECK(free.trusted_good == 20);
+  CHECK(free.polarity_min < 0.45);
+}
+
 TEST_CASE("cred_learn: learn on constructed records with a known failure mode") {
   const double P = 12 * kInch;
   LearnOptions opt;

@@ -87,7 +87,7 @@ TEST_CASE("credibility: with a prior covariance and the gate, a rival counts onl
   FitUncertainty fit;
   fit.x = fit.y = 0.001;
   fit.theta = 0.0005;
-  CredibilityResult r = assess_credibility(th, f, y, LineContrast{}, p, fit);  // no prior covariance
+  CredibilityResult r = assess_credibility(th, f, y, LineEvidence{}, p, fit);  // no prior covariance
   CHECK(r.x.rival == doctest::Approx(8.5 / 9));
   CHECK_FALSE(r.x.trusted);
   CHECK(std::isinf(r.x.rival_window));
@@ -96,25 +96,25 @@ TEST_CASE("credibility: with a prior covariance and the gate, a rival counts onl
   std::array<double, 9> tight{};
   tight[0] = tight[4] = 1e-6;
   tight[8] = 1e-6;
-  r = assess_credibility(th, f, y, LineContrast{}, p, fit, &tight);
+  r = assess_credibility(th, f, y, LineEvidence{}, p, fit, &tight);
   CHECK(r.x.rival_window == doctest::Approx(0.008 * std::sqrt(2.0)));
   CHECK(r.x.rival == 0.0);
   CHECK(r.x.trusted);
   // a prior of 5 mm: window 40.8 mm, which holds the rival at 33 mm but not the one at 90 mm
   std::array<double, 9> medium = tight;
   medium[0] = 25e-6;
-  r = assess_credibility(th, f, y, LineContrast{}, p, fit, &medium);
+  r = assess_credibility(th, f, y, LineEvidence{}, p, fit, &medium);
   CHECK(r.x.rival_window == doctest::Approx(0.008 * std::sqrt(26.0)));
   CHECK(r.x.rival == doctest::Approx(8.0 / 9));
   CHECK_FALSE(r.x.trusted);
   // the gate off: the whole period again
   p.prior_gate = 0;
-  r = assess_credibility(th, f, y, LineContrast{}, p, fit, &tight);
+  r = assess_credibility(th, f, y, LineEvidence{}, p, fit, &tight);
   CHECK(std::isinf(r.x.rival_window));
   CHECK_FALSE(r.x.trusted);
   // the record says how far the rival was looked for (null: the whole period)
   p.prior_gate = 4;
-  r = assess_credibility(th, f, y, LineContrast{}, p, fit, &tight);
+  r = assess_credibility(th, f, y, LineEvidence{}, p, fit, &tight);
   const Json j = to_json(r);
   CHECK(j["x"]["rival_window"].get<double>() == doctest::Approx(0.008 * std::sqrt(2.0)));
   CHECK(j["theta"]["rival_window"].is_null());
@@ -189,7 +189,7 @@ TEST_CASE("credibility: assess gates x and y on theta") {
   x.values[10] = 7;
   auto y = make(100, 0, 0.003048, 0.3048);
   y.values[80] = 7;
-  const LineContrast none;  // a match without contrasts: the contrast test is off (contrast_min 0)
+  const LineEvidence none;  // a match without contrasts: the contrast test is off (contrast_min 0)
   auto r = assess_credibility(th, x, y, none, p);
   CHECK(r.theta.trusted);
   CHECK(r.x.trusted);
@@ -228,18 +228,18 @@ TEST_CASE("credibility: assess gates x and y on theta") {
   // the grid-line contrast as the third test: below contrast_min an axis is untrusted, theta
   // takes the smaller family's contrast (and so x and y fall with it), no contrast at all fails
   p.x.contrast_min = p.y.contrast_min = p.theta.contrast_min = 1.6;
-  r = assess_credibility(th, x, y, LineContrast{2.5, 3.0}, p);
+  r = assess_credibility(th, x, y, LineEvidence{2.5, 3.0}, p);
   CHECK(r.theta.trusted);
   CHECK(r.x.trusted);
   CHECK(r.y.trusted);
   CHECK(r.theta.contrast == doctest::Approx(2.5));
   CHECK(to_json(r)["y"]["contrast"].get<double>() == doctest::Approx(3.0));
-  r = assess_credibility(th, x, y, LineContrast{2.5, 1.5}, p);
+  r = assess_credibility(th, x, y, LineEvidence{2.5, 1.5}, p);
   CHECK_FALSE(r.theta.trusted);
   CHECK_FALSE(r.x.trusted);  // its own contrast passes, its theta does not
   CHECK_FALSE(r.y.trusted);
   p.theta.contrast_min = 1.4;
-  r = assess_credibility(th, x, y, LineContrast{2.5, 1.5}, p);
+  r = assess_credibility(th, x, y, LineEvidence{2.5, 1.5}, p);
   CHECK(r.theta.trusted);
   CHECK(r.x.trusted);
   CHECK_FALSE(r.y.trusted);
@@ -247,6 +247,41 @@ TEST_CASE("credibility: assess gates x and y on theta") {
   r = assess_credibility(th, x, y, none, p);
   CHECK_FALSE(r.theta.trusted);
   CHECK(to_json(r)["x"]["contrast"].is_null());
+
+  // the edge polarity as the fourth test: oriented to the grout, theta takes the larger of the
+  // two families; a match without polarities is not tested on it
+  p.theta.contrast_min = 1.6;
+  p.x.polarity_min = p.y.polarity_min = p.theta.polarity_min = 0.3;
+  r = assess_credibility(th, x, y, LineEvidence{2.5, 3.0, 0.8, -0.3}, p);  // grout auto: dark here
+  CHECK(r.theta.trusted);
+  CHECK(r.x.trusted);
+  CHECK_FALSE(r.y.trusted);
+  CHECK(r.y.polarity == doctest::Approx(-0.3));
+  CHECK(r.theta.polarity == doctest::Approx(0.8));
+  CHECK(to_json(r)["y"]["polarity"].get<double>() == doctest::Approx(-0.3));
+  p.grout = GroutPolarity::light;  // the same values on a floor of light grout: x failed
+  r = assess_credibility(th, x, y, LineEvidence{2.5, 3.0, 0.8, -0.3}, p);
+  CHECK(r.theta.trusted);  // its y family fits light lines
+  CHECK_FALSE(r.x.trusted);
+  CHECK(r.y.trusted);
+  p.grout = GroutPolarity::automatic;
+  r = assess_credibility(th, x, y, LineEvidence{2.5, 3.0, -0.9, 0.2}, p);  // the sum says light
+  CHECK(r.x.polarity == doctest::Approx(0.9));
+  CHECK(r.y.polarity == doctest::Approx(-0.2));
+  CHECK(r.x.trusted);
+  CHECK_FALSE(r.y.trusted);
+  r = assess_credibility(th, x, y, LineEvidence{2.5, 3.0, 0.1, 0.2}, p);  // neither family's edges
+  CHECK_FALSE(r.theta.trusted);
+  CHECK_FALSE(r.x.trusted);
+  r = assess_credibility(th, x, y, LineEvidence{2.5, 3.0}, p);  // no polarities: not tested
+  CHECK(r.x.trusted);
+  CHECK(r.y.trusted);
+  CHECK(to_json(r)["x"]["polarity"].is_null());
+  const auto o = oriented_polarity(LineEvidence{2.5, 3.0, -0.7, -0.4}, GroutPolarity::dark);
+  CHECK(o[0] == doctest::Approx(-0.7));
+  CHECK(o[2] == doctest::Approx(-0.4));
+  CHECK(oriented_polarity(LineEvidence{2.5, 3.0, -0.7, -0.4}, GroutPolarity::automatic)[2] == doctest::Approx(0.7));
+  CHECK(std::isnan(oriented_polarity(LineEvidence{2.5, 3.0, 0.5}, GroutPolarity::dark)[0]));
 
   auto u = to_json(untrusted_credibility());
   CHECK(u["theta"]["rms"].is_null());
@@ -284,6 +319,21 @@ TEST_CASE("credibility: params round-trip through JSON and reject bad files") {
   CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"y":{"variance":0}})")), InputError);
   CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"y":{"variance_scale":-1}})")), InputError);
   CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"version":2})")), InputError);
+  // the polarity bound and the grout
+  p.y.polarity_min = 0.35;
+  p.grout = GroutPolarity::dark;
+  q = CredibilityParams::from_json(p.to_json());
+  CHECK(q.y.polarity_min == 0.35);
+  CHECK(q.x.polarity_min == -1);
+  CHECK(q.grout == GroutPolarity::dark);
+  CHECK(d.grout == GroutPolarity::automatic);
+  CHECK(CredibilityParams::from_json(Json::parse(R"({"x":{"polarity_min":-0.5}})")).x.polarity_min == -0.5);
+  CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"x":{"polarity_min":1.5}})")), InputError);
+  CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"grout":"grey"})")), InputError);
+  CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"grout":1})")), InputError);
+  CHECK(parse_grout_polarity("light") == GroutPolarity::light);
+  CHECK(to_string(GroutPolarity::automatic) == "auto");
+  CHECK_THROWS_AS(parse_grout_polarity("Dark"), std::invalid_argument);
   CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse("[1]")), InputError);
   const auto path = std::filesystem::temp_directory_path() / "tileloc_test_cred_params.json";
   p.save(path.string());

@@ -219,6 +219,58 @@ TEST_CASE("match: the grid-line contrast is the density on the fitted edges over
   CHECK_FALSE(to_json(c, coarse).contains("refine"));
 }
 
+TEST_CASE("match: the edge polarity is +1 for dark lines, -1 for light ones and falls with the clutter") {
+  // The points of textured_plan-like lines get the gradient a dark line gives (pointing away
+  // from the line along its normal); the clutter random directions. Within the fitted edges'
+  // zone the clutter adds as many + as - on average, so the polarity is the line points' share
+  // of the zone, 1 - 1 / contrast.
+  MatchOptions o;
+  const Pose2 truth{-0.42, 3.07, deg2rad(21.7)};
+  const Pose2 prior{truth.x + 0.03, truth.y - 0.02, truth.theta - deg2rad(0.4)};
+  const double c = std::cos(truth.theta), sn = std::sin(truth.theta);
+  for (const int on_lines : {3000, 9000}) {
+    CAPTURE(on_lines);
+    // the line points (first) and the clutter (after them), as line_plan would mix them
+    const PlanEdges lines = line_plan(truth, o.grid, 3, on_lines, on_lines, 0.003,
+                                      [](bool, long, double, double coin) { return coin < 0.5 ? 0.008 : -0.008; });
+    const PlanEdges clutter = line_plan(truth, o.grid, 4, 18000 - on_lines, 0, 0.003,
+                                        [](bool, long, double, double) { return 0.0; });
+    PlanEdges e = lines;
+    e.points.insert(e.points.end(), clutter.points.begin(), clutter.points.end());
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> angle(-kPi, kPi);
+    auto gradients = [&](double sign) {
+      e.gradient.clear();
+      for (size_t i = 0; i < e.points.size(); ++i) {
+        const Vec2 w = truth.apply({e.points[i].x, e.points[i].y});
+        const double dx = cyclic_diff(w.x, o.grid.origin_x, o.grid.period_x);
+        const double dy = cyclic_diff(w.y, o.grid.origin_y, o.grid.period_y);
+        double gx, gy;  // world frame: along the nearer line's normal, away from it
+        if (i >= lines.points.size()) {
+          const double a = angle(rng);
+          gx = std::cos(a), gy = std::sin(a);
+        } else if (std::abs(dx) < std::abs(dy)) {
+          gx = dx > 0 ? sign : -sign, gy = 0;
+        } else {
+          gx = 0, gy = dy > 0 ? sign : -sign;
+        }
+        // to the robot frame
+        e.gradient.emplace_back(static_cast<float>(c * gx + sn * gy), static_cast<float>(-sn * gx + c * gy));
+      }
+    };
+    gradients(1);
+    const MatchResult dark = match_frame(e, prior, o);
+    check_pose(dark, truth, 0.002, deg2rad(0.1));
+    CHECK(dark.polarity_x == doctest::Approx(1 - 1 / dark.contrast_x).epsilon(0.1));
+    CHECK(dark.polarity_y == doctest::Approx(1 - 1 / dark.contrast_y).epsilon(0.1));
+    gradients(-1);
+    const MatchResult light = match_frame(e, prior, o);
+    check_pose(light, truth, 0.002, deg2rad(0.1));
+    CHECK(light.polarity_x == doctest::Approx(-(1 - 1 / light.contrast_x)).epsilon(0.1));
+    CHECK(light.polarity_y == doctest::Approx(-(1 - 1 / light.contrast_y)).epsilon(0.1));
+  }
+}
+
 TEST_CASE("match: the fit's sigmas are the spread of its estimates over independent point sets") {
   // The sandwich covariance takes the edges as independent samples (summing the pulls per edge);
   // line_plan() draws independent points, so its edges are independent too: over 40 plans of

@@ -6,9 +6,11 @@
 
 #include <opencv2/core.hpp>
 
+#include "tileloc/bayer.hpp"
 #include "tileloc/calib_table.hpp"
 #include "tileloc/camera.hpp"
 #include "tileloc/errors.hpp"
+#include "tileloc/match.hpp"
 #include "tileloc/plan.hpp"
 #include "tileloc/sim_render.hpp"
 #include "tileloc/sim_run.hpp"
@@ -142,6 +144,69 @@ TEST_CASE("plan: edge points of a rendered frame lie on the true grid lines (wit
   CHECK(double(line_stats(e, wrong).near) / double(ls.n) < 0.5);
 }
 
+TEST_CASE("plan: the points' floor gradients lie across the grout lines and give the lines' polarity") {
+  // A tilesim frame (grout darker than the tiles): at the edge points beside a line the
+  // brightness grows away from it, so the fit's polarity is high; the negative image (light
+  // grout) gives the same edges and grid with the opposite polarity.
+  const SimScene sc = sim_preset_scene("static", 1);
+  SimRenderOptions ro;
+  ro.bayer = true;
+  ro.noise_seed = 3;
+  const Pose2 pose{2.13, -1.41, 0.37};
+  const cv::Mat gray = bayer_rggb_to_gray(render_frame(sc, pose, ro), BayerMethod::direct);
+  const CalibTable table = CalibTable::from_camera(sc.camera, PlanGeometry{});
+  PlanOptions o;
+  o.gradients = true;
+  const PlanEdges e = plan_edges(gray, table, o);
+  REQUIRE(e.gradient.size() == e.points.size());
+  // the gradient of a point beside an x line (world x = const) lies along world x and points
+  // away from the line; likewise for y
+  const TileGrid& grid = sc.grid;
+  const double c = std::cos(pose.theta), sn = std::sin(pose.theta);
+  long across = 0, away = 0, tested = 0;
+  for (size_t i = 0; i < e.points.size(); ++i) {
+    const Vec2 w = pose.apply({e.points[i].x, e.points[i].y});
+    const double dx = cyclic_diff(w.x, grid.origin_x, grid.period_x);
+    const double dy = cyclic_diff(w.y, grid.origin_y, grid.period_y);
+    const bool x_line = std::abs(dx) > 0.002 && std::abs(dx) < 0.015 && std::abs(dy) > 0.04;
+    const bool y_line = std::abs(dy) > 0.002 && std::abs(dy) < 0.015 && std::abs(dx) > 0.04;
+    if (!x_line && !y_line) continue;
+    const cv::Vec2f g = e.gradient[i];
+    const double gwx = c * g[0] - sn * g[1], gwy = sn * g[0] + c * g[1];  // world frame
+    const double along_normal = x_line ? gwx : gwy, d = x_line ? dx : dy;
+    ++tested;
+    across += std::abs(along_normal) > std::sqrt(0.5) * std::hypot(gwx, gwy);
+    away += (along_normal > 0) == (d > 0);
+  }
+  MESSAGE(tested << " points beside lines, " << across << " with the gradient within 45 deg of the normal, " << away
+                 << " pointing away from the line");
+  REQUIRE(tested > 1000);
+  CHECK(double(across) / double(tested) > 0.85);
+  CHECK(double(away) / double(tested) > 0.85);
+  MatchOptions mo;
+  mo.grid = grid;
+  const Pose2 prior{pose.x + 0.01, pose.y - 0.02, pose.theta + deg2rad(0.5)};
+  const MatchResult m = match_frame(e, prior, mo);
+  REQUIRE(m.ok);
+  CHECK(std::abs(m.pose.x - pose.x) < 0.005);
+  CHECK(std::abs(m.pose.y - pose.y) < 0.005);
+  MESSAGE("polarity " << m.polarity_x << " " << m.polarity_y);
+  CHECK(m.polarity_x > 0.6);
+  CHECK(m.polarity_y > 0.6);
+  cv::Mat negative;
+  cv::bitwise_not(gray, negative);
+  const MatchResult mn = match_frame(plan_edges(negative, table, o), prior, mo);
+  REQUIRE(mn.ok);
+  CHECK(std::abs(mn.pose.x - pose.x) < 0.005);
+  CHECK(mn.polarity_x < -0.6);
+  CHECK(mn.polarity_y < -0.6);
+  // without gradients (a plan-view edge image) there is none
+  const MatchResult none = match_frame(plan_edges(gray, table, PlanOptions{}), prior, mo);
+  CHECK(std::isnan(none.polarity_x));
+  CHECK_FALSE(to_json(none, mo)["refine"].contains("polarity_x"));
+  CHECK(to_json(m, mo)["refine"]["polarity_x"].get<double>() == doctest::Approx(m.polarity_x));
+}
+
 TEST_CASE("plan: the fused sobel pass equals detect_edges + plan_edges_from_map") {
   const Scene s;
   const cv::Mat img = render(s);
@@ -184,6 +249,12 @@ void check_same_as_reference(const cv::Mat& gray, const CalibTable& table, const
   CHECK(a.plan_edges == b.plan_edges);
   CHECK(a.thresholds.low == b.thresholds.low);
   CHECK(a.thresholds.high == b.thresholds.high);
+  // the points' floor gradients: the same Jacobian blocks and image gradients on both paths
+  REQUIRE(fast.gradient.size() == (o.gradients ? fast.points.size() : 0));
+  REQUIRE(ref.gradient.size() == fast.gradient.size());
+  size_t same_g = 0;
+  for (size_t i = 0; i < fast.gradient.size(); ++i) same_g += fast.gradient[i] == ref.gradient[i];
+  CHECK(same_g == fast.gradient.size());
 }
 }  // namespace
 
@@ -253,6 +324,13 @@ TEST_CASE("plan: the fast fused pass gives exactly the reference's edge points o
   o.edges.mask = cv::Mat::zeros(gray.size(), CV_8UC1);
   o.edges.mask(cv::Rect(101, 300, 233, 180)).setTo(255);
   check_same_as_reference(gray, table, o, "thin, weights, direction filter and a mask");
+  // the points' gradients (tilematch --calib keeps them for the edge polarity)
+  o = PlanOptions{};
+  o.gradients = true;
+  check_same_as_reference(gray, table, o, "gradients");
+  o.weight_strength = true;
+  o.edges.thin = true;
+  check_same_as_reference(gray, table, o, "gradients, thin, strength weights");
 
   // A second table (its own buffer) with the left half and a hole off the floor: the per-table
   // floor lookup follows the table handed in, also when switching back and forth.

@@ -31,12 +31,22 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("tileloc_reliability_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+// An empty directory of the test's own (tileloc_reliability_<name>_<pid> in the temp directory),
+// removed with its contents when the test leaves its scope (a failed REQUIRE included), so that
+// test runs leave nothing behind.
+struct ScratchDir : fs::path {
+  explicit ScratchDir(const std::string& name)
+      : fs::path(fs::temp_directory_path() / ("tileloc_reliability_" + name + "_" + std::to_string(::getpid()))) {
+    fs::remove_all(*this);
+    fs::create_directories(*this);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  ~ScratchDir() {
+    std::error_code ec;
+    fs::remove_all(*this, ec);
+  }
+};
 
 long entries(const fs::path& dir) {
   return static_cast<long>(std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
@@ -67,7 +77,7 @@ struct FileSizeLimit {
 }  // namespace
 
 TEST_CASE("reliability: AtomicFile writes a FIFO in place and keeps it a FIFO") {
-  const fs::path dir = fresh_dir("fifo");
+  const ScratchDir dir("fifo");
   const fs::path fifo = dir / "pipe";
   REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
   std::string got, want;
@@ -103,7 +113,7 @@ TEST_CASE("reliability: a full disk is reported and the device stays a device") 
   const fs::path dev("/dev/full");
   if (!fs::is_character_file(dev) || ::access(dev.c_str(), W_OK) != 0) return;
   {
-    const fs::path dir = fresh_dir("fullguard");
+    const ScratchDir dir("fullguard");
     const fs::path fifo = dir / "pipe";
     REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
     std::thread reader([&] { (void)slurp(fifo); });
@@ -132,7 +142,7 @@ TEST_CASE("reliability: a full disk is reported and the device stays a device") 
 }
 
 TEST_CASE("reliability: a write that runs out of space leaves the old file and no temporary") {
-  const fs::path dir = fresh_dir("efbig");
+  const ScratchDir dir("efbig");
   const fs::path p = dir / "out.jsonl";
   { std::ofstream(p) << "old\n"; }
   {
@@ -161,7 +171,7 @@ TEST_CASE("reliability: a write that runs out of space leaves the old file and n
 }
 
 TEST_CASE("reliability: an unwritable final name is reported and leaves no file behind") {
-  const fs::path dir = fresh_dir("unwritable");
+  const ScratchDir dir("unwritable");
   // The final name is a directory: the rename fails, the temporary goes.
   const fs::path sub = dir / "out.jsonl";
   fs::create_directories(sub);
@@ -188,7 +198,7 @@ TEST_CASE("reliability: an unwritable final name is reported and leaves no file 
 TEST_CASE("reliability: a calibration whose sidecar is shorter than its JSON claims is rejected") {
   // Regression (fuzz_calib_table): the JSON's plan and image sizes were trusted before the
   // sidecar's size was known, so a corrupt calib.json made the loader allocate gigabytes.
-  const fs::path dir = fresh_dir("calib");
+  const ScratchDir dir("calib");
   const fs::path json = dir / "calib.json";
   {
     std::ofstream(json) << R"({"format":"tileloc-calib","version":1,"image":{"width":20000,"height":20000},)"
@@ -214,7 +224,7 @@ TEST_CASE("reliability: a calibration whose sidecar is shorter than its JSON cla
 TEST_CASE("reliability: a calibration whose format field is not a string is rejected, not a JSON exception") {
   // Regression (fuzz_calib_table): doc.value("format", string) threw nlohmann's type_error for
   // {"format": {}}, which escaped the loader's InputError contract.
-  const fs::path dir = fresh_dir("calib_format");
+  const ScratchDir dir("calib_format");
   for (const std::string format : {"{}", "[1]", "7", "null", "\"other\""}) {
     CAPTURE(format);
     std::ofstream(dir / "calib.json") << R"({"format":)" << format << R"(,"version":1})";
@@ -231,7 +241,7 @@ TEST_CASE("reliability: a calibration whose format field is not a string is reje
 TEST_CASE("reliability: an image header past OpenCV's pixel limit is bad input, not an internal error") {
   // Regression (tests/cli/test_reliability_badinput.sh): cv::imread throws cv::Exception for a
   // header of more than 2^30 pixels; it escaped the loaders and tileplan/tilematch exited 6.
-  const fs::path dir = fresh_dir("hugeimg");
+  const ScratchDir dir("hugeimg");
   const fs::path p = dir / "huge.pgm";
   { std::ofstream(p, std::ios::binary) << "P5\n100000 100000\n255\n" << std::string(64, '\0'); }
   CHECK_THROWS_AS(load_mono8(p, "mask"), InputError);
@@ -277,7 +287,7 @@ TEST_CASE("reliability: a PNG's chunk structure is checked before libpng decodes
   CHECK(png_structure_error(not_png, sizeof not_png) == "not a PNG signature");
 
   // read_image_file: the sound file decodes to the same pixels; the damaged ones are one message
-  const fs::path dir = fresh_dir("png_check");
+  const ScratchDir dir("png_check");
   auto put = [&](const std::string& name, const std::vector<uchar>& bytes) {
     std::ofstream(dir / name, std::ios::binary)
         .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
@@ -292,8 +302,8 @@ TEST_CASE("reliability: a PNG's chunk structure is checked before libpng decodes
 }
 
 TEST_CASE("reliability: formats OpenCV cannot decode from memory are refused, leaving no temporary file") {
-  const fs::path dir = fresh_dir("format_check");
-  const fs::path tmp = fresh_dir("format_check_tmp");
+  const ScratchDir dir("format_check");
+  const ScratchDir tmp("format_check_tmp");
   auto put = [&](const std::string& name, const std::vector<uchar>& bytes) {
     std::ofstream(dir / name, std::ios::binary)
         .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
@@ -349,7 +359,7 @@ TEST_CASE("reliability: a PGM's header and raster size and a JPEG's end marker a
   CHECK(jpeg_structure_error(padded.data(), padded.size()) == "");
   CHECK(jpeg_structure_error(jpg.data(), jpg.size() / 2) == "truncated (no end-of-image marker)");
 
-  const fs::path dir = fresh_dir("pnm_jpeg_check");
+  const ScratchDir dir("pnm_jpeg_check");
   auto put = [&](const std::string& name, const std::vector<uchar>& b, size_t n) {
     std::ofstream(dir / name, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), std::streamsize(n));
     return dir / name;
@@ -370,7 +380,7 @@ TEST_CASE("reliability: 8-bit PGMs are written and read without OpenCV's codec, 
   // straight: the file must be what cv::imencode writes, and reading must give what
   // cv::imdecode gives, also with header comments, a Mat that is not continuous, and a buffer
   // reused across files of different sizes; other maxvals go through OpenCV.
-  const fs::path dir = fresh_dir("pgm_direct");
+  const ScratchDir dir("pgm_direct");
   const cv::Mat img = ramp_image();
   write_image(dir / "a.pgm", img);
   std::vector<uchar> enc;
