@@ -505,7 +505,7 @@ int main(int argc, char** argv) {
     OurConfig cfg;
     cfg.match.grid = d.grid;
     cfg.match.timing = false;
-    cfg.plan.gradients = getenv("TL_NOPOL") == nullptr;  // as tilematch --calib: the points carry their gradients
+    cfg.plan.gradients = true;  // as tilematch --calib: the points carry their gradients
     try {
       cfg.cred = CredibilityParams::load(share_file("credibility.json"));
     } catch (const std::exception&) {

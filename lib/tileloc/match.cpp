@@ -724,6 +724,33 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
   return r;
 }
 
+// The edge-pair fit's one-edge-off failure, mended: a family whose fitted edges show the
+// polarity opposite to the floor's (found as the sign of the two families' sum, as tilecred's
+// grout "auto") sits with one edge on the far side of its grout lines and the other on the tile
+// beyond, 2h from the truth. It is refitted (a last pass) from its offset moved by 2h towards
+// either side; a refit whose polarity on that family comes out right replaces the fit (the
+// better of the two). Frames whose polarities agree pay nothing.
+void correct_by_polarity(const PlanEdges& e, const MatchOptions& o, MatchWorkspace& ws, Refined& f) {
+  if (!std::isfinite(f.polarity_x) || !std::isfinite(f.polarity_y)) return;
+  const double sign = f.polarity_x + f.polarity_y < 0 ? -1 : 1;
+  for (const bool x_family : {true, false}) {
+    const double p = sign * (x_family ? f.polarity_x : f.polarity_y);
+    if (!(p < 0)) continue;
+    const double shift = 2 * (x_family ? f.hx : f.hy);
+    if (!(shift > 0)) continue;
+    Refined best = f;
+    double best_p = p;
+    for (const double d : {-shift, shift}) {
+      const double rx = x_family ? f.rx + d : f.rx, ry = x_family ? f.ry : f.ry + d;
+      const Refined c = refine_grid(e, o.weighted, f.theta, pos_mod(rx, o.grid.period_x),
+                                    pos_mod(ry, o.grid.period_y), o, ws, true);
+      const double cp = sign * (x_family ? c.polarity_x : c.polarity_y);
+      if (cp > 0 && cp > best_p) best = c, best_p = cp;
+    }
+    f = best;
+  }
+}
+
 ConfidenceFunction offset_function(const ModSpace& ms, int k, double smooth_bins) {
   ConfidenceFunction f;
   f.period = ms.period;
@@ -846,6 +873,7 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
     Refined f = refine_grid(*edges, o.weighted, theta_c, rx, ry, o, ws, o.refine_passes == 1);
     for (int pass = 1; pass < o.refine_passes; ++pass)
       f = refine_grid(*edges, o.weighted, f.theta, f.rx, f.ry, o, ws, pass + 1 == o.refine_passes);
+    correct_by_polarity(*edges, o, ws, f);
     r.inliers_x = f.nx;
     r.inliers_y = f.ny;
     r.residual_rms = f.rms;
