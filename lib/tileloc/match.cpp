@@ -415,9 +415,9 @@ SingleSums single_sums(const std::vector<float>& X, const std::vector<float>& Y,
 // edge-pair fit fails in one way the contrast hardly sees: it settles with one of its edges on
 // the far edge of the grout line and the other on the tile beyond (a shift of 2h, 16-19 mm),
 // where the background is dense enough; that edge's gradients then point the wrong way. Measured
-// on the tilesim presets (seeds 1, 4, 5): every x or y error of 12-70 mm had a polarity of -0.36
-// to -0.22 (its own sign), the frames within 1/2 in 0.45 or more at the 1st percentile, median
-// 0.8. NaN without gradients or points.
+// on the tilesim presets (seeds 1, 4, 5; before correct_by_polarity mended them): every x or y
+// error of 12-70 mm had a polarity of -0.36 to -0.22, against 0.45 or more for the frames within
+// 1/2 in at their 1st percentile (median 0.8). NaN without gradients or points.
 struct LineEvidenceValues {
   double contrast = kNaN, polarity = kNaN;
 };
