@@ -53,6 +53,7 @@ struct Matcher {
   std::unique_ptr<PlanRunner> runner;
   fs::path base_dir;
   fs::path overlay_dir;
+  bool use_polarity = true;  // read plan.gradient_image when there is one
 
   // heading: the prior's, for the direction filter of the in-process edges
   PlanEdges edges_of(Json& rec, const Where& w, long index, double heading) const {
@@ -78,7 +79,19 @@ struct Matcher {
       throw InputError(w.file, w.line, "plan.image",
                        path.string() + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
                            " but plan.geometry says " + std::to_string(g.cols()) + "x" + std::to_string(g.rows()));
-    return plan_edges_from_image(img, g);
+    // the points' gradient directions, when tileplan saved them (the edge polarity)
+    cv::Mat grad;
+    if (use_polarity && has_field(rec, "plan.gradient_image")) {
+      const std::string grel = require_string(rec, "plan.gradient_image", w);
+      const fs::path gpath = grel.empty() || fs::path(grel).is_absolute() ? fs::path(grel) : base_dir / grel;
+      const std::string gwhere = format_position(w.file, w.line, "plan.gradient_image", "");
+      grad = load_mono8(gpath, gwhere.substr(0, gwhere.size() - 2));
+      if (grad.size() != img.size())
+        throw InputError(w.file, w.line, "plan.gradient_image",
+                         gpath.string() + " is " + std::to_string(grad.cols) + "x" + std::to_string(grad.rows) +
+                             " but plan.geometry says " + std::to_string(g.cols()) + "x" + std::to_string(g.rows()));
+    }
+    return plan_edges_from_image(img, g, grad.empty() ? nullptr : &grad);
   }
 
   void run(Job& j, MatchWorkspace& ws) const {
@@ -220,6 +233,7 @@ int main(int argc, char** argv) {
       if (ec) throw IoError(overlay + ": cannot create directory: " + ec.message());
       m.overlay_dir = overlay;
     }
+    m.use_polarity = !no_polarity;
 
     std::optional<OdometryTrack> odom;
     std::optional<PoseTracker> tracker;

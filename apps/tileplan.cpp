@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
   add_common_options(app, common);
 
   std::string input = "-", output = "-", calib_path, save_plan, preview;
-  bool no_timing = false;
+  bool no_timing = false, no_polarity = false;
   EdgeCliOptions edge;  // the edge options shared with tilematch --calib (edge_cli.hpp)
   app.add_option("input", input, "Frame records (JSON Lines); - or absent = stdin")->type_name("FILE");
   app.add_option("-o,--output", output, "Write the records to FILE (atomically) instead of stdout")->type_name("FILE");
@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
   add_edge_cli_options(app, edge, "", "--smooth,--edge-smooth");
   app.add_option("--save-plan", save_plan, "Write each frame's plan-view edge image (PGM) into DIR")->type_name("DIR");
   app.add_option("--preview", preview, "Write each frame's gray plan view (PNG) into DIR")->type_name("DIR");
+  app.add_flag("--no-polarity", no_polarity,
+               "With --save-plan: do not write the gradient images that carry the edge polarity to tilematch");
   app.add_flag("--no-timing", no_timing, "Leave time_ms out of the plan object (byte-identical reruns)");
 
   return run_tool(app, argc, argv, common, [&] {
@@ -44,6 +46,8 @@ int main(int argc, char** argv) {
     PlanRunOptions ro;
     apply_edge_cli_options(edge, ro);
     ro.save_plan_dir = save_plan;
+    // the points' gradients only go somewhere through the saved images
+    ro.plan.gradients = !save_plan.empty() && !no_polarity;
     ro.preview_dir = preview;
     ro.timing = !no_timing;
     ro.calib_name = calib_path;

@@ -644,13 +644,20 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
 
   const auto t1 = std::chrono::steady_clock::now();
   char name[64];
-  std::string image_rel, preview_rel;
+  std::string image_rel, gradient_rel, preview_rel;
   if (!opt_.save_plan_dir.empty()) {
     std::snprintf(name, sizeof name, "plan-%06lld.pgm", frame);
     const fs::path p = opt_.save_plan_dir / name;
-    plan_edges_to_image(edges, plan_image_);
+    const bool gradients = po.gradients && edges.gradient.size() == edges.points.size();
+    plan_edges_to_image(edges, plan_image_, gradients ? &gradient_image_ : nullptr);
     write_image(p, plan_image_);
     image_rel = path_relative_to(p, base_dir);
+    if (gradients) {
+      std::snprintf(name, sizeof name, "grad-%06lld.pgm", frame);
+      const fs::path q = opt_.save_plan_dir / name;
+      write_image(q, gradient_image_);
+      gradient_rel = path_relative_to(q, base_dir);
+    }
   }
   if (!opt_.preview_dir.empty()) {
     std::snprintf(name, sizeof name, "preview-%06lld.png", frame);
@@ -684,6 +691,7 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
   if (fi.pixel == PixelFormat::bayer_rggb8) plan["bayer"] = to_string(opt_.bayer);
   plan["geometry"] = Json{{"x_min", g.x_min}, {"x_max", g.x_max}, {"y_min", g.y_min}, {"y_max", g.y_max}, {"cell", g.cell}};
   if (!image_rel.empty()) plan["image"] = image_rel;
+  if (!gradient_rel.empty()) plan["gradient_image"] = gradient_rel;
   if (!preview_rel.empty()) plan["preview"] = preview_rel;
   if (opt_.timing)
     plan["time_ms"] = Json{{"load", load_ms}, {"edges", st.edges_ms + st.plan_ms}, {"save", save_ms},

@@ -85,7 +85,7 @@ class PlanRunner {
  private:
   const CalibTable& calib_;
   PlanRunOptions opt_;
-  cv::Mat plan_image_;  // --save-plan: one buffer for every frame's image
+  cv::Mat plan_image_, gradient_image_;  // --save-plan: one buffer each for every frame's images
 };
 
 // p relative to base when both are on the same root (lexically, after making them absolute),

@@ -25,11 +25,16 @@ struct PlanEdges {
 };
 
 // Plan-view edge image (CV_8UC1, plan.rows() x plan.cols()) -> points at the cell centres, with the
-// pixel value / 255 as weight.
-PlanEdges plan_edges_from_image(const cv::Mat& edge_image, const PlanGeometry& plan);
+// pixel value / 255 as weight. With a gradient image of the same size (plan_edges_to_image), the
+// points carry the gradient directions it holds (unit vectors; (0, 0) where it holds none).
+PlanEdges plan_edges_from_image(const cv::Mat& edge_image, const PlanGeometry& plan,
+                                const cv::Mat* gradient_image = nullptr);
 // Points -> plan-view edge image (weights clamped to [0, 1], scaled to 1..255; max per cell),
 // into img, whose buffer is reused when it already has the size (a tool writing one image per
-// frame then touches no fresh memory).
-void plan_edges_to_image(const PlanEdges& edges, cv::Mat& img);
+// frame then touches no fresh memory). With gradient_image and points that carry gradients, it
+// also gets, per cell, the direction of the gradient of the point that set the cell's strength
+// (the first of the strongest), as 1 + round(254 (angle + pi) / 2 pi) mod 254, angle =
+// atan2(gy, gx) in the robot frame (1.4 degree steps); 0 = none.
+void plan_edges_to_image(const PlanEdges& edges, cv::Mat& img, cv::Mat* gradient_image = nullptr);
 
 }  // namespace tileloc

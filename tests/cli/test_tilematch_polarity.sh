@@ -36,6 +36,35 @@ assert worst < 12.7
 PY
 python3 check.py || fail "the polarity did not mend the one-edge-off fit, or is out of range"
 
+# The pipe: tileplan --save-plan writes a gradient image beside each plan-view image, and
+# tilematch reads it, so the plan-view path has the polarity (and mends frame 19) too.
+expect_exit 0 tileplan --calib run/calib-exact.json --save-plan run/plan --no-timing -o planned.jsonl run/frames.jsonl
+[ -f run/plan/grad-000019.pgm ] || fail "tileplan --save-plan wrote no gradient image"
+expect_exit 0 tilematch --root run --no-timing -o pipe.jsonl planned.jsonl
+expect_exit 0 tilematch --root run --no-polarity --no-timing -o pipe0.jsonl planned.jsonl
+expect_exit 0 tileplan --calib run/calib-exact.json --save-plan run/plan0 --no-polarity --no-timing -o planned0.jsonl \
+  run/frames.jsonl
+[ -e run/plan0/grad-000019.pgm ] && fail "tileplan --no-polarity wrote a gradient image"
+python3 - <<'PY' || fail "the plan-view path lost the polarity"
+import json
+truth = {t["frame"]: t for t in map(json.loads, open("run/truth.jsonl")) if t["kind"] == "frame"}
+fast = {json.loads(l)["frame"]: json.loads(l)["match"] for l in open("pol.jsonl")}
+for name, want in (("pipe.jsonl", True), ("pipe0.jsonl", False)):
+    for line in open(name):
+        r = json.loads(line)
+        m = r["match"]
+        assert ("polarity_x" in m["refine"]) == want, (name, r["frame"])
+        if want:  # as from the camera frames, to the cells' rounding
+            for k in ("polarity_x", "polarity_y"):
+                assert abs(m["refine"][k] - fast[r["frame"]]["refine"][k]) < 0.1, (r["frame"], k)
+        if r["frame"] == 19:
+            ex = abs(m["pose"]["x"] - truth[19]["x"]) * 1e3
+            print("%s frame 19: x error %.1f mm" % (name, ex))
+            assert (ex < 6) == want, ex
+for line in open("planned0.jsonl"):
+    assert "gradient_image" not in json.loads(line)["plan"]
+PY
+
 # tilecred reports the oriented polarity; on this floor of dark grout "light" turns it negative,
 # and a bound on it then untrusts every x
 expect_exit 0 tilecred -q -o cred.jsonl pol.jsonl

@@ -207,6 +207,49 @@ TEST_CASE("plan: the points' floor gradients lie across the grout lines and give
   CHECK(to_json(m, mo)["refine"]["polarity_x"].get<double>() == doctest::Approx(m.polarity_x));
 }
 
+TEST_CASE("plan: plan-view images carry the points' strengths and gradient directions to the matcher") {
+  // Points with weights and gradients through the two images and back: a cell keeps the
+  // strongest point's weight and gradient direction (to the 1.4 degree step of its code).
+  PlanEdges e;
+  const PlanGeometry& g = e.plan;
+  const float x0 = static_cast<float>(g.col_x(10)), y0 = static_cast<float>(g.row_y(20));
+  const float x1 = static_cast<float>(g.col_x(500)), y1 = static_cast<float>(g.row_y(300));
+  e.points = {{x0, y0, 0.4f}, {x0, y0, 0.9f}, {x1, y1, 1.0f}, {x1, y1, 1.0f}, {x0, y1, 0.5f}};
+  e.gradient = {{0.0f, 5.0f}, {-3.0f, -3.0f}, {1.0f, 0.0f}, {0.0f, 1.0f}, {0.0f, 0.0f}};
+  cv::Mat img, grad;
+  plan_edges_to_image(e, img, &grad);
+  CHECK(cv::countNonZero(img) == 3);
+  CHECK(cv::countNonZero(grad) == 2);  // the cell of the point without a gradient has none
+  const PlanEdges back = plan_edges_from_image(img, g, &grad);
+  REQUIRE(back.points.size() == 3);
+  REQUIRE(back.gradient.size() == 3);
+  auto angle_of = [](cv::Vec2f v) { return std::atan2(static_cast<double>(v[1]), static_cast<double>(v[0])); };
+  for (size_t i = 0; i < back.points.size(); ++i) {
+    const EdgePoint& p = back.points[i];
+    if (p.x == x0 && p.y == y0) {  // the stronger of the two: -135 degrees
+      CHECK(p.w == doctest::Approx((1 + std::lround(0.9 * 254)) / 255.0).epsilon(1e-6));
+      CHECK(std::abs(angle_diff(angle_of(back.gradient[i]), deg2rad(-135))) < deg2rad(0.8));
+    } else if (p.x == x1) {  // equal strengths: the first
+      CHECK(std::abs(angle_diff(angle_of(back.gradient[i]), 0.0)) < deg2rad(0.8));
+    } else {
+      CHECK(back.gradient[i] == cv::Vec2f(0, 0));
+    }
+    CHECK(std::hypot(back.gradient[i][0], back.gradient[i][1]) == doctest::Approx(p.x == x0 && p.y == y1 ? 0 : 1));
+  }
+  // every code decodes to its own direction
+  for (int k = 0; k < 360; k += 7) {
+    PlanEdges one;
+    one.points = {{x1, y1, 1.0f}};
+    const double a = deg2rad(k - 180 + 0.3);
+    one.gradient = {{static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a))}};
+    plan_edges_to_image(one, img, &grad);
+    const PlanEdges b = plan_edges_from_image(img, g, &grad);
+    CHECK(std::abs(angle_diff(angle_of(b.gradient[0]), a)) < deg2rad(0.72));
+  }
+  // without a gradient image: no gradients
+  CHECK(plan_edges_from_image(img, g).gradient.empty());
+}
+
 TEST_CASE("plan: the fused sobel pass equals detect_edges + plan_edges_from_map") {
   const Scene s;
   const cv::Mat img = render(s);
