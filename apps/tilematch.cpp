@@ -71,26 +71,22 @@ struct Matcher {
     if (!(g.cell > 0) || !(g.x_max > g.x_min) || !(g.y_max > g.y_min) || g.cols() < 1 || g.rows() < 1 ||
         static_cast<double>(g.cols()) * g.rows() > 1e8)
       throw InputError(w.file, w.line, "plan.geometry", "not a valid plan area");
-    const std::string rel = require_string(rec, "plan.image", w);
-    const fs::path path = rel.empty() || fs::path(rel).is_absolute() ? fs::path(rel) : base_dir / rel;
-    const std::string where = format_position(w.file, w.line, "plan.image", "");
-    cv::Mat img = load_mono8(path, where.substr(0, where.size() - 2));
-    if (img.cols != g.cols() || img.rows != g.rows())
-      throw InputError(w.file, w.line, "plan.image",
-                       path.string() + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
-                           " but plan.geometry says " + std::to_string(g.cols()) + "x" + std::to_string(g.rows()));
+    // a plan-side image named by the record's field, of the plan view's size
+    auto load_plan_image = [&](const char* field) {
+      const std::string rel = require_string(rec, field, w);
+      const fs::path path = rel.empty() || fs::path(rel).is_absolute() ? fs::path(rel) : base_dir / rel;
+      const std::string where = format_position(w.file, w.line, field, "");
+      cv::Mat img = load_mono8(path, where.substr(0, where.size() - 2));
+      if (img.cols != g.cols() || img.rows != g.rows())
+        throw InputError(w.file, w.line, field,
+                         path.string() + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                             " but plan.geometry says " + std::to_string(g.cols()) + "x" + std::to_string(g.rows()));
+      return img;
+    };
+    const cv::Mat img = load_plan_image("plan.image");
     // the points' gradient directions, when tileplan saved them (the edge polarity)
     cv::Mat grad;
-    if (use_polarity && has_field(rec, "plan.gradient_image")) {
-      const std::string grel = require_string(rec, "plan.gradient_image", w);
-      const fs::path gpath = grel.empty() || fs::path(grel).is_absolute() ? fs::path(grel) : base_dir / grel;
-      const std::string gwhere = format_position(w.file, w.line, "plan.gradient_image", "");
-      grad = load_mono8(gpath, gwhere.substr(0, gwhere.size() - 2));
-      if (grad.size() != img.size())
-        throw InputError(w.file, w.line, "plan.gradient_image",
-                         gpath.string() + " is " + std::to_string(grad.cols) + "x" + std::to_string(grad.rows) +
-                             " but plan.geometry says " + std::to_string(g.cols()) + "x" + std::to_string(g.rows()));
-    }
+    if (use_polarity && has_field(rec, "plan.gradient_image")) grad = load_plan_image("plan.gradient_image");
     return plan_edges_from_image(img, g, grad.empty() ? nullptr : &grad);
   }
 
@@ -190,8 +186,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 64));
   app.add_option("--overlay", overlay, "Write match-FRAME.png and modspace-FRAME.png pictures into DIR")->type_name("DIR");
   app.add_flag("--no-polarity", no_polarity,
-               "With --calib: do not measure the edge polarity (the points' gradients cost about 0.2 ms per frame; "
-               "tilecred then does not test it)");
+               "Do not measure the edge polarity: with --calib keep no point gradients (about 0.1 ms per frame), "
+               "from plan-view images do not read plan.gradient_image; tilecred then does not test it");
   app.add_flag("--no-timing", no_timing, "Leave time_ms out of the match object (byte-identical reruns)");
 
   return run_tool(app, argc, argv, common, [&] {
@@ -212,7 +208,7 @@ int main(int argc, char** argv) {
       PlanRunOptions ro;
       apply_edge_cli_options(edge_cli, ro);
       // Camera frames carry the gradient at every edge point; the fit measures the edge polarity
-      // with it (plan-view edge images carry none).
+      // with it (plan-view images carry it in tileplan's gradient image).
       ro.plan.gradients = !no_polarity;
       // In-process edges carry the weights --weight gives them, and voting with them is what
       // --weight asks for; --weighted alone would vote with weights that are all 1.

@@ -179,6 +179,21 @@ void read_number(const Json& obj, const char* key, const std::string& prefix, co
   target = v;
 }
 
+// obj[key], a string, as parse(string) gives it (parse throws std::invalid_argument for a bad
+// one), or target is left as it is (absent, null); errors name the field.
+template <class T, class Parse>
+void read_choice(const Json& obj, const char* key, const std::string& field, const std::string& name, T& target,
+                 Parse parse, const char* expected) {
+  auto k = obj.find(key);
+  if (k == obj.end() || k->is_null()) return;
+  if (!k->is_string()) throw InputError(name, 0, field, expected);
+  try {
+    target = parse(k->get<std::string>());
+  } catch (const std::invalid_argument& e) {
+    throw InputError(name, 0, field, e.what());
+  }
+}
+
 // The five thresholds of an axis object (polarity_min in [-1, 1], the others non-negative);
 // absent ones keep their value.
 void read_thresholds(const Json& obj, const std::string& prefix, const std::string& name, AxisThresholds& t) {
@@ -214,15 +229,8 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
   num("variance_scale", def.variance_scale, false);
   exponent("variance_sigma_exponent", def.variance_sigma_exponent);
   exponent("variance_contrast_exponent", def.variance_contrast_exponent);
-  if (auto k = it->find("baseline"); k != it->end() && !k->is_null()) {
-    const std::string field = std::string(axis) + ".baseline";
-    if (!k->is_string()) throw InputError(name, 0, field, "expected \"none\", \"min\" or \"median\"");
-    try {
-      def.baseline = parse_baseline(k->get<std::string>());
-    } catch (const std::invalid_argument& e) {
-      throw InputError(name, 0, field, e.what());
-    }
-  }
+  read_choice(*it, "baseline", std::string(axis) + ".baseline", name, def.baseline, parse_baseline,
+              "expected \"none\", \"min\" or \"median\"");
   return def;
 }
 
@@ -269,14 +277,7 @@ CredibilityParams CredibilityParams::from_json(const Json& doc, const std::strin
       throw InputError(name, 0, key, "must be a finite number >= 0");
     *target = g->get<double>();
   }
-  if (auto g = doc.find("grout"); g != doc.end() && !g->is_null()) {
-    if (!g->is_string()) throw InputError(name, 0, "grout", "expected \"auto\", \"dark\" or \"light\"");
-    try {
-      p.grout = parse_grout_polarity(g->get<std::string>());
-    } catch (const std::invalid_argument& e) {
-      throw InputError(name, 0, "grout", e.what());
-    }
-  }
+  read_choice(doc, "grout", "grout", name, p.grout, parse_grout_polarity, "expected \"auto\", \"dark\" or \"light\"");
   if (auto t = doc.find("tracked"); t != doc.end() && !t->is_null()) {
     p.tracked = tracked_from_json(*t, name, p);
     for (auto [key, target] : {std::pair{"position_std_max", &p.tracked_position_std_max},
@@ -377,12 +378,16 @@ double LineEvidence::contrast_theta() const {
                                                           : std::min(contrast_x, contrast_y);
 }
 
+double grout_sign(double polarity_x, double polarity_y, GroutPolarity grout) {
+  if (grout == GroutPolarity::dark) return 1;
+  if (grout == GroutPolarity::light) return -1;
+  return polarity_x + polarity_y < 0 ? -1 : 1;
+}
+
 std::array<double, 3> oriented_polarity(const LineEvidence& e, GroutPolarity grout) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   if (!std::isfinite(e.polarity_x) || !std::isfinite(e.polarity_y)) return {nan, nan, nan};
-  double sign = 1;
-  if (grout == GroutPolarity::light) sign = -1;
-  if (grout == GroutPolarity::automatic) sign = e.polarity_x + e.polarity_y < 0 ? -1 : 1;
+  const double sign = grout_sign(e.polarity_x, e.polarity_y, grout);
   const double x = sign * e.polarity_x, y = sign * e.polarity_y;
   return {x, y, std::max(x, y)};
 }

@@ -231,6 +231,9 @@ struct LineEvidence {
 // and a family fitted to the wrong edges of its lines still lies parallel to them. NaN when either
 // family has none.
 std::array<double, 3> oriented_polarity(const LineEvidence& e, GroutPolarity grout);
+// The sign that orients a match's two polarities to the floor's grout: +1 for dark grout, -1 for
+// light, and for automatic the sign of their sum (+1 at 0).
+double grout_sign(double polarity_x, double polarity_y, GroutPolarity grout);
 
 // The uncertainty of a match's refined pose from its least-squares fit, each edge of a grout
 // line taken as one independent sample (match.cpp, fit_sigmas): standard errors (tilematch's

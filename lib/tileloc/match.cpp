@@ -725,14 +725,14 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
 }
 
 // The edge-pair fit's one-edge-off failure, mended: a family whose fitted edges show the
-// polarity opposite to the floor's (found as the sign of the two families' sum, as tilecred's
-// grout "auto") sits with one edge on the far side of its grout lines and the other on the tile
+// polarity opposite to the floor's (grout_sign() with tilecred's grout "auto": the sign of the
+// two families' sum) sits with one edge on the far side of its grout lines and the other on the tile
 // beyond, 2h from the truth. It is refitted (a last pass) from its offset moved by 2h towards
 // either side; a refit whose polarity on that family comes out right replaces the fit (the
 // better of the two). Frames whose polarities agree pay nothing.
 void correct_by_polarity(const PlanEdges& e, const MatchOptions& o, MatchWorkspace& ws, Refined& f) {
   if (!std::isfinite(f.polarity_x) || !std::isfinite(f.polarity_y)) return;
-  const double sign = f.polarity_x + f.polarity_y < 0 ? -1 : 1;
+  const double sign = grout_sign(f.polarity_x, f.polarity_y, GroutPolarity::automatic);
   for (const bool x_family : {true, false}) {
     const double p = sign * (x_family ? f.polarity_x : f.polarity_y);
     if (!(p < 0)) continue;

@@ -15,12 +15,15 @@ PlanEdges plan_edges_from_image(const cv::Mat& img, const PlanGeometry& plan, co
   CV_Assert(img.type() == CV_8UC1 && img.rows == plan.rows() && img.cols == plan.cols());
   const bool grad = gradient_image && !gradient_image->empty();
   if (grad) CV_Assert(gradient_image->type() == CV_8UC1 && gradient_image->size() == img.size());
-  // the unit vector of each code (0: none)
-  std::array<cv::Vec2f, 256> dir{};
-  for (int k = 1; k <= kAngleSteps; ++k) {
-    const double a = (k - 1) * kTwoPi / kAngleSteps - 0.5 * kTwoPi;
-    dir[static_cast<size_t>(k)] = cv::Vec2f(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)));
-  }
+  // the unit vector of each code (0: none), computed once
+  static const std::array<cv::Vec2f, 256> dir = [] {
+    std::array<cv::Vec2f, 256> d{};
+    for (int k = 1; k <= kAngleSteps; ++k) {
+      const double a = (k - 1) * kTwoPi / kAngleSteps - 0.5 * kTwoPi;
+      d[static_cast<size_t>(k)] = cv::Vec2f(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)));
+    }
+    return d;
+  }();
   PlanEdges e;
   e.plan = plan;
   for (int r = 0; r < img.rows; ++r) {
