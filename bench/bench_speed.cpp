@@ -215,7 +215,8 @@ OurResult our_frame(const Frame& f, const CalibTable& calib, const OurConfig& cf
     bayer_rggb_to_gray(f.raw, gray, BayerMethod::direct);
     g = &gray;
   }
-  const PlanEdges pe = plan_edges(*g, calib, cfg.plan);
+  thread_local PlanEdges pe;  // one per thread, reused frame after frame (as a tool's worker holds it)
+  plan_edges(*g, calib, cfg.plan, pe);
   r.points = pe.points.size();
   r.m = match_frame(pe, f.prior, cfg.match, &ws);
   r.c = assess_match_result(r.m, cfg.cred);
@@ -417,11 +418,13 @@ struct Args {
   std::string plot_dir;
   bool verbose = false;
   double base_low = std::nan(""), base_high = std::nan("");
+  double profile_s = 0;  // > 0: only loop the whole path this long (for perf), print frames/s
 };
 
 void usage() {
   std::cerr << "usage: bench_speed (--run DIR | --render N) [--max-frames N] [--passes P] [--threads T]\n"
-               "                   [--no-scaling] [--summary FILE] [--plot-dir DIR] [--verbose]\n";
+               "                   [--no-scaling] [--summary FILE] [--plot-dir DIR] [--verbose]\n"
+               "       bench_speed (--run DIR | --render N) --profile SECONDS   (whole path only, for perf)\n";
 }
 
 double process_cpu_ms() {
@@ -474,6 +477,7 @@ int main(int argc, char** argv) {
     else if (s == "--plot-dir") a.plot_dir = val();
     else if (s == "--baseline-low") a.base_low = std::stod(val());
     else if (s == "--baseline-high") a.base_high = std::stod(val());
+    else if (s == "--profile") a.profile_s = std::stod(val());
     else if (s == "-h" || s == "--help") {
       usage();
       return 0;
@@ -509,6 +513,17 @@ int main(int argc, char** argv) {
     try {
       cfg.cred = CredibilityParams::load(share_file("credibility.json"));
     } catch (const std::exception&) {
+    }
+    if (a.profile_s > 0) {
+      // Nothing but the whole path, frame after frame, so that a profiler sees only it.
+      MatchWorkspace ws;
+      cv::Mat gray;
+      size_t done = 0;
+      const double t0 = thread_cpu_ms();
+      while (thread_cpu_ms() - t0 < 1000 * a.profile_s) our_frame(d.frames[done++ % nf], d.calib, cfg, gray, ws);
+      const double per = (thread_cpu_ms() - t0) / static_cast<double>(done);
+      std::cout << "profile: " << done << " frames, " << fmt(per) << " ms per frame (CPU time)\n";
+      return 0;
     }
     const EdgeThresholds thr = resolve_thresholds(d.frames.front().gray, cfg.plan.edges);
     Baseline base = make_baseline(d.calib, thr);
@@ -582,7 +597,9 @@ int main(int argc, char** argv) {
               << base.hough_threshold << " votes), peak search folding the lines modulo the tile period.\n";
     std::cout << "- Times: CPU time of the measuring thread per frame (ms), median and p10–p90 over all "
                  "frames and passes; the split inside the matcher (Hough, mod space, pose) is match_frame's own "
-                 "wall-clock timing; throughput in frames/s of wall-clock time.\n\n";
+                 "wall-clock timing; throughput in frames/s of wall-clock time. The stages are timed one after "
+                 "the other on each frame (each finds the frame in the cache), the two whole paths each in a "
+                 "stream of their own, frame after frame, as a tool runs them.\n\n";
 
     // ---------------------------------------------------------------- per-stage
     Stats s_bayer, s_edges, s_map, s_fused, s_fused_noguard, s_quant, s_hough, s_mod, s_refine, s_cred, s_match, s_total;
@@ -638,11 +655,8 @@ int main(int argc, char** argv) {
         t1 = thread_cpu_ms();
         s_cred.add(t1 - t0);
         (void)c;
-        // whole path in one go
-        t0 = thread_cpu_ms();
+        // whole path in one go (for the answers; its time is measured in the stream below)
         const OurResult r = our_frame(f, d.calib, cfg, gray, ws);
-        t1 = thread_cpu_ms();
-        s_total.add(t1 - t0);
         if (pass == 0) add_err(e_ours, r.m.ok, r.m.pose, f);
         if (pass == 0 && a.verbose)
           std::fprintf(stderr, "frame %ld: ok %d dx %+.4f dy %+.4f dth %+.4f deg  prior dth %+.3f  points %zu\n", f.id,
@@ -656,7 +670,6 @@ int main(int argc, char** argv) {
         b_remap.add(br.t.remap);
         b_hough.add(br.t.hough);
         b_peak.add(br.t.peak);
-        b_total.add(br.t.total);
         n_cells.add(static_cast<double>(cv::countNonZero(bw.plan_edges)));
         {  // the other order: remap the gray image first, then Sobel + magnitude + inRange on the plan view
           t0 = thread_cpu_ms();
@@ -674,6 +687,20 @@ int main(int argc, char** argv) {
                        br.pose.x - f.truth.x, br.pose.y - f.truth.y, rad2deg(angle_diff(br.pose.theta, f.truth.theta)),
                        br.lines);
       }
+    }
+
+    // The whole paths, each in a stream of its own: frame after frame, as a tool runs them. In the
+    // loop above every stage runs on a frame the stages before it have just read, so the caches
+    // hold the frame and the parts of the calibration table it touches: the whole path timed
+    // there came out 10-15% faster than in a stream.
+    for (int pass = 0; pass < a.passes; ++pass) {
+      for (size_t i = 0; i < nf; ++i) {
+        const double t0 = thread_cpu_ms();
+        const OurResult r = our_frame(d.frames[i], d.calib, cfg, gray, ws);
+        s_total.add(thread_cpu_ms() - t0);
+        (void)r;
+      }
+      for (size_t i = 0; i < nf; ++i) b_total.add(baseline_frame(d.frames[i], base, cfg.match, bw).t.total);
     }
 
     auto row = [](const std::string& name, const Stats& ours, const Stats* base, const std::string& bname) {

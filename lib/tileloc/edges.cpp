@@ -155,11 +155,16 @@ EdgeThresholds auto_thresholds(const std::vector<long>& hist, const EdgeOptions&
 }
 
 cv::Mat smooth_for_edges(const cv::Mat& gray, const EdgeOptions& o) {
+  cv::Mat out;
+  return smooth_for_edges(gray, o, out);
+}
+
+const cv::Mat& smooth_for_edges(const cv::Mat& gray, const EdgeOptions& o, cv::Mat& buf) {
   check_inputs(gray, o);
   if (!(o.smooth > 0)) return gray;
-  cv::Mat out;
-  cv::GaussianBlur(gray, out, cv::Size(0, 0), o.smooth, o.smooth, cv::BORDER_REFLECT_101);
-  return out;
+  if (buf.data == gray.data) buf.release();  // never blur in place over the caller's image
+  cv::GaussianBlur(gray, buf, cv::Size(0, 0), o.smooth, o.smooth, cv::BORDER_REFLECT_101);
+  return buf;
 }
 
 EdgeThresholds resolve_thresholds_smoothed(const cv::Mat& g, const EdgeOptions& o) {

@@ -88,6 +88,9 @@ struct EdgeMap {
 
 // The pre-smoothed image the detectors work on (gray itself when o.smooth <= 0).
 cv::Mat smooth_for_edges(const cv::Mat& gray, const EdgeOptions& o);
+// The same into buf (its buffer reused when it has the size): returns buf, or gray itself when
+// o.smooth <= 0.
+const cv::Mat& smooth_for_edges(const cv::Mat& gray, const EdgeOptions& o, cv::Mat& buf);
 // The thresholds detect_edges() would use for this frame (defaults, explicit or automatic).
 EdgeThresholds resolve_thresholds(const cv::Mat& gray, const EdgeOptions& o);
 // The same on an image already passed through smooth_for_edges().

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 #if defined(__SSE2__)
@@ -11,20 +12,33 @@
 namespace tileloc {
 
 HoughPoints quantize_points(const PlanEdges& e, bool weighted) {
+  HoughPoints p;
+  quantize_points(e, weighted, p);
+  return p;
+}
+
+void quantize_points(const PlanEdges& e, bool weighted, HoughPoints& p) {
   const PlanGeometry& g = e.plan;
   const double lo_x = g.x_min - g.cell, hi_x = g.x_max + g.cell;
   const double lo_y = g.y_min - g.cell, hi_y = g.y_max + g.cell;
   const double maxabs = std::max({std::abs(lo_x), std::abs(hi_x), std::abs(lo_y), std::abs(hi_y), 1e-3});
-  HoughPoints p;
+  p.xy.clear();
+  p.w.clear();
+  p.xq_min = p.xq_max = p.yq_min = p.yq_max = 0;
   p.q = maxabs / 32000.0;
   p.unit_weights = !weighted;
   float wmax = 0;
   if (weighted)
     for (const EdgePoint& pt : e.points) wmax = std::max(wmax, pt.w);
-  p.xy.reserve(2 * e.points.size());
-  p.w.reserve(e.points.size());
+  // Sized for every point, then cut to the ones kept (no per-point capacity checks).
+  const size_t n = e.points.size();
+  p.xy.resize(2 * n);
+  p.w.resize(n);
+  int16_t* xy = p.xy.data();
+  uint16_t* wt = p.w.data();
   const double inv = 1.0 / p.q;
-  bool first = true;
+  size_t k = 0;
+  int xmin = INT16_MAX, xmax = INT16_MIN, ymin = INT16_MAX, ymax = INT16_MIN;
   for (const EdgePoint& pt : e.points) {
     if (!(pt.x >= lo_x && pt.x <= hi_x && pt.y >= lo_y && pt.y <= hi_y)) continue;  // also drops NaN
     uint16_t w = 1;
@@ -35,26 +49,34 @@ HoughPoints quantize_points(const PlanEdges& e, bool weighted) {
     constexpr double magic = 6755399441055744.0;  // 1.5 * 2^52: round to nearest without a call
     const auto xq = static_cast<int16_t>((pt.x * inv + magic) - magic);
     const auto yq = static_cast<int16_t>((pt.y * inv + magic) - magic);
-    p.xy.push_back(xq);
-    p.xy.push_back(yq);
-    p.w.push_back(w);
-    if (first) {
-      p.xq_min = p.xq_max = xq;
-      p.yq_min = p.yq_max = yq;
-      first = false;
-    } else {
-      p.xq_min = std::min(p.xq_min, xq);
-      p.xq_max = std::max(p.xq_max, xq);
-      p.yq_min = std::min(p.yq_min, yq);
-      p.yq_max = std::max(p.yq_max, yq);
-    }
+    xy[2 * k] = xq;
+    xy[2 * k + 1] = yq;
+    wt[k] = w;
+    ++k;
+    xmin = std::min<int>(xmin, xq), xmax = std::max<int>(xmax, xq);
+    ymin = std::min<int>(ymin, yq), ymax = std::max<int>(ymax, yq);
   }
-  return p;
+  p.xy.resize(2 * k);
+  p.w.resize(k);
+  if (k > 0) {
+    p.xq_min = static_cast<int16_t>(xmin), p.xq_max = static_cast<int16_t>(xmax);
+    p.yq_min = static_cast<int16_t>(ymin), p.yq_max = static_cast<int16_t>(ymax);
+  }
 }
 
 HoughPoints subsample(const HoughPoints& p, int stride) {
-  if (stride <= 1) return p;
   HoughPoints s;
+  subsample(p, stride, s);
+  return s;
+}
+
+void subsample(const HoughPoints& p, int stride, HoughPoints& s) {
+  if (stride <= 1) {
+    s = p;
+    return;
+  }
+  s.xy.clear();
+  s.w.clear();
   s.q = p.q;
   s.unit_weights = p.unit_weights;
   s.xq_min = p.xq_min, s.xq_max = p.xq_max, s.yq_min = p.yq_min, s.yq_max = p.yq_max;
@@ -66,7 +88,6 @@ HoughPoints subsample(const HoughPoints& p, int stride) {
     s.xy.push_back(p.xy[2 * i + 1]);
     s.w.push_back(p.w[i]);
   }
-  return s;
 }
 
 namespace {

@@ -29,9 +29,12 @@ struct HoughPoints {
 // Quantizes the points (weighted: w scaled so that the largest weight is 255; points with
 // weight <= 0 are dropped). Points outside the plan geometry (by more than a cell) are dropped.
 HoughPoints quantize_points(const PlanEdges& edges, bool weighted);
+// The same into out, its buffers reused.
+void quantize_points(const PlanEdges& edges, bool weighted, HoughPoints& out);
 
 // Every stride-th point (same quantization and bounding box).
 HoughPoints subsample(const HoughPoints& pts, int stride);
+void subsample(const HoughPoints& pts, int stride, HoughPoints& out);
 
 struct HoughSpec {
   double phi0 = 0;       // normal angle of bin 0 (rad)

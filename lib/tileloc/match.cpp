@@ -427,24 +427,33 @@ template <bool x_family>
 LineEvidenceValues line_evidence(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
                                  const std::vector<float>& S, size_t begin, size_t end, double cs, double sn, double r,
                                  double h, double P, double band) {
-  const double ip = 1.0 / P, a = kContrastEdgeZone, outer = kContrastBackgroundOuter * band;
+  const double a = kContrastEdgeZone, outer = kContrastBackgroundOuter * band;
   const bool signs = S.size() >= end;
-  double on_edges = 0, background = 0, agree = 0, signed_weight = 0;
+  // Single precision, branch-free (four points per SSE register), as pair_sums.
+  const float csf = static_cast<float>(cs), snf = static_cast<float>(sn), rf = static_cast<float>(r);
+  const float Pf = static_cast<float>(P), ipf = 1.0f / Pf, hf = static_cast<float>(h), af = static_cast<float>(a);
+  const float bandf = static_cast<float>(band), outerf = static_cast<float>(outer);
+  float on_edges = 0, background = 0, agree = 0, signed_weight = 0;
+  const float* xs = X.data();
+  const float* ys = Y.data();
+  const float* ws = W.data();
+  const float* ss = signs ? S.data() : nullptr;
+#pragma omp simd reduction(+ : on_edges, background, agree, signed_weight)
   for (size_t i = begin; i < end; ++i) {
-    const double ds = family_residual<double>(x_family, X[i], Y[i], cs, sn, r, P, ip), d = std::abs(ds);
-    if (std::abs(d - h) < a) {
-      on_edges += W[i];
-      if (signs && S[i] != 0) {
-        signed_weight += W[i];
-        agree += (ds < 0) == (S[i] < 0) ? W[i] : -W[i];
-      }
-    }
-    if (d > band && d < outer) background += W[i];
+    const float ds = family_residual<float>(x_family, xs[i], ys[i], csf, snf, rf, Pf, ipf), d = std::abs(ds);
+    const float on = std::abs(d - hf) < af ? ws[i] : 0.0f;
+    // the point's gradient sign along the normal (0: unknown) times the side it lies on: +1 when
+    // its gradient points away from the line's centre
+    const float sg = ss ? ss[i] : 0.0f;
+    on_edges += on;
+    signed_weight += on * std::abs(sg);
+    agree += on * (ds < 0 ? -sg : sg);
+    background += d > bandf && d < outerf ? ws[i] : 0.0f;
   }
   const double edge_width = 2 * (std::min(h, a) + a), background_width = 2 * (outer - band);
   LineEvidenceValues v;
   // an empty background counts as one point's weight: a finite, large contrast
-  v.contrast = (on_edges / edge_width) / (std::max(background, 1.0) / background_width);
+  v.contrast = (on_edges / edge_width) / (std::max<double>(background, 1.0) / background_width);
   if (signed_weight > 0) v.polarity = agree / signed_weight;
   return v;
 }
@@ -599,26 +608,51 @@ Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, dou
   if (grad) G.resize(n);
   size_t n_x = 0, n_y = 0;
   {
+    // In chunks: first the family of every point (bit 0: x only, bit 1: y only) and its gradient
+    // signs, in single precision and in a loop the compiler vectorizes (residuals of at most a
+    // selection band matter here, float's 0.5 um at 4 m is plenty); then the scalar compaction.
     const double c = std::cos(theta), s = std::sin(theta);
-    const float nxx = static_cast<float>(c), nxy = static_cast<float>(-s);  // x family normal
-    const float nyx = static_cast<float>(s), nyy = static_cast<float>(c);   // y family normal
-    for (size_t i = 0; i < n; ++i) {
-      const EdgePoint& p = e.points[i];
-      const double ux = p.x * c - p.y * s, uy = p.x * s + p.y * c;
-      const double dx = line_residual(ux, rx, Px, ipx), dy = line_residual(uy, ry, Py, ipy);
-      const bool inx = std::abs(dx) < sel, iny = std::abs(dy) < sel;
-      const float w = weighted ? p.w : 1.0f;
-      const size_t ix = n_x, iy = n - 1 - n_y;
-      X[ix] = p.x, Y[ix] = p.y, W[ix] = w;
-      X[iy] = p.x, Y[iy] = p.y, W[iy] = w;  // overwritten by x inliers only when full
-      if (grad) {
-        const cv::Vec2f g = e.gradient[i];
-        const float gx = g[0] * nxx + g[1] * nxy, gy = g[0] * nyx + g[1] * nyy;
-        G[ix] = static_cast<float>((gx > 0) - (gx < 0));
-        G[iy] = static_cast<float>((gy > 0) - (gy < 0));
+    const float cf = static_cast<float>(c), sf = static_cast<float>(s);
+    const float rxf = static_cast<float>(rx), ryf = static_cast<float>(ry);
+    const float Pxf = static_cast<float>(Px), Pyf = static_cast<float>(Py);
+    const float ipxf = static_cast<float>(ipx), ipyf = static_cast<float>(ipy), self = static_cast<float>(sel);
+    const float nxx = cf, nxy = -sf;  // x family normal
+    const float nyx = sf, nyy = cf;   // y family normal
+    constexpr size_t kChunk = 512;
+    alignas(16) uint8_t fam[kChunk];
+    alignas(16) float sgx[kChunk], sgy[kChunk];
+    const EdgePoint* pts = e.points.data();
+    const cv::Vec2f* grads = grad ? e.gradient.data() : nullptr;
+    for (size_t base = 0; base < n; base += kChunk) {
+      const size_t m = std::min(kChunk, n - base);
+      const EdgePoint* pc = pts + base;
+#pragma omp simd
+      for (size_t j = 0; j < m; ++j) {
+        const float x = pc[j].x, y = pc[j].y;
+        const float ux = x * cf - y * sf, uy = x * sf + y * cf;
+        const float dx = line_residual(ux, rxf, Pxf, ipxf), dy = line_residual(uy, ryf, Pyf, ipyf);
+        const int inx = std::abs(dx) < self, iny = std::abs(dy) < self;
+        fam[j] = static_cast<uint8_t>((inx & ~iny & 1) | ((iny & ~inx & 1) << 1));
       }
-      n_x += (inx && !iny);
-      n_y += (iny && !inx);
+      if (grad) {
+        const cv::Vec2f* gc = grads + base;
+#pragma omp simd
+        for (size_t j = 0; j < m; ++j) {
+          const float gx = gc[j][0] * nxx + gc[j][1] * nxy, gy = gc[j][0] * nyx + gc[j][1] * nyy;
+          sgx[j] = static_cast<float>((gx > 0) - (gx < 0));
+          sgy[j] = static_cast<float>((gy > 0) - (gy < 0));
+        }
+      }
+      for (size_t j = 0; j < m; ++j) {
+        const EdgePoint& p = pc[j];
+        const float w = weighted ? p.w : 1.0f;
+        const size_t ix = n_x, iy = n - 1 - n_y;
+        X[ix] = p.x, Y[ix] = p.y, W[ix] = w;
+        X[iy] = p.x, Y[iy] = p.y, W[iy] = w;  // overwritten by x inliers only when full
+        if (grad) G[ix] = sgx[j], G[iy] = sgy[j];
+        n_x += fam[j] & 1u;
+        n_y += fam[j] >> 1;
+      }
     }
     if (grad)
       std::copy(G.begin() + (n - n_y), G.end(), G.begin() + n_x);
@@ -798,7 +832,7 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
 
   const PlanEdges* edges = &edges_in;
   const PlanGeometry& plan = edges->plan;
-  ws.pts = quantize_points(*edges, o.weighted);
+  quantize_points(*edges, o.weighted, ws.pts);
   r.points = ws.pts.size();
   if (r.points < o.min_points) {
     MatchResult nr = no_result(prior, r.points == 0 ? "no edge points" : "too few edge points (" + std::to_string(r.points) + ")");
@@ -818,7 +852,7 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
 
   const auto th = Clock::now();
   const bool strided = o.hough_stride > 1;
-  if (strided) ws.sub = subsample(ws.pts, o.hough_stride);
+  if (strided) subsample(ws.pts, o.hough_stride, ws.sub);
   const HoughPoints& hp = strided ? ws.sub : ws.pts;
   hough_window(hp, HoughSpec{-theta0, -step, nk, Px / nrx}, ws.hx);
   hough_window(hp, HoughSpec{0.5 * kPi - theta0, -step, nk, Py / nry}, ws.hy);

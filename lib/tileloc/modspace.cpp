@@ -70,18 +70,48 @@ void fold_modspace(const HoughWindow& h, double period, int nr, double alpha, Mo
   }
 }
 
+namespace {
+// The normalized taps of smooth_cyclic's triangle, d = -h..h.
+std::vector<double> triangle_taps(double half) {
+  const int h = static_cast<int>(std::ceil(half)) - 1;  // taps with positive weight: |d| < half
+  std::vector<double> k(2 * h + 1);
+  double sum = 0;
+  for (int d = -h; d <= h; ++d) sum += (k[d + h] = 1.0 - std::abs(d) / half);
+  for (double& v : k) v /= sum;
+  return k;
+}
+
+// out[i] = sum_d k[d + h] f[(i + d) mod n], n >= 1; pad: scratch (n + 2h values).
+template <class T>
+void smooth_cyclic_into(const T* f, int n, const std::vector<double>& k, std::vector<double>& pad, double* out) {
+  const int h = static_cast<int>(k.size() / 2);
+  // Pad cyclically once, then a plain convolution.
+  pad.resize(static_cast<size_t>(n + 2 * h));
+  for (int i = -h; i < n + h; ++i) pad[static_cast<size_t>(i + h)] = f[((i % n) + n) % n];
+  // Tap by tap over the whole row (a loop the compiler vectorizes); each out[i] still sums its
+  // terms in the order d = 0..2h, as a per-sample loop would.
+  std::fill(out, out + n, 0.0);
+  for (int d = 0; d <= 2 * h; ++d) {
+    const double kd = k[static_cast<size_t>(d)];
+    const double* p = pad.data() + d;
+    for (int i = 0; i < n; ++i) out[i] += kd * p[i];
+  }
+}
+}  // namespace
+
 std::vector<double> heading_confidence(const ModSpace& ms, double smooth_bins) {
-  std::vector<double> c(ms.nphi, 0.0), f;
+  std::vector<double> c(ms.nphi, 0.0);
+  if (ms.nr == 0) return c;
+  if (!(smooth_bins > 1)) {
+    for (int k = 0; k < ms.nphi; ++k) c[k] = *std::max_element(ms.row(k), ms.row(k) + ms.nr);
+    return c;
+  }
+  // one kernel and one pair of buffers for all rows (they are the same size)
+  const std::vector<double> taps = triangle_taps(smooth_bins);
+  std::vector<double> pad, f(static_cast<size_t>(ms.nr));
   for (int k = 0; k < ms.nphi; ++k) {
-    const float* row = ms.row(k);
-    if (ms.nr == 0) continue;
-    if (smooth_bins > 1) {
-      f.assign(row, row + ms.nr);
-      f = smooth_cyclic(f, smooth_bins);
-      c[k] = *std::max_element(f.begin(), f.end());
-    } else {
-      c[k] = *std::max_element(row, row + ms.nr);
-    }
+    smooth_cyclic_into(ms.row(k), ms.nr, taps, pad, f.data());
+    c[k] = *std::max_element(f.begin(), f.end());
   }
   return c;
 }
@@ -89,21 +119,8 @@ std::vector<double> heading_confidence(const ModSpace& ms, double smooth_bins) {
 std::vector<double> smooth_cyclic(const std::vector<double>& f, double half) {
   const int n = static_cast<int>(f.size());
   if (half <= 1.0 || n == 0) return f;
-  const int h = static_cast<int>(std::ceil(half)) - 1;  // taps with positive weight: |d| < half
-  std::vector<double> k(2 * h + 1);
-  double sum = 0;
-  for (int d = -h; d <= h; ++d) sum += (k[d + h] = 1.0 - std::abs(d) / half);
-  for (double& v : k) v /= sum;
-  // Pad cyclically once, then a plain convolution.
-  std::vector<double> pad(static_cast<size_t>(n + 2 * h));
-  for (int i = -h; i < n + h; ++i) pad[static_cast<size_t>(i + h)] = f[static_cast<size_t>(((i % n) + n) % n)];
-  std::vector<double> out(n, 0.0);
-  for (int i = 0; i < n; ++i) {
-    const double* p = pad.data() + i;
-    double acc = 0;
-    for (int d = 0; d <= 2 * h; ++d) acc += k[d] * p[d];
-    out[i] = acc;
-  }
+  std::vector<double> pad, out(f.size());
+  smooth_cyclic_into(f.data(), n, triangle_taps(half), pad, out.data());
   return out;
 }
 

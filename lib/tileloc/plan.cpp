@@ -422,6 +422,24 @@ PlanEdges plan_edges_from_map(const EdgeMap& e, const CalibTable& calib, const P
 }
 
 PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt, PlanStats* stats) {
+  PlanEdges out;
+  plan_edges(gray, calib, opt, out, stats);
+  return out;
+}
+
+namespace {
+// The fused pass's scratch, one per worker thread: a frame in steady state touches no fresh
+// memory (fresh pages cost a page fault each; with the smoothed image and the point arrays
+// allocated per frame, a loop over frames ran at 4.0 ms per frame instead of 2.3).
+struct FusedScratch {
+  cv::Mat smoothed;
+  std::vector<int16_t> parts;
+  std::vector<uint64_t> acc, strong, tmp;
+};
+}  // namespace
+
+void plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt, PlanEdges& out,
+                PlanStats* stats) {
   check_sizes(gray, calib, opt);
   PlanStats local;
   PlanStats& st = stats ? *stats : local;
@@ -430,13 +448,15 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
     thread_local EdgeMap e;  // one per worker thread, its buffers reused frame after frame
     detect_edges_into(gray, opt.edges, e);
     const double edges_ms = ms_since(t0);
-    PlanEdges out = plan_edges_from_map(e, calib, opt, &st);
+    out = plan_edges_from_map(e, calib, opt, &st);
     st.edges_ms = edges_ms;
-    return out;
+    return;
   }
   const auto t0 = std::chrono::steady_clock::now();
   st = PlanStats{};
-  const cv::Mat g = smooth_for_edges(gray, opt.edges);
+  thread_local FusedScratch scratch_buffers;
+  FusedScratch& sb = scratch_buffers;
+  const cv::Mat& g = smooth_for_edges(gray, opt.edges, sb.smoothed);
   const EdgeThresholds thr = resolve_thresholds_smoothed(g, opt.edges);
   st.thresholds = thr;
   // Integer bounds equivalent to low^2 <= m2 <= high^2 for integer m2.
@@ -449,8 +469,9 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   int32_t t2 = 0;
   const bool guard = strong_edge_bound(thr.high, opt.edges.guard, &t2);
   const int radius = guard ? opt.edges.guard.radius : 0;
-  PlanEdges out;
   out.plan = calib.plan;
+  out.points.clear();
+  out.gradient.clear();
   out.points.reserve(32768);
   PointSink sink(calib, opt, thr, out, st);
   const int w = g.cols, h = g.rows;
@@ -460,7 +481,8 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   // Ring of the horizontal Sobel parts of three rows; padded so full blocks can be read past the
   // row's end (those lanes are cleared by the block's valid-pixel mask).
   const size_t pad = static_cast<size_t>(nblk) * kBlock + 2;
-  std::vector<int16_t> parts(6 * pad, 0);
+  std::vector<int16_t>& parts = sb.parts;
+  parts.assign(6 * pad, 0);
   int16_t* D[3] = {&parts[0], &parts[pad], &parts[2 * pad]};
   int16_t* S[3] = {&parts[3 * pad], &parts[4 * pad], &parts[5 * pad]};
   if (h >= 3) {
@@ -473,8 +495,10 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   const BlockBounds bounds(lo2c, hi2, t2);
   // Pass 1, every row: accepted pixels (band and static mask) and strong pixels (dilated along
   // the row) as bit rows.
-  std::vector<uint64_t> acc(static_cast<size_t>(h) * nw, 0), strong(guard ? static_cast<size_t>(h) * nw : 0, 0);
-  std::vector<uint64_t> tmp(static_cast<size_t>(nw));
+  std::vector<uint64_t>&acc = sb.acc, &strong = sb.strong, &tmp = sb.tmp;
+  acc.assign(static_cast<size_t>(h) * nw, 0);
+  strong.assign(guard ? static_cast<size_t>(h) * nw : 0, 0);
+  tmp.assign(static_cast<size_t>(nw), 0);
   for (int v = 1; v < h - 1; ++v) {
     int16_t* const d0 = D[(v - 1) % 3];
     int16_t* const d1 = D[v % 3];
@@ -576,7 +600,6 @@ PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOpt
   st.plan_edges = static_cast<long>(out.points.size());
   st.edges_ms = ms_since(t0);
   st.plan_ms = 0;
-  return out;
 }
 
 cv::Mat plan_view_gray(const cv::Mat& gray, const CalibTable& calib) {

@@ -47,6 +47,9 @@ struct PlanStats {
 // Throws InputError when the image size does not match the table (or the mask).
 PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt,
                      PlanStats* stats = nullptr);
+// The same into out, whose buffers are reused (a loop over frames then allocates nothing).
+void plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt, PlanEdges& out,
+                PlanStats* stats = nullptr);
 // An edge map (any detector) -> plan-view edge points.
 PlanEdges plan_edges_from_map(const EdgeMap& edges, const CalibTable& calib, const PlanOptions& opt,
                               PlanStats* stats = nullptr);
