@@ -87,7 +87,13 @@ void smooth_cyclic_into(const T* f, int n, const std::vector<double>& k, std::ve
   const int h = static_cast<int>(k.size() / 2);
   // Pad cyclically once, then a plain convolution.
   pad.resize(static_cast<size_t>(n + 2 * h));
-  for (int i = -h; i < n + h; ++i) pad[static_cast<size_t>(i + h)] = f[((i % n) + n) % n];
+  if (h <= n) {  // the row, with h samples of wrap-around on either side (no division per sample)
+    for (int i = 0; i < h; ++i) pad[static_cast<size_t>(i)] = f[n - h + i];
+    for (int i = 0; i < n; ++i) pad[static_cast<size_t>(h + i)] = f[i];
+    for (int i = 0; i < h; ++i) pad[static_cast<size_t>(h + n + i)] = f[i];
+  } else {
+    for (int i = -h; i < n + h; ++i) pad[static_cast<size_t>(i + h)] = f[((i % n) + n) % n];
+  }
   // Tap by tap over the whole row (a loop the compiler vectorizes); each out[i] still sums its
   // terms in the order d = 0..2h, as a per-sample loop would.
   std::fill(out, out + n, 0.0);
