@@ -7,6 +7,7 @@
 #include <limits>
 
 #include <Eigen/Dense>
+#include <opencv2/core/hal/intrin.hpp>
 
 #include "tileloc/errors.hpp"
 #include "tileloc/pose.hpp"
@@ -216,17 +217,24 @@ struct PairStart {
 
 template <bool x_family>
 PairStart pair_start(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
-                     size_t begin, size_t end, double cs, double sn, double r, double P, double band) {
-  PairStart S;
-  const double ip = 1.0 / P, ib = 1.0 / band;
+                     size_t begin, size_t end, double cs_d, double sn_d, double r_d, double P_d, double band_d) {
+  // Single precision, branch-free, as pair_sums.
+  const float cs = static_cast<float>(cs_d), sn = static_cast<float>(sn_d), r = static_cast<float>(r_d);
+  const float P = static_cast<float>(P_d), ip = 1.0f / P, band = static_cast<float>(band_d), ib = 1.0f / band;
+  const float* xs = X.data();
+  const float* ys = Y.data();
+  const float* ws = W.data();
+  float sw = 0, sw_s = 0, sw_abs = 0;
+#pragma omp simd reduction(+ : sw, sw_s, sw_abs)
   for (size_t i = begin; i < end; ++i) {
-    const double d = family_residual<double>(x_family, X[i], Y[i], cs, sn, r, P, ip);
-    if (!(std::abs(d) < band)) continue;
-    const double q = 1 - d * ib * d * ib, w = W[i] * q * q;
-    S.w += w;
-    S.w_s += d < 0 ? -w : w;
-    S.w_abs += w * std::abs(d);
+    const float d = family_residual<float>(x_family, xs[i], ys[i], cs, sn, r, P, ip);
+    const float q = 1 - d * ib * d * ib, w = std::abs(d) < band ? ws[i] * q * q : 0.0f;
+    sw += w;
+    sw_s += std::copysign(w, d);
+    sw_abs += w * std::abs(d);
   }
+  PairStart S;
+  S.w = sw, S.w_s = sw_s, S.w_abs = sw_abs;
   return S;
 }
 
@@ -239,18 +247,26 @@ struct PairFit {
 
 template <bool x_family>
 PairFit pair_fit(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W, size_t begin,
-                 size_t end, double cs, double sn, double r, double h, double P, double band, double tb) {
-  PairFit S;
-  const double ip = 1.0 / P, itb = 1.0 / tb;
+                 size_t end, double cs_d, double sn_d, double r_d, double h_d, double P_d, double band_d, double tb) {
+  const float cs = static_cast<float>(cs_d), sn = static_cast<float>(sn_d), r = static_cast<float>(r_d);
+  const float h = static_cast<float>(h_d), P = static_cast<float>(P_d), ip = 1.0f / P;
+  const float band = static_cast<float>(band_d), itb = static_cast<float>(1.0 / tb);
+  const float* xs = X.data();
+  const float* ys = Y.data();
+  const float* ws = W.data();
+  float sw = 0, swe2 = 0;
+  int n = 0;
+#pragma omp simd reduction(+ : sw, swe2, n)
   for (size_t i = begin; i < end; ++i) {
-    const double d = family_residual<double>(x_family, X[i], Y[i], cs, sn, r, P, ip);
+    const float d = family_residual<float>(x_family, xs[i], ys[i], cs, sn, r, P, ip);
     const auto [e, u2, in] = pair_residual(d, h, band, itb);
-    if (!in) continue;
-    const double q = 1 - u2, w = W[i] * q * q;
-    S.w += w;
-    S.we2 += w * e * e;
-    S.n += W[i] > 0;
+    const float q = 1 - u2, w = in * ws[i] * q * q;
+    sw += w;
+    swe2 += w * e * e;
+    n += in > 0 && ws[i] > 0;
   }
+  PairFit S;
+  S.w = sw, S.we2 = swe2, S.n = static_cast<size_t>(n);
   return S;
 }
 
@@ -626,8 +642,31 @@ Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, dou
     for (size_t base = 0; base < n; base += kChunk) {
       const size_t m = std::min(kChunk, n - base);
       const EdgePoint* pc = pts + base;
-#pragma omp simd
-      for (size_t j = 0; j < m; ++j) {
+      size_t j0 = 0;
+#if CV_SIMD128
+      {  // the points are (x, y, w) triples: a three-way deinterleaving load (GCC does not
+         // vectorize the stride-3 loop below)
+        using namespace cv;
+        static_assert(sizeof(EdgePoint) == 3 * sizeof(float), "EdgePoint must be three packed floats");
+        const v_float32x4 vc = v_setall_f32(cf), vs = v_setall_f32(sf), vrx = v_setall_f32(rxf), vry = v_setall_f32(ryf);
+        const v_float32x4 vPx = v_setall_f32(Pxf), vPy = v_setall_f32(Pyf), vipx = v_setall_f32(ipxf);
+        const v_float32x4 vipy = v_setall_f32(ipyf), vsel = v_setall_f32(self), magic = v_setall_f32(12582912.0f);
+        const float* base_f = &pc[0].x;
+        for (; j0 + 4 <= m; j0 += 4) {
+          v_float32x4 x, y, w;
+          v_load_deinterleave(base_f + 3 * j0, x, y, w);
+          const v_float32x4 ux = x * vc - y * vs, uy = x * vs + y * vc;
+          const v_float32x4 ax = ux - vrx, ay = uy - vry;
+          // line_residual with round_fast: (t + 1.5 2^23) - 1.5 2^23 rounds to nearest
+          const v_float32x4 dx = ax - vPx * ((ax * vipx + magic) - magic);
+          const v_float32x4 dy = ay - vPy * ((ay * vipy + magic) - magic);
+          const v_float32x4 inx = v_abs(dx) < vsel, iny = v_abs(dy) < vsel;
+          const int bx = v_signmask(inx), by = v_signmask(iny), mx = bx & ~by, my = by & ~bx;
+          for (int q = 0; q < 4; ++q) fam[j0 + q] = static_cast<uint8_t>(((mx >> q) & 1) | (((my >> q) & 1) << 1));
+        }
+      }
+#endif
+      for (size_t j = j0; j < m; ++j) {
         const float x = pc[j].x, y = pc[j].y;
         const float ux = x * cf - y * sf, uy = x * sf + y * cf;
         const float dx = line_residual(ux, rxf, Pxf, ipxf), dy = line_residual(uy, ryf, Pyf, ipyf);
@@ -636,8 +675,26 @@ Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, dou
       }
       if (grad) {
         const cv::Vec2f* gc = grads + base;
-#pragma omp simd
-        for (size_t j = 0; j < m; ++j) {
+        size_t j1 = 0;
+#if CV_SIMD128
+        {  // (gx, gy) pairs: a two-way deinterleaving load, as above
+          using namespace cv;
+          const v_float32x4 a = v_setall_f32(nxx), b = v_setall_f32(nxy), c = v_setall_f32(nyx), d = v_setall_f32(nyy);
+          const v_float32x4 zero = v_setzero_f32(), one = v_setall_f32(1.0f);
+          const float* gf = &gc[0][0];
+          for (; j1 + 4 <= m; j1 += 4) {
+            v_float32x4 g0, g1;
+            v_load_deinterleave(gf + 2 * j1, g0, g1);
+            const v_float32x4 gx = g0 * a + g1 * b, gy = g0 * c + g1 * d;
+            // sign: +1, -1 or 0 (the masks select 1.0 or nothing)
+            v_store(sgx + j1, (v_reinterpret_as_f32(v_reinterpret_as_u32(gx > zero)) & one) -
+                                  (v_reinterpret_as_f32(v_reinterpret_as_u32(gx < zero)) & one));
+            v_store(sgy + j1, (v_reinterpret_as_f32(v_reinterpret_as_u32(gy > zero)) & one) -
+                                  (v_reinterpret_as_f32(v_reinterpret_as_u32(gy < zero)) & one));
+          }
+        }
+#endif
+        for (size_t j = j1; j < m; ++j) {
           const float gx = gc[j][0] * nxx + gc[j][1] * nxy, gy = gc[j][0] * nyx + gc[j][1] * nyy;
           sgx[j] = static_cast<float>((gx > 0) - (gx < 0));
           sgy[j] = static_cast<float>((gy > 0) - (gy < 0));
