@@ -228,7 +228,7 @@ PairStart pair_start(const std::vector<float>& X, const std::vector<float>& Y, c
 #pragma omp simd reduction(+ : sw, sw_s, sw_abs)
   for (size_t i = begin; i < end; ++i) {
     const float d = family_residual<float>(x_family, xs[i], ys[i], cs, sn, r, P, ip);
-    const float q = 1 - d * ib * d * ib, w = std::abs(d) < band ? ws[i] * q * q : 0.0f;
+    const float wi = ws[i], q = 1 - d * ib * d * ib, w = std::abs(d) < band ? wi * q * q : 0.0f;
     sw += w;
     sw_s += std::copysign(w, d);
     sw_abs += w * std::abs(d);
@@ -254,16 +254,15 @@ PairFit pair_fit(const std::vector<float>& X, const std::vector<float>& Y, const
   const float* xs = X.data();
   const float* ys = Y.data();
   const float* ws = W.data();
-  float sw = 0, swe2 = 0;
-  int n = 0;
+  float sw = 0, swe2 = 0, n = 0;  // n: a count in float, exact below 2^24
 #pragma omp simd reduction(+ : sw, swe2, n)
   for (size_t i = begin; i < end; ++i) {
     const float d = family_residual<float>(x_family, xs[i], ys[i], cs, sn, r, P, ip);
     const auto [e, u2, in] = pair_residual(d, h, band, itb);
-    const float q = 1 - u2, w = in * ws[i] * q * q;
+    const float wi = ws[i], q = 1 - u2, w = in * wi * q * q;
     sw += w;
     swe2 += w * e * e;
-    n += in > 0 && ws[i] > 0;
+    n += wi > 0 ? in : 0.0f;
   }
   PairFit S;
   S.w = sw, S.we2 = swe2, S.n = static_cast<size_t>(n);
@@ -453,18 +452,30 @@ LineEvidenceValues line_evidence(const std::vector<float>& X, const std::vector<
   const float* xs = X.data();
   const float* ys = Y.data();
   const float* ws = W.data();
-  const float* ss = signs ? S.data() : nullptr;
+  if (signs) {
+    const float* ss = S.data();
 #pragma omp simd reduction(+ : on_edges, background, agree, signed_weight)
-  for (size_t i = begin; i < end; ++i) {
-    const float ds = family_residual<float>(x_family, xs[i], ys[i], csf, snf, rf, Pf, ipf), d = std::abs(ds);
-    const float on = std::abs(d - hf) < af ? ws[i] : 0.0f;
-    // the point's gradient sign along the normal (0: unknown) times the side it lies on: +1 when
-    // its gradient points away from the line's centre
-    const float sg = ss ? ss[i] : 0.0f;
-    on_edges += on;
-    signed_weight += on * std::abs(sg);
-    agree += on * (ds < 0 ? -sg : sg);
-    background += d > bandf && d < outerf ? ws[i] : 0.0f;
+    for (size_t i = begin; i < end; ++i) {
+      // (the weight loaded for every point: with the load inside the condition GCC kept a branch
+      // per point, and the loop ran ten times slower)
+      const float ds = family_residual<float>(x_family, xs[i], ys[i], csf, snf, rf, Pf, ipf), d = std::abs(ds);
+      const float wi = ws[i], on = std::abs(d - hf) < af ? wi : 0.0f;
+      // the point's gradient sign along the normal (0: unknown) times the side it lies on: +1
+      // when its gradient points away from the line's centre
+      const float sg = ss[i];
+      on_edges += on;
+      signed_weight += on * std::abs(sg);
+      agree += on * (ds < 0 ? -sg : sg);
+      background += d > bandf && d < outerf ? wi : 0.0f;
+    }
+  } else {
+#pragma omp simd reduction(+ : on_edges, background)
+    for (size_t i = begin; i < end; ++i) {
+      const float d = std::abs(family_residual<float>(x_family, xs[i], ys[i], csf, snf, rf, Pf, ipf));
+      const float wi = ws[i];
+      on_edges += std::abs(d - hf) < af ? wi : 0.0f;
+      background += d > bandf && d < outerf ? wi : 0.0f;
+    }
   }
   const double edge_width = 2 * (std::min(h, a) + a), background_width = 2 * (outer - band);
   LineEvidenceValues v;
@@ -496,9 +507,14 @@ void add_edge_pulls(const std::vector<float>& X, const std::vector<float>& Y, co
   // line index k = round((u - r) / P); the points' span of (u - r) / P bounds it
   float t_min = std::numeric_limits<float>::infinity(), t_max = -t_min;
   const float csf = static_cast<float>(cs), snf = static_cast<float>(sn), rf = static_cast<float>(r);
-  const float ipf = static_cast<float>(ip);
+  const float ipf = static_cast<float>(ip), Pf = static_cast<float>(P), hf = static_cast<float>(h);
+  const float bandf = static_cast<float>(band), itbf = static_cast<float>(itb);
+  const float* xs = X.data();
+  const float* ys = Y.data();
+  const float* ws = W.data();
+#pragma omp simd reduction(min : t_min) reduction(max : t_max)
   for (size_t i = begin; i < end; ++i) {
-    const float u = x_family ? X[i] * csf - Y[i] * snf : X[i] * snf + Y[i] * csf;
+    const float u = x_family ? xs[i] * csf - ys[i] * snf : xs[i] * snf + ys[i] * csf;
     const float t = (u - rf) * ipf;
     t_min = std::min(t_min, t), t_max = std::max(t_max, t);
   }
@@ -507,18 +523,31 @@ void add_edge_pulls(const std::vector<float>& X, const std::vector<float>& Y, co
   // its number of points; its summed pull vector is (-+ S pull sg v, -S pull sg, -S pull) on
   // (heading, offset, h)
   std::vector<std::array<double, 4>> edges(static_cast<size_t>(2 * (k_max - k_min + 1)), {0.0, 0.0, 0.0, 0.0});
-  for (size_t i = begin; i < end; ++i) {
-    const double x = X[i], y = Y[i];
-    const double u = x_family ? x * cs - y * sn : x * sn + y * cs;
-    const double v = x_family ? x * sn + y * cs : x * cs - y * sn;  // along the line
-    const double kf = round_fast((u - r) * ip), d = u - r - P * kf;
-    const auto [e, u2, in] = pair_residual(d, h, band, itb);
-    if (!in) continue;
-    const double pull = W[i] * (1 - u2) * (1 - u2) * e;
-    const bool plus = d > 0;
-    const double sp = plus ? pull : -pull;
-    const size_t c = static_cast<size_t>(2 * (static_cast<long>(kf) - k_min) + plus);
-    edges[c][0] += sp * v, edges[c][1] += sp, edges[c][2] += pull, edges[c][3] += 1;
+  // In chunks: each point's edge and its terms in single precision in a loop the compiler
+  // vectorizes (points outside the band get zero terms), then the sums per edge in double.
+  constexpr size_t kChunk = 256;
+  alignas(16) int32_t cell[kChunk];
+  alignas(16) float t_spv[kChunk], t_sp[kChunk], t_pull[kChunk], t_in[kChunk];
+  const int32_t k0 = static_cast<int32_t>(k_min);
+  for (size_t base = begin; base < end; base += kChunk) {
+    const size_t m = std::min(kChunk, end - base);
+#pragma omp simd
+    for (size_t j = 0; j < m; ++j) {
+      const float x = xs[base + j], y = ys[base + j];
+      const float u = x_family ? x * csf - y * snf : x * snf + y * csf;
+      const float v = x_family ? x * snf + y * csf : x * csf - y * snf;  // along the line
+      const float kf = round_fast((u - rf) * ipf), d = u - rf - Pf * kf;
+      const auto [e, u2, in] = pair_residual(d, hf, bandf, itbf);
+      const float pull = in * ws[base + j] * (1 - u2) * (1 - u2) * e;
+      const int plus = d > 0;
+      const float sp = plus ? pull : -pull;
+      cell[j] = 2 * (static_cast<int32_t>(kf) - k0) + plus;
+      t_spv[j] = sp * v, t_sp[j] = sp, t_pull[j] = pull, t_in[j] = in;
+    }
+    for (size_t j = 0; j < m; ++j) {
+      std::array<double, 4>& c = edges[static_cast<size_t>(cell[j])];
+      c[0] += t_spv[j], c[1] += t_sp[j], c[2] += t_pull[j], c[3] += t_in[j];
+    }
   }
   // x line point: de/d(heading, rx, hx) = (-sg uy, -sg, -1); y line point (sg ux, -sg, -1)
   const int off = x_family ? 1 : 2, hh = x_family ? 3 : 4;
