@@ -41,7 +41,9 @@ struct PlanStats {
 // Gray frame -> plan-view edge points. The sobel detector runs as one fused integer pass
 // (gradient, dual threshold, mask, strong-edge guard, table lookup) whose points, weights and
 // counts equal those of detect_edges() + plan_edges_from_map() bit for bit; other detectors go
-// through detect_edges(). The pass keeps, per thread, which pixels of the last table it saw have
+// through detect_edges(). Its scratch (the smoothed image, the bit rows) is kept per thread, so a
+// loop over frames into one PlanEdges (the second overload) allocates nothing in steady state.
+// The pass keeps, per thread, which pixels of the last table it saw have
 // a floor point (built on first use, a few ms, recognised by the table's buffer, which the cache
 // holds on to): do not modify a table's image_to_floor in place after using it here (clone it).
 // Throws InputError when the image size does not match the table (or the mask).

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 
 #include "tileloc/hough.hpp"
@@ -69,4 +70,33 @@ TEST_CASE("hough: empty input gives an empty window, not a crash") {
   HoughWindow h = hough_window(quantize_points(e, false), HoughSpec{0, 0.001, 5, 0.003});
   CHECK(h.votes.size() == static_cast<size_t>(5 * h.nrho));
   CHECK(std::all_of(h.votes.begin(), h.votes.end(), [](uint32_t v) { return v == 0; }));
+}
+
+TEST_CASE("hough: quantizing into a reused HoughPoints gives each point set's own points and box") {
+  const PlanEdges a = line_points(0.01, 0.0, 400, 2.0), b = line_points(0.5, 0.3, 50, 0.5);
+  HoughPoints reused;
+  for (const PlanEdges* e : {&a, &b, &a}) {
+    for (const bool weighted : {false, true}) {
+      quantize_points(*e, weighted, reused);
+      const HoughPoints fresh = quantize_points(*e, weighted);
+      CHECK(reused.xy == fresh.xy);
+      CHECK(reused.w == fresh.w);
+      CHECK(reused.q == fresh.q);
+      CHECK(reused.unit_weights == fresh.unit_weights);
+      CHECK(reused.xq_min == fresh.xq_min);
+      CHECK(reused.xq_max == fresh.xq_max);
+      CHECK(reused.yq_min == fresh.yq_min);
+      CHECK(reused.yq_max == fresh.yq_max);
+      // and the box is the points' own
+      int16_t lo = INT16_MAX, hi = INT16_MIN;
+      for (size_t i = 0; i < fresh.size(); ++i) lo = std::min(lo, fresh.xy[2 * i]), hi = std::max(hi, fresh.xy[2 * i]);
+      CHECK(fresh.xq_min == lo);
+      CHECK(fresh.xq_max == hi);
+    }
+  }
+  HoughPoints sub;
+  subsample(reused, 3, sub);
+  CHECK(sub.size() == (reused.size() + 2) / 3);
+  subsample(reused, 1, sub);
+  CHECK(sub.xy == reused.xy);
 }

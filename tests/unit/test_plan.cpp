@@ -389,6 +389,46 @@ TEST_CASE("plan: the fast fused pass gives exactly the reference's edge points o
   CHECK(plan_edges(gray, cut, PlanOptions{}).points.size() == cut_pts.points.size());
 }
 
+TEST_CASE("plan: filling one PlanEdges frame after frame gives each frame's own points") {
+  // The buffer-reusing overload (a tool's loop): a frame with many edges, then one with few (a
+  // stale tail would show), then without gradients (a stale gradient array would show).
+  const SimScene sc = sim_preset_scene("distracters", 1);
+  SimRenderOptions ro;
+  ro.bayer = true;
+  ro.noise_seed = 5;
+  const cv::Mat busy = bayer_rggb_to_gray(render_frame(sc, Pose2{5.34, 28.08, -1.587}, ro), BayerMethod::direct);
+  const Scene quiet_scene;
+  const cv::Mat quiet = render(quiet_scene);
+  const CalibTable table = CalibTable::from_camera(sc.camera, PlanGeometry{});
+  PlanOptions with_gradients;
+  with_gradients.gradients = true;
+  const PlanOptions without_gradients;
+  PlanEdges reused;
+  struct Step {
+    const cv::Mat* image;
+    const PlanOptions* options;
+  };
+  size_t previous = 0;
+  for (const Step& st : {Step{&busy, &with_gradients}, Step{&quiet, &with_gradients}, Step{&busy, &without_gradients}}) {
+    PlanStats a, b;
+    plan_edges(*st.image, table, *st.options, reused, &a);
+    const PlanEdges fresh = plan_edges(*st.image, table, *st.options, &b);
+    REQUIRE(reused.points.size() == fresh.points.size());
+    CHECK(reused.points.size() != previous);  // the frames differ, so a stale size would show
+    previous = reused.points.size();
+    size_t same = 0;
+    for (size_t i = 0; i < fresh.points.size(); ++i)
+      same += reused.points[i].x == fresh.points[i].x && reused.points[i].y == fresh.points[i].y &&
+              reused.points[i].w == fresh.points[i].w;
+    CHECK(same == fresh.points.size());
+    REQUIRE(reused.gradient.size() == fresh.gradient.size());
+    CHECK(reused.gradient.size() == (st.options->gradients ? fresh.points.size() : 0));
+    CHECK(std::equal(reused.gradient.begin(), reused.gradient.end(), fresh.gradient.begin()));
+    CHECK(a.image_edges == b.image_edges);
+    CHECK(a.plan_edges == b.plan_edges);
+  }
+}
+
 TEST_CASE("plan: area weights add up to the cells a full remap would fill") {
   const CalibTable& t = rig().table;
   EdgeMap all;
