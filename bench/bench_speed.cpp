@@ -418,7 +418,7 @@ struct Args {
   std::string plot_dir;
   bool verbose = false;
   double base_low = std::nan(""), base_high = std::nan("");
-  double profile_s = 0;  // > 0: only loop the whole path this long (for perf), print frames/s
+  double profile_s = 0;  // > 0: only loop the whole path this long (for perf), print ms per frame
 };
 
 void usage() {

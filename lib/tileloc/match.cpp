@@ -28,10 +28,8 @@ inline double round_fast(double v) {
   constexpr double magic = 6755399441055744.0;  // 1.5 * 2^52
   return (v + magic) - magic;
 }
-inline float round_fast(float v) {
-  constexpr float magic = 12582912.0f;  // 1.5 * 2^23
-  return (v + magic) - magic;
-}
+constexpr float kRoundMagicF = 12582912.0f;  // 1.5 * 2^23
+inline float round_fast(float v) { return (v + kRoundMagicF) - kRoundMagicF; }
 
 // Signed distance of a point at line coordinate u from the nearest line of a family at offset r
 // and period P (ip = 1 / P): the residual of every fit in this file.
@@ -654,13 +652,13 @@ Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, dou
   size_t n_x = 0, n_y = 0;
   {
     // In chunks: first the family of every point (bit 0: x only, bit 1: y only) and its gradient
-    // signs, in single precision and in a loop the compiler vectorizes (residuals of at most a
-    // selection band matter here, float's 0.5 um at 4 m is plenty); then the scalar compaction.
+    // signs, four points at a time in single precision (residuals of at most a selection band
+    // matter here, float's 0.5 um at 4 m is plenty); then the scalar compaction.
     const double c = std::cos(theta), s = std::sin(theta);
     const float cf = static_cast<float>(c), sf = static_cast<float>(s);
     const float rxf = static_cast<float>(rx), ryf = static_cast<float>(ry);
     const float Pxf = static_cast<float>(Px), Pyf = static_cast<float>(Py);
-    const float ipxf = static_cast<float>(ipx), ipyf = static_cast<float>(ipy), self = static_cast<float>(sel);
+    const float ipxf = static_cast<float>(ipx), ipyf = static_cast<float>(ipy), sel_f = static_cast<float>(sel);
     const float nxx = cf, nxy = -sf;  // x family normal
     const float nyx = sf, nyy = cf;   // y family normal
     constexpr size_t kChunk = 512;
@@ -679,7 +677,7 @@ Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, dou
         static_assert(sizeof(EdgePoint) == 3 * sizeof(float), "EdgePoint must be three packed floats");
         const v_float32x4 vc = v_setall_f32(cf), vs = v_setall_f32(sf), vrx = v_setall_f32(rxf), vry = v_setall_f32(ryf);
         const v_float32x4 vPx = v_setall_f32(Pxf), vPy = v_setall_f32(Pyf), vipx = v_setall_f32(ipxf);
-        const v_float32x4 vipy = v_setall_f32(ipyf), vsel = v_setall_f32(self), magic = v_setall_f32(12582912.0f);
+        const v_float32x4 vipy = v_setall_f32(ipyf), vsel = v_setall_f32(sel_f), magic = v_setall_f32(kRoundMagicF);
         const float* base_f = &pc[0].x;
         for (; j0 + 4 <= m; j0 += 4) {
           v_float32x4 x, y, w;
@@ -699,7 +697,7 @@ Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, dou
         const float x = pc[j].x, y = pc[j].y;
         const float ux = x * cf - y * sf, uy = x * sf + y * cf;
         const float dx = line_residual(ux, rxf, Pxf, ipxf), dy = line_residual(uy, ryf, Pyf, ipyf);
-        const int inx = std::abs(dx) < self, iny = std::abs(dy) < self;
+        const int inx = std::abs(dx) < sel_f, iny = std::abs(dy) < sel_f;
         fam[j] = static_cast<uint8_t>((inx & ~iny & 1) | ((iny & ~inx & 1) << 1));
       }
       if (grad) {
