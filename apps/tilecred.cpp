@@ -244,6 +244,8 @@ void run_learn(LearnCli& c, const CommonOptions& common) {
   if (!(c.opt.label.good_x > 0 && c.opt.label.good_y > 0 && c.opt.label.good_theta > 0))
     throw UsageError("learn: the good-measurement tolerances must be positive");
   if (!(c.opt.margin >= 0 && c.opt.margin < 1)) throw UsageError("--margin: must be in [0, 1)");
+  if (!(c.opt.polarity_quantile >= 0 && c.opt.polarity_quantile < 0.5))
+    throw UsageError("--polarity-quantile: must be in [0, 0.5)");
   if (c.bins < 1) throw UsageError("--bins: must be positive");
   c.opt.base = load_params(c.params);
   set_baseline(c.opt.base, c.baseline);
@@ -375,6 +377,9 @@ int main(int argc, char** argv) {
                   "Do not learn a rival-peak bound (rival_max 1 on x and y)");
   learn->add_flag("--no-polarity", [&lc](std::int64_t) { lc.opt.use_polarity = false; },
                   "Do not learn an edge-polarity bound (polarity_min -1 on every axis)");
+  learn->add_option("--polarity-quantile", lc.opt.polarity_quantile,
+                    "The polarity bound is at least this quantile of the goods' polarities (default 0.005; 0 = none)")
+      ->type_name("Q");
   learn->add_flag("--constant-variance", [&lc](std::int64_t) { lc.opt.scaled_variance = false; },
                   "Learn only the constant variances (variance_scale 0), not the scale of the fit's own sigma");
   learn->add_flag("--fixed-exponents", [&lc](std::int64_t) { lc.opt.fit_variance_exponents = false; },

@@ -247,7 +247,8 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
 
 ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
                                   const std::vector<double>& contrast, const std::vector<double>& rival,
-                                  const std::vector<double>& polarity, const std::vector<bool>& good, double margin) {
+                                  const std::vector<double>& polarity, const std::vector<bool>& good, double margin,
+                                  double polarity_quantile) {
   const size_t n = rms.size();
   auto con = [&](size_t i) { return i < contrast.size() && std::isfinite(contrast[i]) ? contrast[i] : 0.0; };
   auto riv = [&](size_t i) { return i < rival.size() && std::isfinite(rival[i]) ? rival[i] : 1.0; };
@@ -328,6 +329,16 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
       const double floor = std::isfinite(Pb) ? Pb : std::min(0.0, Pg);
       pmin = Pg > floor ? Pg - margin * (Pg - floor) : Pg;
       if (std::isfinite(Pb) && !(pmin > Pb)) pmin = Pg;
+    }
+  }
+  if (use_p && polarity_quantile > 0) {  // the floor: the goods' polarity quantile
+    std::vector<double> gp;
+    for (size_t i = 0; i < n; ++i)
+      if (good[i] && i < polarity.size() && std::isfinite(polarity[i])) gp.push_back(polarity[i]);
+    if (!gp.empty()) {
+      std::sort(gp.begin(), gp.end());
+      const double q = std::min(polarity_quantile, 1.0) * static_cast<double>(gp.size() - 1);
+      pmin = std::max(pmin, gp[static_cast<size_t>(q)]);
     }
   }
   subset(cmin, qmax, pmin, r, m, g);
@@ -501,7 +512,7 @@ void search_thresholds(const std::vector<CredSample>& samples, const std::array<
     st.learn_samples = r.size();
     st.learn_good = static_cast<size_t>(std::count(g.begin(), g.end(), true));
     // without contrasts and rivals (all NaN) this is the two-threshold search
-    const ThresholdChoice c = choose_thresholds(r, m, k, q, pv, g, opt.margin);
+    const ThresholdChoice c = choose_thresholds(r, m, k, q, pv, g, opt.margin, opt.polarity_quantile);
     AxisCredibilityParams& p = axis_params(params, a);
     p.rms_max = c.rms_max;
     p.mse_max = c.mse_max;

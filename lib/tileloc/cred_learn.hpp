@@ -101,6 +101,11 @@ struct LearnOptions {
   bool use_contrast = true;  // learn contrast_min too (off, or no sample with a contrast: 0)
   bool use_rival = true;     // learn rival_max too for x and y (off: 1)
   bool use_polarity = true;  // learn polarity_min too (off, or no sample with a polarity: -1)
+  // polarity_min is at least this quantile of the good samples' polarities (0: no floor): a
+  // family whose edges disagree with the floor's grout more than nearly every good training
+  // measurement does is not trusted, even when no training bad lies there (the wrong fits a
+  // training set lacks: tape, a wall).
+  double polarity_quantile = 0.005;
   bool scaled_variance = true;  // learn variance_scale too (off, or a good trusted sample without
                                 // a sigma: 0, the constant variance only)
   bool fit_variance_exponents = true;  // and the variance model's exponents of sigma and contrast
@@ -184,9 +189,12 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
 // polarities thinned to at most 12 quantiles, plus no bound, -1); it moves into the gap towards
 // the nearest bad value below it linearly, towards 0 (edges that are clutter, not lines) when no
 // bad is below. A NaN polarity passes every bound (an empty or all-NaN `polarity`: not used).
+// With polarity_quantile > 0 the bound is then raised to at least that quantile of the goods'
+// polarities (LearnOptions::polarity_quantile), and the (rms, mse) search runs again within it.
 ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vector<double>& mse,
                                   const std::vector<double>& contrast, const std::vector<double>& rival,
-                                  const std::vector<double>& polarity, const std::vector<bool>& good, double margin);
+                                  const std::vector<double>& polarity, const std::vector<bool>& good, double margin,
+                                  double polarity_quantile = 0);
 
 LearnResult learn_credibility(const std::vector<CredSample>& samples, const LearnOptions& opt);
 

@@ -131,6 +131,29 @@ expect_err 'kind: missing'
 expect_exit 2 tilecred learn -o m.json match.jsonl
 expect_exit 2 tilecred learn --truth truth.jsonl --static-pose 0,0,0 -o m.json match.jsonl
 expect_exit 2 tilecred learn --truth truth.jsonl -o m.json --margin 1 match.jsonl
+expect_exit 2 tilecred learn --truth truth.jsonl -o m.json --polarity-quantile 0.5 match.jsonl
+
+# the polarity bound's floor: with polarities in the records (x: 0.5 + 0.005 frame, none below
+# among the bads) the bound is at least the goods' 0.5% quantile, their lowest here (0.5);
+# --polarity-quantile 0 leaves the gap rule alone, which ends below it
+python3 - <<'PY'
+import json
+with open("mpol.jsonl", "w") as o:
+    for l in open("match.jsonl"):
+        r = json.loads(l)
+        if r["match"]["ok"]:
+            r["match"]["refine"] = {"polarity_x": 0.5 + 0.005 * r["frame"], "polarity_y": 0.9}
+        o.write(json.dumps(r) + "\n")
+PY
+expect_exit 0 tilecred learn --truth truth.jsonl -o pq.json mpol.jsonl
+expect_exit 0 tilecred learn --truth truth.jsonl --polarity-quantile 0 -o p0.json mpol.jsonl
+python3 - <<'PY' || fail "polarity quantile floor"
+import json
+q = json.load(open("pq.json"))["x"]["polarity_min"]
+z = json.load(open("p0.json"))["x"]["polarity_min"]
+assert abs(q - 0.5) < 1e-9, q
+assert z < 0.5, z
+PY
 # records without match
 echo '{"version":1,"frame":0}' > nm.jsonl
 expect_exit 3 tilecred learn --truth truth.jsonl -o m.json nm.jsonl

@@ -171,6 +171,16 @@ TEST_CASE("cred_learn: a polarity bound keeps out fits one edge off") {
   const auto free = choose_thresholds(r, m, k, q, s, g, 0.5);
   CHECK(free.trusted_good == 20);
   CHECK(free.polarity_min < 0.45);
+  // the quantile floor: at least the goods' 10% quantile (index floor(0.1 * 19) = 1 of the 20
+  // sorted goods: 0.475), whatever the gap rule gives; the good below it (0.45) is no longer
+  // trusted, nor would a bad be that no training bad resembled (an unseen failure)
+  const auto floored = choose_thresholds(r, m, k, q, s, g, 0.5, 0.1);
+  CHECK(floored.polarity_min == doctest::Approx(0.475));
+  CHECK(floored.trusted_good == 19);
+  // a quantile below the gap rule's bound changes nothing
+  const auto low = choose_thresholds(r, m, k, q, s, g, 0.5, 0.0);
+  CHECK(low.polarity_min == free.polarity_min);
+  CHECK(low.trusted_good == free.trusted_good);
 }
 
 TEST_CASE("cred_learn: learn on constructed records with a known failure mode") {
