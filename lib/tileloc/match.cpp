@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include <Eigen/Dense>
 #include <opencv2/core/hal/intrin.hpp>
@@ -446,35 +447,34 @@ LineEvidenceValues line_evidence(const std::vector<float>& X, const std::vector<
   const float csf = static_cast<float>(cs), snf = static_cast<float>(sn), rf = static_cast<float>(r);
   const float Pf = static_cast<float>(P), ipf = 1.0f / Pf, hf = static_cast<float>(h), af = static_cast<float>(a);
   const float bandf = static_cast<float>(band), outerf = static_cast<float>(outer);
-  float on_edges = 0, background = 0, agree = 0, signed_weight = 0;
   const float* xs = X.data();
   const float* ys = Y.data();
   const float* ws = W.data();
-  if (signs) {
-    const float* ss = S.data();
+  const float* ss = signs ? S.data() : nullptr;
+  // One loop for both cases; with_signs (a compile-time flag) drops the polarity's sums when
+  // there are no gradient signs, so the loop never tests the pointer per point.
+  auto sums = [&](auto with_signs) {
+    constexpr bool kSigns = decltype(with_signs)::value;
+    float on_edges = 0, background = 0, agree = 0, signed_weight = 0;
 #pragma omp simd reduction(+ : on_edges, background, agree, signed_weight)
     for (size_t i = begin; i < end; ++i) {
       // (the weight loaded for every point: with the load inside the condition GCC kept a branch
       // per point, and the loop ran ten times slower)
       const float ds = family_residual<float>(x_family, xs[i], ys[i], csf, snf, rf, Pf, ipf), d = std::abs(ds);
       const float wi = ws[i], on = std::abs(d - hf) < af ? wi : 0.0f;
-      // the point's gradient sign along the normal (0: unknown) times the side it lies on: +1
-      // when its gradient points away from the line's centre
-      const float sg = ss[i];
       on_edges += on;
-      signed_weight += on * std::abs(sg);
-      agree += on * (ds < 0 ? -sg : sg);
       background += d > bandf && d < outerf ? wi : 0.0f;
+      if constexpr (kSigns) {
+        // the point's gradient sign along the normal (0: unknown) times the side it lies on: +1
+        // when its gradient points away from the line's centre
+        const float sg = ss[i];
+        signed_weight += on * std::abs(sg);
+        agree += on * (ds < 0 ? -sg : sg);
+      }
     }
-  } else {
-#pragma omp simd reduction(+ : on_edges, background)
-    for (size_t i = begin; i < end; ++i) {
-      const float d = std::abs(family_residual<float>(x_family, xs[i], ys[i], csf, snf, rf, Pf, ipf));
-      const float wi = ws[i];
-      on_edges += std::abs(d - hf) < af ? wi : 0.0f;
-      background += d > bandf && d < outerf ? wi : 0.0f;
-    }
-  }
+    return std::array<float, 4>{on_edges, background, agree, signed_weight};
+  };
+  const auto [on_edges, background, agree, signed_weight] = signs ? sums(std::true_type{}) : sums(std::false_type{});
   const double edge_width = 2 * (std::min(h, a) + a), background_width = 2 * (outer - band);
   LineEvidenceValues v;
   // an empty background counts as one point's weight: a finite, large contrast

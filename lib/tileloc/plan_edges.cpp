@@ -4,10 +4,12 @@
 #include <array>
 #include <cmath>
 
+#include "tileloc/units.hpp"
+
 namespace tileloc {
 
 namespace {
-constexpr double kTwoPi = 6.283185307179586;
+constexpr double kTwoPi = 2 * kPi;
 constexpr int kAngleSteps = 254;  // gradient image codes 1..254
 }  // namespace
 
