@@ -193,16 +193,16 @@ void print_summary(const LearnResult& r) {
   log_info("learned on " + std::to_string(r.samples) + " measurements (" + std::to_string(r.not_ok) +
            " without a result)");
   log_info(
-      "axis   rms_max    mse_max      contrast_min rival_max  variance     var_scale  var_p  var_q  trusted good/bad  "
+      "axis   rms_max    mse_max      contrast_min rival_max  variance     var_scale  var_p  var_q  var_f  trusted good/bad  "
       "untrusted good/bad");
   for (int a = 0; a < 3; ++a) {
     const AxisLearnStats& s = r.axes[a];
     const AxisCredibilityParams& p = a == kAxisX ? r.params.x : a == kAxisY ? r.params.y : r.params.theta;
     char buf[256];
     std::snprintf(buf, sizeof buf,
-                  "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %-12.4g %-10.4g %-6.3g %-6.3g %6zu/%-6zu        %6zu/%-6zu",
+                  "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %-12.4g %-10.4g %-6.3g %-6.3g %-6.3g %6zu/%-6zu        %6zu/%-6zu",
                   kCredAxisNames[a], p.rms_max, p.mse_max, p.contrast_min, p.rival_max, p.variance, p.variance_scale,
-                  p.variance_sigma_exponent, p.variance_contrast_exponent, s.trusted_good,
+                  p.variance_sigma_exponent, p.variance_contrast_exponent, p.variance_photometric_factor, s.trusted_good,
                   s.trusted_bad, s.untrusted_good, s.untrusted_bad);
     log_info(buf);
     for (const auto& n : s.notes) {

@@ -51,13 +51,15 @@ struct Matcher {
   MatchOptions opt;
   const CalibTable* calib = nullptr;
   std::unique_ptr<PlanRunner> runner;
+  std::unique_ptr<FloorPixels> floor;  // with --calib: the photometric refinement's pixels
   fs::path base_dir;
   fs::path overlay_dir;
   bool use_polarity = true;  // read plan.gradient_image when there is one
 
   // heading: the prior's, for the direction filter of the in-process edges
-  PlanEdges edges_of(Json& rec, const Where& w, long index, double heading) const {
-    if (runner) return runner->process(rec, w, base_dir, index, heading);
+  // gray: receives the frame's gray image when it is at hand (--calib)
+  PlanEdges edges_of(Json& rec, const Where& w, long index, double heading, cv::Mat* gray) const {
+    if (runner) return runner->process(rec, w, base_dir, index, heading, gray);
     if (!has_field(rec, "plan.image"))
       throw InputError(w.file, w.line, "plan.image",
                        has_field(rec, "image") ? "missing (a frame record: give --calib to find its edges in-process)"
@@ -92,8 +94,10 @@ struct Matcher {
 
   void run(Job& j, MatchWorkspace& ws) const {
     try {
-      PlanEdges e = edges_of(j.rec, j.where, j.index, j.prior->theta);
+      cv::Mat gray;
+      PlanEdges e = edges_of(j.rec, j.where, j.index, j.prior->theta, floor ? &gray : nullptr);
       j.result = match_frame(e, *j.prior, opt, &ws);
+      if (floor) refine_match_photometric(j.result, gray, *floor, opt, &ws.photo);
       j.result.prior_cov = j.prior_cov;
       j.rec["match"] = to_json(j.result, opt);
       if (!overlay_dir.empty()) write_pictures(j, e);
@@ -188,6 +192,25 @@ int main(int argc, char** argv) {
   app.add_flag("--no-polarity", no_polarity,
                "Do not measure the edge polarity: with --calib keep no point gradients (about 0.1 ms per frame), "
                "from plan-view images do not read plan.gradient_image; tilecred then does not test it");
+  std::string photometric = "auto";
+  app.add_option("--photometric", photometric,
+                 "With --calib: refine the pose on the gray image's grout lines: auto (default; where a family's "
+                 "contrast is below --photo-contrast), always, off")
+      ->type_name("MODE")
+      ->check(CLI::IsMember({"auto", "always", "off"}));
+  app.add_option("--photo-contrast", opt.photo_contrast,
+                 "With --photometric auto: refine where a family's grid-line contrast is below C (default 2)")
+      ->type_name("C");
+  add_length_option(app, "--grout-width", opt.photo.grout_width,
+                    "Photometric refinement: nominal grout width (default 3mm)");
+  add_length_option(app, "--photo-window", opt.photo.window,
+                    "Photometric refinement: half-width of each grout line's brightness profile (default 15mm)");
+  add_length_option(app, "--photo-slice", opt.photo.slice,
+                    "Photometric refinement: length of the stretches of line fitted one by one (default 15cm)");
+  app.add_option("--photo-sample", opt.photo.sample,
+                 "Photometric refinement: every floor pixel (1) or every other one, a checkerboard (2, default)")
+      ->type_name("N")
+      ->check(CLI::IsMember({1, 2}));
   app.add_flag("--no-timing", no_timing, "Leave time_ms out of the match object (byte-identical reruns)");
 
   return run_tool(app, argc, argv, common, [&] {
@@ -197,6 +220,7 @@ int main(int argc, char** argv) {
     opt.line_model = line_model == "single" ? LineModel::single : LineModel::edge_pair;
     opt.timing = !no_timing;
     opt.keep_modspace = !overlay.empty();
+    opt.photometric = parse_photometric_mode(photometric);
     validate(opt);
     if (odom_path.empty() != start_text.empty()) throw UsageError("--odom and --start go together (tracking mode)");
 
@@ -219,6 +243,12 @@ int main(int argc, char** argv) {
       ro.timing = !no_timing;
       ro.calib_name = calib_path;
       m.runner = std::make_unique<PlanRunner>(*calib, ro);
+      if (m.opt.photometric != PhotometricMode::off)
+        m.floor = std::make_unique<FloorPixels>(FloorPixels::from_calib(*calib, m.opt.photo.sample));
+    } else if (app.count("--photometric") || app.count("--photo-contrast") || app.count("--grout-width") ||
+               app.count("--photo-window") || app.count("--photo-slice") || app.count("--photo-sample")) {
+      throw UsageError("the photometric options (--photometric, --photo-contrast, --grout-width, --photo-window, "
+                       "--photo-slice, --photo-sample) need --calib: plan-view images carry no gray image");
     } else if (edge_cli_options_given(edge_cli)) {
       throw UsageError("the edge options (--detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask, "
                        "--edge-smooth, --weight, --direction-filter, --thin) need --calib");

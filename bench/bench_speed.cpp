@@ -199,6 +199,7 @@ struct OurConfig {
   PlanOptions plan;
   MatchOptions match;
   CredibilityParams cred;
+  const FloorPixels* floor = nullptr;  // the photometric refinement's pixels (as tilematch --calib)
 };
 
 struct OurResult {
@@ -219,6 +220,7 @@ OurResult our_frame(const Frame& f, const CalibTable& calib, const OurConfig& cf
   plan_edges(*g, calib, cfg.plan, pe);
   r.points = pe.points.size();
   r.m = match_frame(pe, f.prior, cfg.match, &ws);
+  if (cfg.floor) refine_match_photometric(r.m, *g, *cfg.floor, cfg.match, &ws.photo);
   r.c = assess_match_result(r.m, cfg.cred);
   return r;
 }
@@ -510,6 +512,8 @@ int main(int argc, char** argv) {
     cfg.match.grid = d.grid;
     cfg.match.timing = false;
     cfg.plan.gradients = true;  // as tilematch --calib: the points carry their gradients
+    const FloorPixels floor = FloorPixels::from_calib(d.calib, cfg.match.photo.sample);
+    cfg.floor = &floor;
     try {
       cfg.cred = CredibilityParams::load(share_file("credibility.json"));
     } catch (const std::exception&) {
@@ -603,6 +607,8 @@ int main(int argc, char** argv) {
 
     // ---------------------------------------------------------------- per-stage
     Stats s_bayer, s_edges, s_map, s_fused, s_fused_noguard, s_quant, s_hough, s_mod, s_refine, s_cred, s_match, s_total;
+    Stats s_photo, s_photo_always;  // the default (auto) mode over all frames; always, per refined frame
+    size_t photo_refined = 0, photo_frames = 0;
     PlanOptions plan_noguard = cfg.plan;
     plan_noguard.edges.guard.factor = 0;
     Stats b_bayer, b_sobel, b_remap, b_hough, b_peak, b_total;
@@ -650,6 +656,22 @@ int main(int argc, char** argv) {
         s_hough.add(m.time.hough);
         s_mod.add(m.time.modspace);
         s_refine.add(m.time.refine);
+        {
+          // the photometric refinement as the tools run it (auto), and on every frame (always)
+          MatchResult ma = m;
+          t0 = thread_cpu_ms();
+          refine_match_photometric(ma, f.gray, floor, mo, &ws.photo);
+          t1 = thread_cpu_ms();
+          s_photo.add(t1 - t0);
+          photo_refined += ma.photometric.has_value(), ++photo_frames;
+          MatchOptions always = mo;
+          always.photometric = PhotometricMode::always;
+          MatchResult mb = m;
+          t0 = thread_cpu_ms();
+          refine_match_photometric(mb, f.gray, floor, always, &ws.photo);
+          t1 = thread_cpu_ms();
+          if (mb.photometric) s_photo_always.add(t1 - t0);
+        }
         t0 = thread_cpu_ms();
         const CredibilityResult c = assess_match_result(m, cfg.cred);
         t1 = thread_cpu_ms();
@@ -736,6 +758,10 @@ int main(int argc, char** argv) {
     row("  pose (LS refinement + alias)", s_refine, nullptr, "");
     row("  point quantization and setup", s_quant, nullptr, "");
     row("matcher as a whole (match_frame)", s_match, nullptr, "");
+    row("photometric refinement (auto: " + std::to_string(photo_refined) + " of " + std::to_string(photo_frames) +
+            " frames refined)",
+        s_photo, nullptr, "");
+    row("  the same on every frame (always), per frame", s_photo_always, nullptr, "");
     row("credibility (assess_credibility)", s_cred, nullptr, "");
     row("**whole path per frame**", s_total, &b_total, "**whole baseline per frame**");
     std::cout << "\nThe other baseline order (cv::remap of the gray image, then Sobel + magnitude + inRange on the "

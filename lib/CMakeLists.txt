@@ -17,8 +17,9 @@ install(TARGETS tileloc EXPORT tilelocTargets ARCHIVE DESTINATION ${CMAKE_INSTAL
 install(DIRECTORY tileloc/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tileloc FILES_MATCHING PATTERN "*.hpp")
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/tileloc/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tileloc)
 install(EXPORT tilelocTargets NAMESPACE tileloc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tileloc)
-# The matcher's edge-pair loop carries an `omp simd` reduction (SIMD only, no OpenMP runtime);
-# GCC's -O2 cost model ("very cheap") leaves it scalar, the dynamic one vectorizes it (clang,
-# used by the sanitizer build, has no such flag).
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/tileloc/match.cpp PROPERTIES
+# The matcher's edge-pair loop and the photometric refinement's pixel loops carry `omp simd`
+# reductions (SIMD only, no OpenMP runtime); GCC's -O2 cost model ("very cheap") leaves them
+# scalar, the dynamic one vectorizes them (clang, used by the sanitizer build, has no such flag).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/tileloc/match.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/tileloc/photometric.cpp PROPERTIES
   COMPILE_OPTIONS "-fopenmp-simd;$<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic>")

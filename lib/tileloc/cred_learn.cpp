@@ -35,7 +35,7 @@ namespace {
 // An optional number of a match record: absent or null leaves target as it is; otherwise it must
 // be a number that valid() accepts, or the record is an input error naming the field.
 template <class Valid>
-void read_optional(const Json& rec, const Where& w, const char* path, double& target, Valid valid,
+void read_optional(const Json& rec, const Where& w, const std::string& path, double& target, Valid valid,
                    const char* why) {
   const Json* c = find_field(rec, path);
   if (!c || c->is_null()) return;
@@ -70,15 +70,17 @@ MatchView read_match(const Json& rec, const Where& w) {
     read_optional(rec, w, path, *target, [](double x) { return x >= -1 && x <= 1; }, "must be a number in [-1, 1]");
   // the fit's standard errors and error correlations (tilematch with refinement); absent = NaN
   // (constant variance, no correlation)
-  for (auto [path, target] : {std::pair{"match.refine.sigma_x", &v.uncertainty.x},
-                              std::pair{"match.refine.sigma_y", &v.uncertainty.y},
-                              std::pair{"match.refine.sigma_theta", &v.uncertainty.theta}})
-    read_optional(rec, w, path, *target, [](double x) { return x >= 0 && std::isfinite(x); },
+  // (the photometric refinement's instead when it succeeded: its pose is the match's pose)
+  const Json* photo_ok = find_field(rec, "match.photometric.ok");
+  v.uncertainty.photometric = photo_ok && !photo_ok->is_null() && require_bool(rec, "match.photometric.ok", w);
+  const std::string from = v.uncertainty.photometric ? "match.photometric." : "match.refine.";
+  for (auto [name, target] : {std::pair{"sigma_x", &v.uncertainty.x}, std::pair{"sigma_y", &v.uncertainty.y},
+                              std::pair{"sigma_theta", &v.uncertainty.theta}})
+    read_optional(rec, w, from + name, *target, [](double x) { return x >= 0 && std::isfinite(x); },
                   "must be a non-negative number");
-  for (auto [path, target] : {std::pair{"match.refine.corr_xy", &v.uncertainty.xy},
-                              std::pair{"match.refine.corr_xtheta", &v.uncertainty.xtheta},
-                              std::pair{"match.refine.corr_ytheta", &v.uncertainty.ytheta}})
-    read_optional(rec, w, path, *target, [](double x) { return std::abs(x) < 1; }, "must be a correlation in (-1, 1)");
+  for (auto [name, target] : {std::pair{"corr_xy", &v.uncertainty.xy}, std::pair{"corr_xtheta", &v.uncertainty.xtheta},
+                              std::pair{"corr_ytheta", &v.uncertainty.ytheta}})
+    read_optional(rec, w, from + name, *target, [](double x) { return std::abs(x) < 1; }, "must be a correlation in (-1, 1)");
   if (const Json* cov = find_field(rec, "match.prior.cov"); cov && !cov->is_null()) {
     const std::vector<double> c = require_number_array(rec, "match.prior.cov", w);
     if (c.size() != 9) throw_field_error(w, "match.prior.cov", "expected 9 numbers (3x3 row-major)");
@@ -134,6 +136,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.rival.fill(kNaN);
   s.rival_full.fill(kNaN);
   s.sigma = {m.uncertainty.x, m.uncertainty.y, m.uncertainty.theta};
+  s.photometric = m.uncertainty.photometric;
   if (std::isfinite(m.uncertainty.xy) && std::isfinite(m.uncertainty.xtheta) && std::isfinite(m.uncertainty.ytheta))
     s.correlation = std::array<double, 3>{m.uncertainty.xy, m.uncertainty.xtheta, m.uncertainty.ytheta};
   s.prior = m.prior;
@@ -378,40 +381,54 @@ std::string fmt(double v) {
 }
 
 struct VarianceModel {
-  double scale = 0, sigma_exponent = 2, contrast_exponent = 0;
+  double scale = 0, sigma_exponent = 2, contrast_exponent = 0, photometric_factor = 1;
   double sigma_rms = 0;  // of the measurements it was fitted to (the report's sigma_rms)
   std::string note;  // why an exponent was kept, if one was
 };
 
-// The variance model var = scale * sigma^p * contrast^q, fitted to the errors e of the good
-// trusted measurements by maximum likelihood (e ~ N(0, var)): log var is linear in
-// (1, log sigma, log contrast), the Gaussian log-likelihood is concave in those coefficients,
-// and Fisher scoring (step I^-1 g with I = S x x^T, g = S x (e^2 / var - 1)) converges in a few
-// steps. Why exponents and not only a scale of sigma^2: on the tilesim presets the errors grow
-// faster than the fit's sigma between floors (noise: squared errors 7-23 times sigma^2, blur 2-4
-// times), and a low grid-line contrast (faint or hidden grout) means larger errors for the same
-// sigma. Learned on seeds 2 and 3 and scored on seeds 1, 4 and 5, the log-likelihood per frame
-// (x, y, theta summed) rose by 0.21 nats over the scale alone, and 42 instead of 31 of the 63
-// per-run ratios of assigned variance to squared error came within 2x. With fit_exponents off,
-// or when sigma (the contrast) does not vary over the measurements, its exponent is held at 2
-// (0); with both held the scale is sum e^2 / sum sigma^2, the assigned variances adding up to
-// the squared errors. A fit that does not converge or leaves +-kMaxVarianceExponent holds both.
+// The variance model var = scale * sigma^p * contrast^q (times f where sigma is the photometric
+// refinement's), fitted to the errors e of the good trusted measurements by maximum likelihood
+// (e ~ N(0, var)): log var is linear in (1, log sigma, log contrast, photometric), the Gaussian
+// log-likelihood is concave in those coefficients, and Fisher scoring (step I^-1 g with
+// I = S x x^T, g = S x (e^2 / var - 1)) converges in a few steps. Why exponents and not only a
+// scale of sigma^2: on the tilesim presets the errors grow faster than the fit's sigma between
+// floors (noise: squared errors 7-23 times sigma^2, blur 2-4 times), and a low grid-line contrast
+// (faint or hidden grout) means larger errors for the same sigma. Learned on seeds 2 and 3 and
+// scored on seeds 1, 4 and 5, the log-likelihood per frame (x, y, theta summed) rose by 0.21
+// nats over the scale alone, and 42 instead of 31 of the 63 per-run ratios of assigned variance
+// to squared error came within 2x. Why a factor for the photometric sigma: it comes from another
+// estimator (a least-squares fit of the grout lines' brightness profiles, not of edge points),
+// and relates to the errors by another scale. With fit_exponents off, or when sigma (the
+// contrast) does not vary over the measurements, its exponent is held at 2 (0); with both held
+// the scale is sum e^2 / sum sigma^2 (over the edge fits' measurements when there are both
+// kinds, the factor the same ratio's over the photometric ones), the assigned variances adding
+// up to the squared errors. The factor is fitted only when both kinds are present. A fit that
+// does not converge or leaves +-kMaxVarianceExponent holds both exponents.
 VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector<double>& sigma,
-                                 const std::vector<double>& contrast, bool fit_exponents) {
+                                 const std::vector<double>& contrast, const std::vector<char>& photometric,
+                                 bool fit_exponents) {
   VarianceModel m;
   const size_t n = e.size();
-  double se = 0, ss = 0;
-  for (size_t i = 0; i < n; ++i) se += e[i] * e[i], ss += sigma[i] * sigma[i];
-  m.scale = se / ss;
-  m.sigma_rms = n ? std::sqrt(ss / static_cast<double>(n)) : 0.0;
+  double se[2] = {0, 0}, ss[2] = {0, 0};
+  size_t count[2] = {0, 0};
+  for (size_t i = 0; i < n; ++i) {
+    const int k = photometric[i] ? 1 : 0;
+    se[k] += e[i] * e[i], ss[k] += sigma[i] * sigma[i], ++count[k];
+  }
+  const bool both = count[0] > 0 && count[1] > 0;
+  m.scale = both ? se[0] / ss[0] : (se[0] + se[1]) / (ss[0] + ss[1]);
+  if (both) m.photometric_factor = (se[1] / ss[1]) / m.scale;
+  m.sigma_rms = n ? std::sqrt((ss[0] + ss[1]) / static_cast<double>(n)) : 0.0;
   if (!fit_exponents || n < 3) return m;
-  std::vector<double> ls(n), lc(n);
+  std::vector<double> ls(n), lc(n), lp(n);
   bool contrasts = true;
   for (size_t i = 0; i < n; ++i) {
     ls[i] = std::log(sigma[i]);
     contrasts &= std::isfinite(contrast[i]) && contrast[i] > 0;
     lc[i] = contrasts ? std::log(contrast[i]) : 0.0;
+    lp[i] = photometric[i] ? 1.0 : 0.0;
   }
+  if (!contrasts) std::fill(lc.begin(), lc.end(), 0.0);
   auto spread = [n](const std::vector<double>& v) {
     const double mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(n);
     double s2 = 0;
@@ -419,14 +436,15 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
     return std::sqrt(s2 / static_cast<double>(n));
   };
   const bool free_p = spread(ls) > 1e-3, free_q = contrasts && spread(lc) > 1e-3;  // 0.1% relative
-  if (!free_p && !free_q) return m;
-  // coefficients b = (log scale, p, q); a held one keeps its value
-  Eigen::Vector3d b(std::log(m.scale), 2.0, 0.0);
-  const std::array<bool, 3> free{true, free_p, free_q};
-  auto nll = [&](const Eigen::Vector3d& c) {
+  if (!free_p && !free_q && !both) return m;
+  // coefficients b = (log scale, p, q, log f); a held one keeps its value
+  using Vec4 = Eigen::Vector4d;
+  Vec4 b(std::log(m.scale), 2.0, 0.0, std::log(m.photometric_factor));
+  const std::array<bool, 4> free{true, free_p, free_q, both};
+  auto nll = [&](const Vec4& c) {
     double s = 0;
     for (size_t i = 0; i < n; ++i) {
-      const double lv = c[0] + c[1] * ls[i] + c[2] * lc[i];
+      const double lv = c[0] + c[1] * ls[i] + c[2] * lc[i] + c[3] * lp[i];
       s += lv + e[i] * e[i] * std::exp(-lv);
     }
     return s;
@@ -434,17 +452,17 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
   double f = nll(b);
   bool converged = false;
   for (int it = 0; it < 100 && !converged; ++it) {
-    Eigen::Matrix3d I = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    Eigen::Matrix4d I = Eigen::Matrix4d::Zero();
+    Vec4 g = Vec4::Zero();
     for (size_t i = 0; i < n; ++i) {
-      const Eigen::Vector3d x(1.0, ls[i], lc[i]);
+      const Vec4 x(1.0, ls[i], lc[i], lp[i]);
       const double lv = b.dot(x);
       g += x * (e[i] * e[i] * std::exp(-lv) - 1);
       I += x * x.transpose();
     }
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < 4; ++k)
       if (!free[k]) I.row(k).setZero(), I.col(k).setZero(), I(k, k) = 1, g[k] = 0;
-    const Eigen::Vector3d step = I.ldlt().solve(g);
+    const Vec4 step = I.ldlt().solve(g);
     if (!step.allFinite()) break;
     double t = 1;  // halve the step until the likelihood rises
     bool moved = false;
@@ -472,6 +490,7 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
   m.scale = std::exp(b[0]);
   m.sigma_exponent = b[1];
   m.contrast_exponent = b[2];
+  m.photometric_factor = std::exp(b[3]);
   return m;
 }
 
@@ -573,6 +592,7 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
   res.assessed.resize(samples.size());
   const double tol[3] = {opt.label.good_x, opt.label.good_y, opt.label.good_theta};
   std::array<std::vector<double>, 3> errs, sigmas, contrasts;
+  std::array<std::vector<char>, 3> photometric;
   for (size_t i = 0; i < samples.size(); ++i) {
     const auto& s = samples[i];
     CredibilityResult& cr = res.assessed[i];
@@ -592,7 +612,8 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
     for (int a = 0; a < 3; ++a) {
       const bool marginal = !s.good[a] && !s.bad[a];
       if (s.ok && axis_result(cr, a).trusted && (s.good[a] || marginal))
-        errs[a].push_back(s.err[a]), sigmas[a].push_back(s.sigma[a]), contrasts[a].push_back(s.contrast[a]);
+        errs[a].push_back(s.err[a]), sigmas[a].push_back(s.sigma[a]), contrasts[a].push_back(s.contrast[a]),
+            photometric[a].push_back(s.photometric);
     }
   }
   for (int a = 0; a < 3; ++a) {
@@ -619,20 +640,23 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
     p.variance_scale = 0;
     p.variance_sigma_exponent = 2;
     p.variance_contrast_exponent = 0;
+    p.variance_photometric_factor = 1;
     const auto& sg = sigmas[a];
     const bool all_sigmas =
         !sg.empty() && std::all_of(sg.begin(), sg.end(), [](double v) { return std::isfinite(v) && v > 0; });
     if (opt.scaled_variance && st.variance_estimated && all_sigmas) {
-      const VarianceModel m = fit_variance_model(e, sg, contrasts[a], opt.fit_variance_exponents);
+      const VarianceModel m = fit_variance_model(e, sg, contrasts[a], photometric[a], opt.fit_variance_exponents);
       p.variance_scale = m.scale;
       p.variance_sigma_exponent = m.sigma_exponent;
       p.variance_contrast_exponent = m.contrast_exponent;
+      p.variance_photometric_factor = m.photometric_factor;
       if (!m.note.empty()) st.notes.push_back(m.note);
       st.sigma_rms = m.sigma_rms;
     }
     for (size_t i = 0; i < samples.size(); ++i) {
       AxisCredibility& ac = axis_result(res.assessed[i], a);
-      if (ac.trusted) ac.variance = trusted_variance(p, samples[i].sigma[a], samples[i].contrast[a]);
+      if (ac.trusted)
+        ac.variance = trusted_variance(p, samples[i].sigma[a], samples[i].contrast[a], samples[i].photometric);
     }
   }
   // the prior gate (it needs the assigned variances), then the confusion of what is trusted
@@ -888,6 +912,7 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
     x["variance_scale"] = p.variance_scale;
     x["variance_sigma_exponent"] = p.variance_sigma_exponent;
     x["variance_contrast_exponent"] = p.variance_contrast_exponent;
+    x["variance_photometric_factor"] = p.variance_photometric_factor;
     x["sigma_rms"] = num_or_null(s.sigma_rms);
     x["notes"] = s.notes;
     axes[kCredAxisNames[a]] = x;

@@ -77,6 +77,7 @@ struct CredSample {
                                          // prior has a covariance (rival_window())
   std::array<double, 3> rival_full{};    // the same over the whole tile period
   std::array<double, 3> sigma{};         // the fit's standard error per axis; NaN when absent
+  bool photometric = false;              // sigma is the photometric refinement's
   std::array<double, 3> est{}, truth{};  // world pose estimate and truth
   std::array<double, 3> err{};           // labelling error (mod-space unless world_error)
   std::array<double, 3> world_err{};     // plain world error (theta wrapped to [-pi, pi))

@@ -229,6 +229,7 @@ AxisCredibilityParams axis_from_json(const Json& doc, const char* axis, const st
   num("variance_scale", def.variance_scale, false);
   exponent("variance_sigma_exponent", def.variance_sigma_exponent);
   exponent("variance_contrast_exponent", def.variance_contrast_exponent);
+  num("variance_photometric_factor", def.variance_photometric_factor, true);
   read_choice(*it, "baseline", std::string(axis) + ".baseline", name, def.baseline, parse_baseline,
               "expected \"none\", \"min\" or \"median\"");
   return def;
@@ -254,6 +255,7 @@ Json axis_to_json(const AxisCredibilityParams& p) {
   j["variance_scale"] = p.variance_scale;
   j["variance_sigma_exponent"] = p.variance_sigma_exponent;
   j["variance_contrast_exponent"] = p.variance_contrast_exponent;
+  j["variance_photometric_factor"] = p.variance_photometric_factor;
   j["baseline"] = to_string(p.baseline);
   return j;
 }
@@ -421,12 +423,13 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, double contrast, const 
   return assess_axis(f, find_peak(f), contrast, p, rival_window, polarity);
 }
 
-double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast) {
+double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast, bool photometric) {
   const bool use_contrast = p.variance_contrast_exponent != 0;
   if (!(p.variance_scale > 0 && std::isfinite(sigma) && sigma > 0)) return p.variance;
   if (use_contrast && !(std::isfinite(contrast) && contrast > 0)) return p.variance;
   const double v = p.variance_scale * std::pow(sigma, p.variance_sigma_exponent) *
-                   (use_contrast ? std::pow(contrast, p.variance_contrast_exponent) : 1.0);
+                   (use_contrast ? std::pow(contrast, p.variance_contrast_exponent) : 1.0) *
+                   (photometric ? p.variance_photometric_factor : 1.0);
   return std::isfinite(v) && v > 0 ? v : p.variance;
 }
 
@@ -444,7 +447,7 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
   for (auto [a, p, s, c] : {std::tuple{&r.x, &params.x, fit.x, evidence.contrast_x},
                             std::tuple{&r.y, &params.y, fit.y, evidence.contrast_y},
                             std::tuple{&r.theta, &params.theta, fit.theta, evidence.contrast_theta()}})
-    if (a->trusted) a->variance = trusted_variance(*p, s, c);
+    if (a->trusted) a->variance = trusted_variance(*p, s, c, fit.photometric);
   if (std::isfinite(fit.xy) && std::isfinite(fit.xtheta) && std::isfinite(fit.ytheta))
     r.correlation = std::array<double, 3>{fit.xy, fit.xtheta, fit.ytheta};
   if (!r.theta.trusted) {

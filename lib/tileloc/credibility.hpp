@@ -95,11 +95,16 @@ struct AxisCredibilityParams {
   double variance_scale = 0;
   double variance_sigma_exponent = 2;     // p; 2: the variance is proportional to sigma^2
   double variance_contrast_exponent = 0;  // q; 0: the contrast does not enter
+  // The model's variance times this when sigma is the photometric refinement's (tilematch's
+  // match.photometric.sigma_*), an estimator of its own whose sigma relates to the errors
+  // differently from the edge fit's.
+  double variance_photometric_factor = 1;
 };
 
-// The variance a trusted axis gets: variance_scale * sigma^p * contrast^q when they are usable,
-// else the constant variance.
-double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast);
+// The variance a trusted axis gets: variance_scale * sigma^p * contrast^q (times
+// variance_photometric_factor for a photometric sigma) when they are usable, else the constant
+// variance.
+double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast, bool photometric = false);
 
 // The five thresholds of one axis, apart from its variance model and baseline.
 struct AxisThresholds {
@@ -247,6 +252,9 @@ struct FitUncertainty {
   double xy = std::numeric_limits<double>::quiet_NaN();
   double xtheta = std::numeric_limits<double>::quiet_NaN();
   double ytheta = std::numeric_limits<double>::quiet_NaN();
+  // from the photometric refinement (photometric.hpp) rather than the edge fit: the variance
+  // model scales it by its own factor
+  bool photometric = false;
 };
 
 // Whether the values pass an axis's thresholds (NaN rms or mse never passes; NaN contrast passes

@@ -28,6 +28,15 @@ inline double pos_mod(double x, double p) {
 // Smallest signed cyclic difference a - b modulo period p, in [-p/2, p/2).
 inline double cyclic_diff(double a, double b, double p) { return pos_mod(a - b + 0.5 * p, p) - 0.5 * p; }
 
+// Round to nearest (ties to even) without a library call (and so inside SIMD loops):
+// |v| < 2^51 for double, |v| < 2^22 for float.
+inline double round_fast(double v) {
+  constexpr double magic = 6755399441055744.0;  // 1.5 * 2^52
+  return (v + magic) - magic;
+}
+constexpr float kRoundMagicF = 12582912.0f;  // 1.5 * 2^23
+inline float round_fast(float v) { return (v + kRoundMagicF) - kRoundMagicF; }
+
 struct Vec2 {
   double x = 0, y = 0;
 };

@@ -23,15 +23,6 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-// Round to nearest (ties to even) without a library call (and so inside SIMD loops):
-// |v| < 2^51 for double, |v| < 2^22 for float.
-inline double round_fast(double v) {
-  constexpr double magic = 6755399441055744.0;  // 1.5 * 2^52
-  return (v + magic) - magic;
-}
-constexpr float kRoundMagicF = 12582912.0f;  // 1.5 * 2^23
-inline float round_fast(float v) { return (v + kRoundMagicF) - kRoundMagicF; }
-
 // Signed distance of a point at line coordinate u from the nearest line of a family at offset r
 // and period P (ip = 1 / P): the residual of every fit in this file.
 template <class T>
@@ -895,6 +886,23 @@ void validate(const MatchOptions& o) {
   if (o.refine_iterations < 1) bad("--refine-iterations: must be at least 1");
   if (o.refine_passes < 1 || o.refine_passes > 10) bad("--refine-passes: must be in [1, 10]");
   if (o.hough_stride < 1 || o.hough_stride > 64) bad("--hough-stride: must be in [1, 64]");
+  if (!(o.photo_contrast >= 0) || !std::isfinite(o.photo_contrast)) bad("--photo-contrast: must be a non-negative number");
+  validate(o.photo);
+}
+
+std::string to_string(PhotometricMode m) {
+  switch (m) {
+    case PhotometricMode::off: return "off";
+    case PhotometricMode::automatic: return "auto";
+    case PhotometricMode::always: return "always";
+  }
+  return "auto";
+}
+
+PhotometricMode parse_photometric_mode(const std::string& name) {
+  for (const PhotometricMode m : {PhotometricMode::off, PhotometricMode::automatic, PhotometricMode::always})
+    if (name == to_string(m)) return m;
+  throw UsageError("--photometric: expected off, auto or always, not '" + name + "'");
 }
 
 MatchResult no_result(const Pose2& prior, const std::string& reason) {
@@ -1050,7 +1058,44 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
 
 namespace {
 Json pose_json(const Pose2& p) { return Json{{"x", p.x}, {"y", p.y}, {"theta", p.theta}}; }
+
+// sigma_x/y/theta and corr_xy/xtheta/ytheta of a fit into j, each group only when all of it is
+// finite
+void put_uncertainty(Json& j, const FitUncertainty& u) {
+  if (std::isfinite(u.theta) && std::isfinite(u.x) && std::isfinite(u.y)) {
+    j["sigma_theta"] = u.theta;
+    j["sigma_x"] = u.x;
+    j["sigma_y"] = u.y;
+  }
+  if (std::isfinite(u.xy) && std::isfinite(u.xtheta) && std::isfinite(u.ytheta)) {
+    j["corr_xy"] = u.xy;
+    j["corr_xtheta"] = u.xtheta;
+    j["corr_ytheta"] = u.ytheta;
+  }
+}
 }  // namespace
+
+void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPixels& floor, const MatchOptions& o,
+                              PhotometricWorkspace* ws) {
+  if (!m.ok || o.photometric == PhotometricMode::off) return;
+  // Automatic: only where the edge fit is weakest. Where the grid's edges stand out well from
+  // the clutter beside them the edge fit is within about 2 mm and 0.1 deg already, and the
+  // refinement would cost about as much as the rest of the frame.
+  if (o.photometric == PhotometricMode::automatic &&
+      !(std::min(m.contrast_x, m.contrast_y) < o.photo_contrast))
+    return;
+  const PhotometricResult p = refine_photometric(gray, floor, o.grid, m.pose, o.photo, ws);
+  m.photometric = p;
+  m.time.photometric = p.time_ms;
+  m.time.total += p.time_ms;
+  if (!p.ok) return;
+  m.pose = p.pose;
+  m.heading += p.shift.theta;
+}
+
+const FitUncertainty& pose_uncertainty(const MatchResult& m) {
+  return m.photometric && m.photometric->ok ? m.photometric->uncertainty : m.uncertainty;
+}
 
 CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params) {
   if (!m.has_conf) return untrusted_credibility();
@@ -1058,7 +1103,7 @@ CredibilityResult assess_match_result(const MatchResult& m, const CredibilityPar
   if (m.prior_cov) prior = PriorWithCovariance{m.prior, *m.prior_cov};
   return assess_against_prior(m.conf_theta, m.conf_x, m.conf_y,
                               LineEvidence{m.contrast_x, m.contrast_y, m.polarity_x, m.polarity_y},
-                              m.uncertainty, params, prior, m.ok ? &m.pose : nullptr);
+                              pose_uncertainty(m), params, prior, m.ok ? &m.pose : nullptr);
 }
 
 Json to_json(const MatchResult& r, const MatchOptions& o) {
@@ -1088,22 +1133,28 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
       j["refine"]["polarity_x"] = r.polarity_x;
       j["refine"]["polarity_y"] = r.polarity_y;
     }
-    const FitUncertainty& u = r.uncertainty;
-    if (std::isfinite(u.theta) && std::isfinite(u.x) && std::isfinite(u.y)) {
-      j["refine"]["sigma_theta"] = u.theta;
-      j["refine"]["sigma_x"] = u.x;
-      j["refine"]["sigma_y"] = u.y;
+    put_uncertainty(j["refine"], r.uncertainty);
+  }
+  if (r.photometric) {
+    const PhotometricResult& p = *r.photometric;
+    Json ph = Json{{"ok", p.ok}};
+    if (!p.ok) ph["reason"] = p.reason;
+    ph["slices_x"] = p.slices_x;
+    ph["slices_y"] = p.slices_y;
+    if (p.ok) {
+      ph["shift"] = pose_json(p.shift);
+      ph["rounds"] = p.rounds;
+      ph["weight_used"] = p.weight_used;
+      put_uncertainty(ph, p.uncertainty);
     }
-    if (std::isfinite(u.xy) && std::isfinite(u.xtheta) && std::isfinite(u.ytheta)) {
-      j["refine"]["corr_xy"] = u.xy;
-      j["refine"]["corr_xtheta"] = u.xtheta;
-      j["refine"]["corr_ytheta"] = u.ytheta;
-    }
+    j["photometric"] = ph;
   }
   j["flags"] = r.flags;
-  if (o.timing)
+  if (o.timing) {
     j["time_ms"] = Json{{"hough", r.time.hough}, {"modspace", r.time.modspace}, {"refine", r.time.refine},
                         {"total", r.time.total}};
+    if (r.photometric) j["time_ms"]["photometric"] = r.time.photometric;
+  }
   return j;
 }
 

@@ -26,6 +26,7 @@
 #include "tileloc/geometry.hpp"
 #include "tileloc/hough.hpp"
 #include "tileloc/modspace.hpp"
+#include "tileloc/photometric.hpp"
 #include "tileloc/plan_edges.hpp"
 #include "tileloc/records.hpp"
 
@@ -35,6 +36,14 @@ namespace tileloc {
 enum class LineModel {
   single,     // one line through all of them
   edge_pair,  // two edges at +-h from the line's centre, h fitted per family
+};
+
+// When the matched pose is refined on the gray image (photometric.hpp; only where the image is
+// at hand: tilematch --calib).
+enum class PhotometricMode {
+  off,
+  automatic,  // where the edges stand out weakly: a family's grid-line contrast below photo_contrast
+  always,
 };
 
 struct MatchOptions {
@@ -59,10 +68,13 @@ struct MatchOptions {
   size_t min_points = 20;             // fewer edge points: no result
   bool keep_modspace = false;         // keep the mod spaces in the result (for pictures)
   bool timing = true;                 // put "time_ms" in the JSON
+  PhotometricMode photometric = PhotometricMode::automatic;
+  double photo_contrast = 2.0;        // automatic: refine when a family's contrast is below this
+  PhotometricOptions photo;
 };
 
 struct MatchTimes {
-  double hough = 0, modspace = 0, refine = 0, total = 0;  // ms
+  double hough = 0, modspace = 0, refine = 0, photometric = 0, total = 0;  // ms
 };
 
 struct MatchResult {
@@ -96,6 +108,9 @@ struct MatchResult {
   // world x, y, theta errors, from the fit's robust covariance with the points taken as
   // independent (match.cpp, fit_sigmas); NaN without refinement.
   FitUncertainty uncertainty;
+  // The photometric refinement, when it was tried (refine_match_photometric): when ok, `pose`
+  // is its pose and tilecred takes its uncertainty instead of the edge fit's.
+  std::optional<PhotometricResult> photometric;
   MatchTimes time;
   std::shared_ptr<ModSpace> modspace_x, modspace_y;  // when keep_modspace
 };
@@ -108,13 +123,28 @@ struct MatchWorkspace {
   std::vector<float> in_x, in_y, in_w;  // refinement inliers
   std::vector<float> in_g;              // final pass: sign of their gradient along their family's normal
   std::vector<double> side_hist;        // side balance: binned residuals of one family
+  PhotometricWorkspace photo;           // refine_match_photometric
 };
 
 // Checks the options (throws UsageError naming the option).
 void validate(const MatchOptions& o);
 
+// "off", "auto", "always" and back (UsageError for other names).
+std::string to_string(PhotometricMode m);
+PhotometricMode parse_photometric_mode(const std::string& name);
+
 MatchResult match_frame(const PlanEdges& edges, const Pose2& prior, const MatchOptions& opt,
                         MatchWorkspace* ws = nullptr);
+
+// The photometric refinement of an ok match on its frame's gray image, as the options' mode
+// says: replaces m.pose (and m.heading) when it succeeds, records what it did in m.photometric
+// either way (a failed refinement keeps the edge fit's pose and says why).
+void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPixels& floor, const MatchOptions& opt,
+                              PhotometricWorkspace* ws = nullptr);
+
+// The uncertainty tilecred weighs a match's pose with: the photometric refinement's when it
+// succeeded, else the edge fit's.
+const FitUncertainty& pose_uncertainty(const MatchResult& m);
 
 // The "match" record object (tileloc-records(5), tilematch(1) RECORD FORMAT).
 // The credibility of a match (assess_credibility with its confidence functions, grid-line

@@ -647,7 +647,8 @@ PlanRunner::PlanRunner(const CalibTable& calib, PlanRunOptions opt) : calib_(cal
     calib_.check_image_size(opt_.plan.edges.mask.cols, opt_.plan.edges.mask.rows, "mask");
 }
 
-PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_dir, long index, double heading) {
+PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_dir, long index, double heading,
+                              cv::Mat* gray) {
   const auto t0 = std::chrono::steady_clock::now();
   PlanOptions po = opt_.plan;
   if (po.edges.direction_tolerance > 0)
@@ -720,6 +721,7 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
     plan["time_ms"] = Json{{"load", load_ms}, {"edges", st.edges_ms + st.plan_ms}, {"save", save_ms},
                            {"total", ms_since(t0)}};
   rec["plan"] = std::move(plan);
+  if (gray) *gray = fi.gray;
   return edges;
 }
 

@@ -84,8 +84,9 @@ class PlanRunner {
   // "frame"). Paths in rec resolve against base_dir, and the written image paths are stored
   // relative to it. Throws InputError "file:line: field: ..." for bad records/images.
   // heading: the robot's world heading for the direction filter; NaN = the record's prior.theta.
+  // gray: when given, receives the frame's gray image (tilematch's photometric refinement).
   PlanEdges process(Json& rec, const Where& w, const std::filesystem::path& base_dir, long index,
-                    double heading = std::numeric_limits<double>::quiet_NaN());
+                    double heading = std::numeric_limits<double>::quiet_NaN(), cv::Mat* gray = nullptr);
 
  private:
   const CalibTable& calib_;

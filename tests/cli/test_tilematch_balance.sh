@@ -7,8 +7,8 @@
 source "$TILELOC_SRC/tests/cli/lib.sh"
 tilesim --preset static --frames 8 --threads 1 -o run -q
 with_truth_priors run run/still.jsonl
-expect_exit 0 tilematch --calib run/calib-exact.json --line-model single --no-side-balance --no-timing -o plain.jsonl run/still.jsonl
-expect_exit 0 tilematch --calib run/calib-exact.json --line-model single --no-timing -o balanced.jsonl run/still.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --line-model single --no-side-balance --no-timing -o plain.jsonl run/still.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --line-model single --no-timing -o balanced.jsonl run/still.jsonl
 cat > forward.py <<'PY'
 import json, math, sys
 truth = {t["frame"]: t for t in map(json.loads, open("run/truth.jsonl")) if t["kind"] == "frame"}

@@ -9,8 +9,8 @@ with_truth_priors run run/prior.jsonl
 
 # Weights: the in-process path with --weight strength against tileplan --weight strength
 # through plan-view images and tilematch --weighted.
-expect_exit 0 tilematch --calib run/calib-exact.json --no-timing -o plain.jsonl run/prior.jsonl
-expect_exit 0 tilematch --calib run/calib-exact.json --weight strength --no-timing -o fastw.jsonl run/prior.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --no-timing -o plain.jsonl run/prior.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --weight strength --no-timing -o fastw.jsonl run/prior.jsonl
 expect_exit 0 tileplan --calib run/calib-exact.json --weight strength --save-plan run/planw -o plannedw.jsonl run/prior.jsonl
 expect_exit 0 tilematch --root run --weighted --no-timing -o sloww.jsonl plannedw.jsonl
 cat > cmp.py <<'PY'
@@ -43,9 +43,9 @@ expect_exit 2 tilematch --weight strength run/prior.jsonl
 expect_err 'need --calib'
 
 # Pre-smoothing: --edge-smooth is tileplan's --smooth; the default is 2 pixels.
-expect_exit 0 tilematch --calib run/calib-exact.json --edge-smooth 2 --no-timing -o smooth2.jsonl run/prior.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --edge-smooth 2 --no-timing -o smooth2.jsonl run/prior.jsonl
 cmp plain.jsonl smooth2.jsonl || fail "the default is not --edge-smooth 2"
-expect_exit 0 tilematch --calib run/calib-exact.json --edge-smooth 1 --no-timing -o smooth1.jsonl run/prior.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --edge-smooth 1 --no-timing -o smooth1.jsonl run/prior.jsonl
 cmp -s plain.jsonl smooth1.jsonl && fail "--edge-smooth 1 changed nothing"
 expect_exit 0 tileplan --calib run/calib-exact.json --smooth 1 --no-timing -o p1.jsonl run/prior.jsonl
 expect_exit 0 tileplan --calib run/calib-exact.json --edge-smooth 1 --no-timing -o p1b.jsonl run/prior.jsonl
@@ -66,7 +66,7 @@ f = [r for r in map(json.loads, open('loop/truth.jsonl')) if r['kind'] == 'frame
 print('%.6f,%.6f,%.8frad' % (f['x'], f['y'], f['theta']))")
 expect_exit 3 tileplan --calib loop/calib-exact.json --direction-filter 20deg loop/frames.jsonl
 expect_err "loop/frames.jsonl:1: prior.theta"
-expect_exit 0 tilematch --calib loop/calib-exact.json --direction-filter 20deg --odom loop/odom.jsonl --start "$start" \
+expect_exit 0 tilematch --photometric off --calib loop/calib-exact.json --direction-filter 20deg --odom loop/odom.jsonl --start "$start" \
   --no-timing -o tracked.jsonl loop/frames.jsonl
 python3 - <<'PY' || fail "the direction filter did not use the tracker's heading"
 import json
@@ -83,8 +83,8 @@ expect_err 'direction-filter: must be in'
 
 # Thin edges: one point per edge crossing at its sub-pixel position, in both tools alike.
 with_truth_priors loop loop/prior.jsonl
-expect_exit 0 tilematch --calib loop/calib-exact.json --thin --no-timing -o thin.jsonl loop/prior.jsonl
-expect_exit 0 tilematch --calib loop/calib-exact.json --no-timing -o band.jsonl loop/prior.jsonl
+expect_exit 0 tilematch --photometric off --calib loop/calib-exact.json --thin --no-timing -o thin.jsonl loop/prior.jsonl
+expect_exit 0 tilematch --photometric off --calib loop/calib-exact.json --no-timing -o band.jsonl loop/prior.jsonl
 expect_exit 0 tileplan --calib loop/calib-exact.json --thin --no-timing -o thinplan.jsonl loop/prior.jsonl
 python3 - <<'PY' || fail "thin edges"
 import json, math

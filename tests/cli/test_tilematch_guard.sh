@@ -5,9 +5,9 @@
 source "$TILELOC_SRC/tests/cli/lib.sh"
 tilesim --preset loop --frames 8 --threads 1 -o run -q
 with_truth_priors run run/hall.jsonl 3
-expect_exit 0 tilematch --calib run/calib-exact.json --guard 0 --no-timing -o off.jsonl run/hall.jsonl
-expect_exit 0 tilematch --calib run/calib-exact.json --no-timing -o on.jsonl run/hall.jsonl
-expect_exit 0 tilematch --calib run/calib-exact.json --guard 1.5 --guard-radius 3 --no-timing -o on2.jsonl run/hall.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --guard 0 --no-timing -o off.jsonl run/hall.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --no-timing -o on.jsonl run/hall.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --guard 1.5 --guard-radius 3 --no-timing -o on2.jsonl run/hall.jsonl
 cmp on.jsonl on2.jsonl || fail "the defaults are not --guard 1.5 --guard-radius 3"
 cat > rms.py <<'PY'
 import json, math, sys

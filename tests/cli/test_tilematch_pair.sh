@@ -7,8 +7,8 @@
 source "$TILELOC_SRC/tests/cli/lib.sh"
 tilesim --preset loop --frames 16 --rate 2 --threads 1 -o run -q
 with_truth_priors run run/pri.jsonl
-expect_exit 0 tilematch --calib run/calib-exact.json --line-model single --no-timing -o single.jsonl run/pri.jsonl
-expect_exit 0 tilematch --calib run/calib-exact.json --no-timing -o pair.jsonl run/pri.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --line-model single --no-timing -o single.jsonl run/pri.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --no-timing -o pair.jsonl run/pri.jsonl
 cat > errors.py <<'PY'
 import json, math, sys
 truth = {t["frame"]: t for t in map(json.loads, open("run/truth.jsonl")) if t["kind"] == "frame"}

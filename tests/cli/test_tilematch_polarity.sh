@@ -4,8 +4,8 @@
 # polarity), and tilecred orients it to the floor's grout and tests it.
 source "$TILELOC_SRC/tests/cli/lib.sh"
 tilesim --preset noise --frames 20 --threads 1 -o run -q
-expect_exit 0 tilematch --calib run/calib-exact.json --no-timing -o pol.jsonl run/frames.jsonl
-expect_exit 0 tilematch --calib run/calib-exact.json --no-polarity --no-timing -o nopol.jsonl run/frames.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --no-timing -o pol.jsonl run/frames.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --no-polarity --no-timing -o nopol.jsonl run/frames.jsonl
 cat > check.py <<'PY'
 import json, math, sys
 truth = {t["frame"]: t for t in map(json.loads, open("run/truth.jsonl")) if t["kind"] == "frame"}

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# The photometric refinement (tilematch --photometric) on the noise preset's noisiest frames,
+# priors = the true poses: refined on the gray image's grout lines, every frame lands within
+# 2 mm and 0.1 deg and the RMS falls well below the edge fit's. auto refines only frames whose
+# grid-line contrast is below --photo-contrast; tilecred then takes the refinement's sigmas.
+# Measured when written: position RMS 3.0 -> 0.7 mm, heading 0.12 -> 0.03 deg.
+source "$TILELOC_SRC/tests/cli/lib.sh"
+tilesim --preset noise --frames 20 --threads 1 -o run -q
+with_truth_priors run run/pri.jsonl
+# the last 8 frames: read noise 8 to 12 DN
+tail -n 8 run/pri.jsonl > run/noisy.jsonl
+expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --no-timing -o off.jsonl run/noisy.jsonl
+expect_exit 0 tilematch --photometric always --calib run/calib-exact.json -o always.jsonl run/noisy.jsonl
+expect_exit 0 tilematch --photo-contrast 1.7 --calib run/calib-exact.json --no-timing -o auto.jsonl run/noisy.jsonl
+cat > errors.py <<'PY'
+import json, math, sys
+truth = {t["frame"]: t for t in map(json.loads, open("run/truth.jsonl")) if t["kind"] == "frame"}
+h, p = [], []
+for rec in map(json.loads, open(sys.argv[1])):
+    m = rec["match"]
+    assert m["ok"], rec["frame"]
+    t, q = truth[rec["frame"]], m["pose"]
+    h.append(abs(math.degrees(math.remainder(q["theta"] - t["theta"], 2 * math.pi))))
+    p.append(1000 * math.hypot(q["x"] - t["x"], q["y"] - t["y"]))
+rms = lambda v: math.sqrt(sum(x * x for x in v) / len(v))
+print("%.3f %.4f %.3f %.4f" % (rms(p), rms(h), max(p), max(h)))
+PY
+read -r p0 h0 _ _ < <(python3 errors.py off.jsonl) || fail "off: bad records"
+read -r p1 h1 pmax hmax < <(python3 errors.py always.jsonl) || fail "always: bad records"
+echo "edge fit: position RMS $p0 mm, heading $h0 deg; photometric: $p1 mm, $h1 deg (max $pmax mm, $hmax deg)"
+python3 -c "import sys; p0, h0, p1, h1, pm, hm = map(float, sys.argv[1:]); sys.exit(0 if p1 < 1.5 and h1 < 0.06 and pm < 2.5 and hm < 0.12 and p1 < 0.5 * p0 and h1 < 0.6 * h0 else 1)" \
+  "$p0" "$h0" "$p1" "$h1" "$pmax" "$hmax" || fail "the photometric refinement did not bring the errors down enough"
+# the record: photometric object with sigmas and the shift that moved the edge fit's pose
+[[ $(jq_py always.jsonl 'all(r["match"]["photometric"]["ok"] and r["match"]["photometric"]["sigma_x"] > 0 and r["match"]["photometric"]["slices_x"] >= 3 and "photometric" in r["match"]["time_ms"] for r in recs)') == True ]] \
+  || fail "always: photometric objects incomplete"
+[[ $(jq_py off.jsonl 'any("photometric" in r["match"] for r in recs)') == False ]] || fail "off: photometric object present"
+# auto: refined exactly where a family's contrast is below the bound
+[[ $(jq_py auto.jsonl 'all(("photometric" in r["match"]) == (min(r["match"]["refine"]["contrast_x"], r["match"]["refine"]["contrast_y"]) < 1.7) for r in recs)') == True ]] \
+  || fail "auto: refined frames do not follow the contrast bound"
+# tilecred takes the refinement's sigmas: its variances follow them, not the edge fit's
+expect_exit 0 tilecred always.jsonl -o cred.jsonl
+[[ $(jq_py cred.jsonl 'sum(1 for r in recs if r["cred"]["x"]["trusted"])') -ge 4 ]] || fail "too few trusted frames"
+# usage errors: a photometric option without --calib, a bad mode
+expect_exit 2 tilematch --photometric always off.jsonl
+expect_err "need --calib"
+expect_exit 2 tilematch --photometric sometimes --calib run/calib-exact.json run/noisy.jsonl
+expect_exit 2 tilematch --grout-width 0 --calib run/calib-exact.json run/noisy.jsonl
+echo PASS

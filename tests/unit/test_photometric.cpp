@@ -1,0 +1,159 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include <opencv2/core.hpp>
+
+#include "tileloc/bayer.hpp"
+#include "tileloc/calib_table.hpp"
+#include "tileloc/errors.hpp"
+#include "tileloc/match.hpp"
+#include "tileloc/photometric.hpp"
+#include "tileloc/plan.hpp"
+#include "tileloc/sim_render.hpp"
+#include "tileloc/sim_run.hpp"
+#include "tileloc/sim_scene.hpp"
+
+using namespace tileloc;
+
+namespace {
+
+struct Frame {
+  SimScene scene;
+  CalibTable table;
+  cv::Mat gray;
+};
+
+// A tilesim frame of the static preset's floor at `pose`, with the sensor's read noise set.
+Frame render(const Pose2& pose, double read_noise, std::uint64_t seed) {
+  Frame f{sim_preset_scene("static", 1), {}, {}};
+  f.scene.sensor.read_noise = read_noise;
+  f.table = CalibTable::from_camera(f.scene.camera, PlanGeometry{});
+  SimRenderOptions ro;
+  ro.bayer = true;
+  ro.noise_seed = seed;
+  f.gray = bayer_rggb_to_gray(render_frame(f.scene, pose, ro), BayerMethod::direct);
+  return f;
+}
+
+double pos_err_mm(const Pose2& a, const Pose2& b) { return 1000 * std::hypot(a.x - b.x, a.y - b.y); }
+double head_err_deg(const Pose2& a, const Pose2& b) { return rad2deg(std::abs(angle_diff(a.theta, b.theta))); }
+
+}  // namespace
+
+TEST_CASE("photometric: the grout lines' brightness brings a start 6 mm and 0.3 deg off to within 1 mm and 0.05 deg") {
+  const Pose2 truth{2.13, -1.41, 0.37};
+  const Frame f = render(truth, 1.2, 3);
+  const FloorPixels fp = FloorPixels::from_calib(f.table);
+  CHECK(fp.size() > 50000);
+  const Pose2 start{truth.x + 0.004, truth.y - 0.0045, truth.theta + deg2rad(0.3)};
+  const PhotometricResult r = refine_photometric(f.gray, fp, f.scene.grid, start, PhotometricOptions{});
+  REQUIRE(r.ok);
+  CHECK(pos_err_mm(r.pose, truth) < 1.0);
+  CHECK(head_err_deg(r.pose, truth) < 0.05);
+  CHECK(r.slices_x >= 10);
+  CHECK(r.slices_y >= 10);
+  // the shift is what moved the start
+  CHECK(r.pose.x == doctest::Approx(start.x + r.shift.x));
+  // the sigmas are small and positive; the refinement's error is within a few of them
+  CHECK(r.uncertainty.photometric);
+  CHECK(r.uncertainty.x > 0);
+  CHECK(r.uncertainty.x < 0.001);
+  CHECK(r.uncertainty.theta > 0);
+  CHECK(r.uncertainty.theta < deg2rad(0.05));
+}
+
+TEST_CASE("photometric: under heavy sensor noise it still lands within 1.5 mm, where the edge fit is several mm off") {
+  const Pose2 truth{-0.77, 3.02, -2.05};
+  const Frame f = render(truth, 11.0, 9);
+  const FloorPixels fp = FloorPixels::from_calib(f.table);
+  const PlanEdges e = plan_edges(f.gray, f.table, PlanOptions{});
+  MatchOptions mo;
+  mo.grid = f.scene.grid;
+  const Pose2 prior{truth.x + 0.03, truth.y - 0.02, truth.theta + deg2rad(0.5)};
+  const MatchResult m = match_frame(e, prior, mo);
+  REQUIRE(m.ok);
+  const PhotometricResult r = refine_photometric(f.gray, fp, f.scene.grid, m.pose, PhotometricOptions{});
+  REQUIRE(r.ok);
+  CHECK(pos_err_mm(r.pose, truth) < 1.5);
+  CHECK(head_err_deg(r.pose, truth) < 0.08);
+  CHECK(pos_err_mm(r.pose, truth) < pos_err_mm(m.pose, truth));
+}
+
+TEST_CASE("photometric: a frame without grout lines is no result, and the start pose is kept") {
+  const Frame f = render(Pose2{0.5, 0.5, 0.1}, 1.2, 1);
+  const FloorPixels fp = FloorPixels::from_calib(f.table);
+  const cv::Mat flat(f.gray.size(), CV_8UC1, cv::Scalar(120));
+  const Pose2 start{0.5, 0.5, 0.1};
+  const PhotometricResult r = refine_photometric(flat, fp, f.scene.grid, start, PhotometricOptions{});
+  CHECK_FALSE(r.ok);
+  CHECK_FALSE(r.reason.empty());
+  CHECK(r.pose.x == start.x);
+  CHECK(r.pose.theta == start.theta);
+  // an image of another size is refused, not read out of bounds
+  const cv::Mat small(100, 100, CV_8UC1, cv::Scalar(0));
+  const PhotometricResult s = refine_photometric(small, fp, f.scene.grid, start, PhotometricOptions{});
+  CHECK_FALSE(s.ok);
+}
+
+TEST_CASE("photometric: light grout lines are found as well as dark ones") {
+  const Pose2 truth{1.0, 0.2, 0.9};
+  const Frame f = render(truth, 1.2, 4);
+  const FloorPixels fp = FloorPixels::from_calib(f.table, 1);
+  cv::Mat negative;
+  cv::bitwise_not(f.gray, negative);
+  const Pose2 start{truth.x - 0.003, truth.y + 0.003, truth.theta - deg2rad(0.2)};
+  const PhotometricResult r = refine_photometric(negative, fp, f.scene.grid, start, PhotometricOptions{});
+  REQUIRE(r.ok);
+  CHECK(pos_err_mm(r.pose, truth) < 1.0);
+  CHECK(head_err_deg(r.pose, truth) < 0.05);
+}
+
+TEST_CASE("photometric: the footprint map grows with range, and bad options are usage errors") {
+  const Frame f = render(Pose2{}, 1.2, 1);
+  const FloorPixels fp = FloorPixels::from_calib(f.table);
+  // along the robot's x (range), a pixel covers more floor far away than near
+  CHECK(fp.footprint(3.0, 0.0, 1, 0) > 4 * fp.footprint(0.8, 0.0, 1, 0));
+  PhotometricOptions o;
+  o.window = 0;
+  CHECK_THROWS_AS(validate(o), UsageError);
+  o = PhotometricOptions{};
+  o.grout_width = 0.05;
+  CHECK_THROWS_AS(validate(o), UsageError);
+  o = PhotometricOptions{};
+  o.sample = 3;
+  CHECK_THROWS_AS(validate(o), UsageError);
+  CHECK_THROWS_AS(parse_photometric_mode("sometimes"), UsageError);
+  CHECK(parse_photometric_mode("always") == PhotometricMode::always);
+}
+
+TEST_CASE("photometric: refine_match_photometric follows the mode and the contrast trigger") {
+  const Pose2 truth{2.13, -1.41, 0.37};
+  const Frame f = render(truth, 1.2, 3);
+  const FloorPixels fp = FloorPixels::from_calib(f.table);
+  const PlanEdges e = plan_edges(f.gray, f.table, PlanOptions{});
+  MatchOptions mo;
+  mo.grid = f.scene.grid;
+  const MatchResult m0 = match_frame(e, Pose2{truth.x + 0.02, truth.y, truth.theta}, mo);
+  REQUIRE(m0.ok);
+  REQUIRE(std::min(m0.contrast_x, m0.contrast_y) > 1.0);
+  MatchResult m = m0;
+  mo.photometric = PhotometricMode::off;
+  refine_match_photometric(m, f.gray, fp, mo);
+  CHECK_FALSE(m.photometric.has_value());
+  mo.photometric = PhotometricMode::automatic;
+  mo.photo_contrast = 1.0;  // the frame's edges stand out more than that: not refined
+  refine_match_photometric(m, f.gray, fp, mo);
+  CHECK_FALSE(m.photometric.has_value());
+  CHECK(&pose_uncertainty(m) == &m.uncertainty);
+  mo.photometric = PhotometricMode::always;
+  refine_match_photometric(m, f.gray, fp, mo);
+  REQUIRE(m.photometric.has_value());
+  REQUIRE(m.photometric->ok);
+  CHECK(pos_err_mm(m.pose, truth) < 1.0);
+  CHECK(pose_uncertainty(m).photometric);
+  const Json j = to_json(m, mo);
+  CHECK(j["photometric"]["ok"].get<bool>());
+  CHECK(j["photometric"]["sigma_x"].get<double>() > 0);
+  CHECK(j["pose"]["x"].get<double>() == doctest::Approx(m.pose.x));
+}
