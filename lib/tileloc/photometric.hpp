@@ -15,12 +15,19 @@
 // slice's c is where the pose puts the line wrong by, in world coordinates: for a line of the
 // x family (x_w = const) c = -dX + dTheta (y_w - Y), for the y family c = -dY - dTheta (x_w - X).
 // A robust (Tukey) weighted least-squares fit of (dX, dY, dTheta) over all slices, weighted by
-// each c's standard error, then moves the pose; a few passes re-bin the pixels around the moved
-// lines. Slices a distracter disturbs (a tape strip beside a grout line, a stain) disagree with
-// the others and lose their weight.
+// each c's standard error, then moves the pose. The dips are fitted where they are, so one
+// binning round is enough unless the lines moved by a sizeable part of the window somewhere in
+// view; then a second round re-bins the pixels around the moved lines (one round only: noise
+// preset position RMS 0.57 -> 1.06 mm). Slices a distracter disturbs (a tape strip beside a
+// grout line, a stain) disagree with the others and lose their weight.
 //
-// Measured on the tilesim presets (seeds 1, 4, 5; frames the edge fit got within 1/2 in and
-// 0.5 deg): see bench/results and tilematch(1).
+// Measured on the tilesim presets (seeds 1 and 4; frames the edge fit got within 1/2 in and
+// 0.5 deg), position / heading error RMS: loop 0.48-0.50 mm / 0.015-0.016 deg (edge fit 1.8-2.2
+// mm / 0.07-0.09), static 0.31-0.41 / 0.011-0.018, noise (read noise up to 12 DN) 0.57-0.68 /
+// 0.024-0.030 (edge fit 3.3-4.5 / 0.11-0.15). Every pixel instead of a checkerboard: the same;
+// 1 mm bins instead of 0.5: the same to 0.05 mm; only pixels with a footprint under 6 mm: heading
+// RMS up to twice as large (the far field's lever arm). Costs about 1 ms per frame on the
+// development machine (binning 0.3-0.45 ms per round, the dip fits 0.2-0.3).
 #include <cstdint>
 #include <string>
 #include <vector>
