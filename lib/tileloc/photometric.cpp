@@ -102,6 +102,44 @@ Dip fit_dip(const float* sum, const float* cnt, int nb, double W, double bin, do
 // floor() of v > -2^20 by truncation, which vectorizes (cvttps2dq)
 inline int32_t floor_int(float v) { return static_cast<int32_t>(v + 1048576.0f) - 1048576; }
 
+// The binning geometry of one round: the pose relative to the grid cell of the start, the
+// periods, the window and the slice grid (see refine_photometric).
+struct BinGeometry {
+  float c, s, X, Y, Pxf, Pyf, ipx, ipy, iL, W, excl, ibin;
+  int32_t nb, kx0, nkx, jx0, njx, ky0, nky, jy0, njy, n_sx;
+};
+
+// Each pixel's slice (-1: none), bin and along-line position (from the robot: y_w - Y for x lines,
+// x_w - X for y lines), branch-free (0/1 arithmetic instead of && and ?:) so that the loop
+// vectorizes. Built twice by GCC, for AVX2 and for the baseline, and picked at load time: 8 lanes
+// instead of 4, and 32-bit multiplies SSE2 has to emulate.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void classify_chunk(const float* xs, const float* ys, size_t len, const BinGeometry& g, int32_t* slice, int32_t* cell,
+                    float* along) {
+  const float c = g.c, s = g.s, X = g.X, Y = g.Y, Pxf = g.Pxf, Pyf = g.Pyf, ipx = g.ipx, ipy = g.ipy, iL = g.iL;
+  const float W = g.W, excl = g.excl, ibin = g.ibin;
+  const int32_t nb = g.nb, kx0 = g.kx0, nkx = g.nkx, jx0 = g.jx0, njx = g.njx, ky0 = g.ky0, nky = g.nky;
+  const int32_t jy0 = g.jy0, njy = g.njy, n_sx = g.n_sx;
+#pragma omp simd
+  for (size_t j = 0; j < len; ++j) {
+    const float rx = xs[j] * c - ys[j] * s, ry = xs[j] * s + ys[j] * c;
+    const float ax = X + rx, ay = Y + ry;
+    const float kx = round_fast(ax * ipx), ky = round_fast(ay * ipy);
+    const float dx = ax - Pxf * kx, dy = ay - Pyf * ky;
+    const int32_t kxi = static_cast<int32_t>(kx) - kx0, kyi = static_cast<int32_t>(ky) - ky0;
+    const int32_t jx = floor_int(ay * iL) - jx0, jy = floor_int(ax * iL) - jy0;
+    const int32_t on_x = (std::abs(dx) < W) & (std::abs(dy) > excl) & (kxi >= 0) & (kxi < nkx) & (jx >= 0) & (jx < njx);
+    const int32_t on_y = (std::abs(dy) < W) & (std::abs(dx) > excl) & (kyi >= 0) & (kyi < nky) & (jy >= 0) & (jy < njy);
+    const int32_t bx = std::min(nb - 1, static_cast<int32_t>((dx + W) * ibin));
+    const int32_t by = std::min(nb - 1, static_cast<int32_t>((dy + W) * ibin));
+    slice[j] = on_x * (kxi * njx + jx) + on_y * (n_sx + kyi * njy + jy) + (on_x + on_y - 1);
+    cell[j] = on_x * bx + on_y * by;
+    along[j] = static_cast<float>(on_x) * ry + static_cast<float>(on_y) * rx;
+  }
+}
+
 }  // namespace
 
 void validate(const PhotometricOptions& o) {
@@ -252,32 +290,14 @@ PhotometricResult refine_photometric(const cv::Mat& gray_in, const FloorPixels& 
     ws.slot.assign(n_slices, -1);
     ws.slot_slice.clear();
     ws.sum.clear(), ws.cnt.clear(), ws.lever.clear();
+    const BinGeometry geo{c,   s,   X,   Y,   Pxf, Pyf, ipx, ipy, iL,  W,    excl, ibin,
+                          nb,  kx0, nkx, jx0, njx, ky0, nky, jy0, njy, n_sx};
     const size_t n = fp.size();
     for (size_t base = 0; base < n; base += kChunk) {
       const size_t len = std::min(kChunk, n - base);
       const float* xs = fp.x.data() + base;
       const float* ys = fp.y.data() + base;
-      // each pixel's slice (-1: none), bin and along-line position, branch-free (0/1
-      // arithmetic instead of && and ?:) so that the loop vectorizes
-#pragma omp simd
-      for (size_t j = 0; j < len; ++j) {
-        const float rx = xs[j] * c - ys[j] * s, ry = xs[j] * s + ys[j] * c;
-        const float ax = X + rx, ay = Y + ry;
-        const float kx = round_fast(ax * ipx), ky = round_fast(ay * ipy);
-        const float dx = ax - Pxf * kx, dy = ay - Pyf * ky;
-        const int32_t kxi = static_cast<int32_t>(kx) - kx0, kyi = static_cast<int32_t>(ky) - ky0;
-        const int32_t jx = floor_int(ay * iL) - jx0, jy = floor_int(ax * iL) - jy0;
-        const int32_t on_x = (std::abs(dx) < W) & (std::abs(dy) > excl) & (kxi >= 0) & (kxi < nkx) & (jx >= 0) &
-                             (jx < njx);
-        const int32_t on_y = (std::abs(dy) < W) & (std::abs(dx) > excl) & (kyi >= 0) & (kyi < nky) & (jy >= 0) &
-                             (jy < njy);
-        const int32_t bx = std::min(nb - 1, static_cast<int32_t>((dx + W) * ibin));
-        const int32_t by = std::min(nb - 1, static_cast<int32_t>((dy + W) * ibin));
-        slice[j] = on_x * (kxi * njx + jx) + on_y * (n_sx + kyi * njy + jy) + (on_x + on_y - 1);
-        cell[j] = on_x * bx + on_y * by;
-        // along the line, from the robot: y_w - Y for x lines, x_w - X for y lines
-        along[j] = static_cast<float>(on_x) * ry + static_cast<float>(on_y) * rx;
-      }
+      classify_chunk(xs, ys, len, geo, slice, cell, along);
       // Consecutive pixels mostly share their slice (and often their bin): runs are summed in
       // registers and stored once, not added to memory pixel by pixel (each add would wait for
       // the previous one's store).
