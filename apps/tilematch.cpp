@@ -199,7 +199,7 @@ int main(int argc, char** argv) {
       ->type_name("MODE")
       ->check(CLI::IsMember({"auto", "always", "off"}));
   app.add_option("--photo-contrast", opt.photo_contrast,
-                 "With --photometric auto: refine where a family's grid-line contrast is below C (default 2)")
+                 "With --photometric auto: refine where a family's grid-line contrast is below C (default 1.8)")
       ->type_name("C");
   add_length_option(app, "--grout-width", opt.photo.grout_width,
                     "Photometric refinement: nominal grout width (default 3mm)");

@@ -69,7 +69,11 @@ struct MatchOptions {
   bool keep_modspace = false;         // keep the mod spaces in the result (for pictures)
   bool timing = true;                 // put "time_ms" in the JSON
   PhotometricMode photometric = PhotometricMode::automatic;
-  double photo_contrast = 2.0;        // automatic: refine when a family's contrast is below this
+  // automatic: refine when a family's contrast is below this. 1.8 refines 8% of the tilesim
+  // loop's frames and 42% of the noise preset's (noise position error RMS 1.5-1.8 mm, against
+  // 1.3-1.6 at 2.0, which refines 15-20% of the loop); every refined frame costs about 1 ms,
+  // and the share refined moves the median time per frame.
+  double photo_contrast = 1.8;
   PhotometricOptions photo;
 };
 
