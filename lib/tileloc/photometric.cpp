@@ -99,8 +99,9 @@ Dip fit_dip(const float* sum, const float* cnt, int nb, double W, double bin, do
   return out;
 }
 
-// floor() of v > -2^20 by truncation, which vectorizes (cvttps2dq)
-inline int32_t floor_int(float v) { return static_cast<int32_t>(v + 1048576.0f) - 1048576; }
+// floor() of v > -4096 by truncation, which vectorizes (cvttps2dq). The offset is small so that
+// adding it rounds v by 2^-11 at most (a slice index, v = metres / slice: 0.07 mm).
+inline int32_t floor_int(float v) { return static_cast<int32_t>(v + 4096.0f) - 4096; }
 
 // The binning geometry of one round: the pose relative to the grid cell of the start, the
 // periods, the window and the slice grid (see refine_photometric).

@@ -41,7 +41,6 @@
 namespace tileloc {
 
 struct PhotometricOptions {
-  bool enabled = true;
   double window = 0.015;       // m: half-width of each line's profile (|d| < window)
   double bin = 0.0005;         // m: profile bin
   double slice = 0.15;         // m: length of a slice along its line
