@@ -37,6 +37,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <unistd.h>
@@ -657,20 +658,21 @@ int main(int argc, char** argv) {
         s_mod.add(m.time.modspace);
         s_refine.add(m.time.refine);
         {
-          // the photometric refinement as the tools run it (auto), and on every frame (always)
-          MatchResult ma = m;
-          t0 = thread_cpu_ms();
-          refine_match_photometric(ma, f.gray, floor, mo, &ws.photo);
-          t1 = thread_cpu_ms();
-          s_photo.add(t1 - t0);
-          photo_refined += ma.photometric.has_value(), ++photo_frames;
-          MatchOptions always = mo;
-          always.photometric = PhotometricMode::always;
-          MatchResult mb = m;
-          t0 = thread_cpu_ms();
-          refine_match_photometric(mb, f.gray, floor, always, &ws.photo);
-          t1 = thread_cpu_ms();
-          if (mb.photometric) s_photo_always.add(t1 - t0);
+          // the photometric refinement as the tools run it (auto), and on every frame (always):
+          // whether it ran, and its CPU time
+          auto refine_timed = [&](PhotometricMode mode) {
+            MatchOptions po = mo;
+            po.photometric = mode;
+            MatchResult mr = m;
+            const double ta = thread_cpu_ms();
+            refine_match_photometric(mr, f.gray, floor, po, &ws.photo);
+            return std::pair{mr.photometric.has_value(), thread_cpu_ms() - ta};
+          };
+          const auto [refined, auto_ms] = refine_timed(mo.photometric);
+          s_photo.add(auto_ms);
+          photo_refined += refined, ++photo_frames;
+          const auto [ran, always_ms] = refine_timed(PhotometricMode::always);
+          if (ran) s_photo_always.add(always_ms);
         }
         t0 = thread_cpu_ms();
         const CredibilityResult c = assess_match_result(m, cfg.cred);

@@ -11,6 +11,7 @@
 #include "tileloc/cli.hpp"
 #include "tileloc/errors.hpp"
 #include "tileloc/image_io.hpp"
+#include "tileloc/stopwatch.hpp"
 
 namespace tileloc {
 namespace fs = std::filesystem;
@@ -71,7 +72,7 @@ CalibBuildSummary run_calib_build(const CalibBuildOptions& opt) {
              f2(r.threshold) + " px)");
   BuildResult res = build_calibration(ps, bo);
   res.table.meta["picks"] = opt.picks;
-  const double build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double build_ms = ms_since(t0);
   res.table.save(opt.out);
 
   CalibBuildSummary sum;
@@ -139,7 +140,7 @@ CheckSummary run_calib_check(const CalibCheckOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const CalibTable t = CalibTable::load(opt.calib);
   log_verbose("loaded " + opt.calib + " in " +
-              f2(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()) + " ms");
+              f2(ms_since(t0)) + " ms");
   CheckSummary sum;
   if (!opt.picks.empty()) {
     std::vector<Pick> picks = read_picks(opt.picks, opt.read);

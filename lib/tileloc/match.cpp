@@ -12,6 +12,7 @@
 
 #include "tileloc/errors.hpp"
 #include "tileloc/pose.hpp"
+#include "tileloc/stopwatch.hpp"
 
 namespace tileloc {
 
@@ -19,9 +20,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 // Signed distance of a point at line coordinate u from the nearest line of a family at offset r
 // and period P (ip = 1 / P): the residual of every fit in this file.

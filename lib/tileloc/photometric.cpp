@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 
 #include "tileloc/errors.hpp"
+#include "tileloc/stopwatch.hpp"
 
 namespace tileloc {
 
@@ -23,10 +24,6 @@ constexpr double kCrossingGap = 0.003;  // m, beyond the window
 constexpr double kRebinShift = 0.003;  // m
 // Tukey constant for the slices' normalized residuals (95% efficiency under Gaussian errors).
 constexpr double kTukey = 4.685;
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // One slice's dip: centre c (m) and its variance, amplitude A (> 0 for a dark line).
 struct Dip {
@@ -145,10 +142,10 @@ void classify_chunk(const float* xs, const float* ys, size_t len, const BinGeome
 
 void validate(const PhotometricOptions& o) {
   if (!(o.window > 0) || !std::isfinite(o.window)) throw UsageError("--photo-window: must be a positive length");
-  if (!(o.bin > 0) || !(o.bin <= o.window / 5)) throw UsageError("--photo-bin: must be positive and at most a fifth of --photo-window");
+  if (!(o.bin > 0) || !(o.bin <= o.window / 5)) throw UsageError("photometric bin: must be positive and at most a fifth of --photo-window");
   if (!(o.slice > 0) || !std::isfinite(o.slice)) throw UsageError("--photo-slice: must be a positive length");
   if (!(o.grout_width > 0) || !(o.grout_width < o.window)) throw UsageError("--grout-width: must be positive and less than --photo-window");
-  if (o.iterations < 1) throw UsageError("--photo-iterations: must be at least 1");
+  if (o.iterations < 1) throw UsageError("photometric iterations: must be at least 1");
   if (o.min_slices < 2) throw UsageError("photometric min_slices: must be at least 2");
   if (o.min_slice_pixels < 10) throw UsageError("photometric min_slice_pixels: must be at least 10");
   if (o.sample != 1 && o.sample != 2) throw UsageError("--photo-sample: must be 1 or 2");
@@ -158,7 +155,7 @@ FloorPixels FloorPixels::from_calib(const CalibTable& calib, int sample) {
   if (sample != 1 && sample != 2) throw UsageError("photometric sample: must be 1 or 2");
   FloorPixels f;
   const cv::Mat& m = calib.image_to_floor;
-  f.width = m.cols, f.height = m.rows, f.sample = sample;
+  f.width = m.cols, f.height = m.rows;
   auto at = [&](int u, int v) { return m.at<cv::Vec2f>(v, u); };
   auto finite = [](const cv::Vec2f& p) { return std::isfinite(p[0]) && std::isfinite(p[1]); };
   // d floor / d u (or v) by the central difference where both neighbours see the floor, else

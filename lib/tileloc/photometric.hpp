@@ -61,7 +61,6 @@ void validate(const PhotometricOptions& o);
 struct FloorPixels {
   static constexpr double kFootprintCell = 0.05;  // m
   int width = 0, height = 0;
-  int sample = 1;
   std::vector<int32_t> index;  // pixel v * width + u
   std::vector<float> x, y;     // robot frame, m
   double x_min = 0, x_max = 0, y_min = 0, y_max = 0;  // m: bounds of the points
@@ -101,7 +100,7 @@ struct PhotometricWorkspace {
   std::vector<float> sum, cnt;            // per slot and bin
   std::vector<float> lever;               // per slot: summed along-line position
   std::vector<PhotometricSlice> rows;
-  std::vector<double> bins;               // one slice's non-empty bins, for its fit
+  std::vector<double> bins;               // one slice's bin means, for its fit
   std::vector<double> weight, z, zs;
 };
 

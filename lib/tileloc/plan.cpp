@@ -15,13 +15,10 @@
 #include "tileloc/errors.hpp"
 #include "tileloc/frame_image.hpp"
 #include "tileloc/image_io.hpp"
+#include "tileloc/stopwatch.hpp"
 
 namespace tileloc {
 namespace {
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Thin edges: the floor point of an edge at pixel (u, v) displaced by (du, dv), bilinear in the
 // image-to-floor table; the pixel's own point where a corner of the interpolation sees no floor.
