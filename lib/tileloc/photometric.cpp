@@ -138,6 +138,25 @@ void classify_chunk(const float* xs, const float* ys, size_t len, const BinGeome
   }
 }
 
+// Grout takes the same depth out of every profile (PhotometricSlice::depth), so a dip several
+// times deeper than the median is something else lying along a predicted line: the dark
+// baseboard of a wall, a tape strip, a shadow's edge. Its slices agree with each other and have
+// the smallest errors of all (a deep dip pins its centre), so the robust fit would follow them
+// rather than reject them: on a distracter frame (tilesim seed 2, a wall over 3/4 of the view)
+// one baseboard, 0.9 deg off a grid family, gave 13 slices 5-15 times as deep as the others and
+// turned the heading by 0.67 deg. Such slices are dropped before the fit (factor <= 0: none).
+void drop_deep_dips(std::vector<PhotometricSlice>& rows, double grout_sign, double factor,
+                    std::vector<double>& scratch) {
+  if (rows.empty() || factor <= 0) return;
+  scratch.resize(rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) scratch[i] = rows[i].depth * grout_sign;
+  std::nth_element(scratch.begin(), scratch.begin() + scratch.size() / 2, scratch.end());
+  const double limit = factor * scratch[scratch.size() / 2];
+  rows.erase(std::remove_if(rows.begin(), rows.end(),
+                            [&](const PhotometricSlice& r) { return r.depth * grout_sign > limit; }),
+             rows.end());
+}
+
 }  // namespace
 
 void validate(const PhotometricOptions& o) {
@@ -149,6 +168,8 @@ void validate(const PhotometricOptions& o) {
   if (o.min_slices < 2) throw UsageError("photometric min_slices: must be at least 2");
   if (o.min_slice_pixels < 10) throw UsageError("photometric min_slice_pixels: must be at least 10");
   if (o.sample != 1 && o.sample != 2) throw UsageError("--photo-sample: must be 1 or 2");
+  if (!(o.deep_dip == 0 || o.deep_dip > 1) || !std::isfinite(o.deep_dip))
+    throw UsageError("photometric deep_dip: must be 0 (off) or more than 1");
 }
 
 FloorPixels FloorPixels::from_calib(const CalibTable& calib, int sample) {
@@ -350,7 +371,7 @@ PhotometricResult refine_photometric(const cv::Mat& gray_in, const FloorPixels& 
       const double s_dip = std::sqrt(grout_var + kFootprintVariance * q);
       const Dip d = fit_dip(&ws.sum[k * nb], cnt, nb, W, bin, s_dip, 5, ws.bins);
       if (!d.ok) continue;
-      rows.push_back({d.c, d.var_c, lever, d.A, x_family});
+      rows.push_back({d.c, d.var_c, lever, d.A, d.A * s_dip, x_family});
     }
     if (grout_sign == 0) {
       double sa = 0;
@@ -360,6 +381,7 @@ PhotometricResult refine_photometric(const cv::Mat& gray_in, const FloorPixels& 
     rows.erase(std::remove_if(rows.begin(), rows.end(),
                               [&](const PhotometricSlice& r) { return !(r.A * grout_sign > 0); }),
                rows.end());
+    drop_deep_dips(rows, grout_sign, o.deep_dip, ws.zs);
     int nx = 0, ny = 0;
     for (const PhotometricSlice& r : rows) (r.x_family ? nx : ny) += 1;
     res.slices_x = nx, res.slices_y = ny;

@@ -19,7 +19,10 @@
 // binning round is enough unless the lines moved by a sizeable part of the window somewhere in
 // view; then a second round re-bins the pixels around the moved lines (one round only: noise
 // preset position RMS 0.57 -> 1.06 mm). Slices a distracter disturbs (a tape strip beside a
-// grout line, a stain) disagree with the others and lose their weight.
+// grout line, a stain) disagree with the others and lose their weight. A dark band lying along a
+// predicted line (a wall's baseboard, tape on a line) would not: its slices agree with each
+// other and their deep dips have the smallest errors of all, so slices several times deeper than
+// the median one are left out before the fit (PhotometricOptions::deep_dip).
 //
 // Measured on the tilesim presets (seeds 1 and 4; frames the edge fit got within 1/2 in and
 // 0.5 deg), position / heading error RMS: loop 0.48-0.50 mm / 0.015-0.016 deg (edge fit 1.8-2.2
@@ -49,6 +52,9 @@ struct PhotometricOptions {
   int sample = 2;              // 1: every floor pixel, 2: every other one (a checkerboard)
   int min_slices = 3;          // per family; fewer: no photometric result
   int min_slice_pixels = 30;   // a slice with fewer pixels is not fitted
+  // A slice whose dip is more than deep_dip times as deep as the median slice's is not grout
+  // (a wall's baseboard, a tape strip along a line) and is left out; 0 = keep every slice.
+  double deep_dip = 4.0;
 };
 
 // Throws UsageError naming the option.
@@ -86,10 +92,12 @@ struct PhotometricResult {
 };
 
 // One slice's dip as the robust fit saw it: its centre c (m, where the pose puts the line wrong
-// by), c's variance (m^2), the along-line lever of the heading (m) and the amplitude (brightness
-// units; > 0 for dark lines).
+// by), c's variance (m^2), the along-line lever of the heading (m), the amplitude A (brightness
+// units; > 0 for dark lines) and the depth A s (brightness units times m, s the dip's width):
+// what the grout takes out of the profile, the same wherever the line is seen, since a wider
+// footprint spreads the same dip thinner.
 struct PhotometricSlice {
-  double c = 0, var = 0, lever = 0, A = 0;
+  double c = 0, var = 0, lever = 0, A = 0, depth = 0;
   bool x_family = true;
 };
 

@@ -80,6 +80,44 @@ TEST_CASE("photometric: under heavy sensor noise it still lands within 1.5 mm, w
   CHECK(pos_err_mm(r.pose, truth) < pos_err_mm(m.pose, truth));
 }
 
+TEST_CASE("photometric: a wall's dark baseboard along a grout line does not turn the heading") {
+  // A tilesim distracter frame (seed 2, frame 44): a wall over 3/4 of the view, its baseboard
+  // 0.9 deg off the y lines and within a few millimetres of one of them. Its dips, 5-15 times as
+  // deep as the grout's, agreed with each other and turned the heading by 0.67 deg until deep
+  // dips were left out.
+  const Pose2 truth{10.63168, 23.83711, 2.395294};
+  Frame f{sim_preset_scene("distracters", 2), {}, {}};
+  SimWall wall;
+  wall.x0 = 12.91131, wall.y0 = 24.25196, wall.x1 = 2.91264, wall.y1 = 24.08859;
+  wall.base_height = 0.12378;
+  f.scene.walls.push_back(wall);
+  SimStrip tape, wood;
+  tape.x0 = tape.x1 = 9.1313, tape.y0 = 24.48861, tape.y1 = 26.46447, tape.width = 0.0508, tape.brightness = 0.178;
+  wood.kind = "wood", wood.x0 = 7.60662, wood.x1 = 10.71991, wood.y0 = wood.y1 = 25.52694, wood.width = 0.0748,
+  wood.brightness = 0.445;
+  f.scene.strips = {tape, wood};
+  f.table = CalibTable::from_camera(f.scene.camera, PlanGeometry{});
+  SimRenderOptions ro;
+  ro.bayer = true;
+  ro.noise_seed = 5;
+  f.gray = bayer_rggb_to_gray(render_frame(f.scene, truth, ro), BayerMethod::direct);
+  const FloorPixels fp = FloorPixels::from_calib(f.table);
+  // the edge fit's pose on that frame: x an alias 64 mm off (its credibility rejects it), so the x
+  // lines' dips say little, and the heading hangs on the y lines
+  const Pose2 start{10.69606, 23.83683, 2.391526};
+  PhotometricOptions keep_all;
+  keep_all.deep_dip = 0;
+  const PhotometricResult all = refine_photometric(f.gray, fp, f.scene.grid, start, keep_all);
+  const PhotometricResult r = refine_photometric(f.gray, fp, f.scene.grid, start, PhotometricOptions{});
+  MESSAGE("heading error keeping every slice ", head_err_deg(all.pose, truth), " deg, without the deep ones ",
+          head_err_deg(r.pose, truth), " deg");
+  REQUIRE(all.ok);
+  CHECK(head_err_deg(all.pose, truth) > 0.3);  // the failure this guards against
+  REQUIRE(r.ok);
+  CHECK(head_err_deg(r.pose, truth) < 0.1);
+  CHECK(std::abs(r.pose.y - truth.y) < 0.002);
+}
+
 TEST_CASE("photometric: a frame without grout lines is no result, and the start pose is kept") {
   const Frame f = render(Pose2{0.5, 0.5, 0.1}, 1.2, 1);
   const FloorPixels fp = FloorPixels::from_calib(f.table);
