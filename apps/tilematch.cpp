@@ -97,7 +97,9 @@ struct Matcher {
       cv::Mat gray;
       PlanEdges e = edges_of(j.rec, j.where, j.index, j.prior->theta, floor ? &gray : nullptr);
       j.result = match_frame(e, *j.prior, opt, &ws);
-      if (floor) refine_match_photometric(j.result, gray, *floor, opt, &ws.photo);
+      if (floor)
+        refine_match_photometric(j.result, gray, *floor, opt, &ws.photo,
+                                 j.rec["plan"].value("pixel", "gray8") == "bayer_rggb8");
       j.result.prior_cov = j.prior_cov;
       j.rec["match"] = to_json(j.result, opt);
       if (!overlay_dir.empty()) write_pictures(j, e);
@@ -195,12 +197,16 @@ int main(int argc, char** argv) {
   std::string photometric = "auto";
   app.add_option("--photometric", photometric,
                  "With --calib: refine the pose on the gray image's grout lines: auto (default; where a family's "
-                 "contrast is below --photo-contrast), always, off")
+                 "contrast is below --photo-contrast or the image's noise above --photo-noise), always, off")
       ->type_name("MODE")
       ->check(CLI::IsMember({"auto", "always", "off"}));
   app.add_option("--photo-contrast", opt.photo_contrast,
                  "With --photometric auto: refine where a family's grid-line contrast is below C (default 1.8)")
       ->type_name("C");
+  app.add_option("--photo-noise", opt.photo_noise,
+                 "With --photometric auto: refine also where the gray image's noise is above N gray levels "
+                 "(default 1.6; 0: not for the noise)")
+      ->type_name("N");
   add_length_option(app, "--grout-width", opt.photo.grout_width,
                     "Photometric refinement: nominal grout width (default 3mm)");
   add_length_option(app, "--photo-window", opt.photo.window,
@@ -245,10 +251,11 @@ int main(int argc, char** argv) {
       m.runner = std::make_unique<PlanRunner>(*calib, ro);
       if (m.opt.photometric != PhotometricMode::off)
         m.floor = std::make_unique<FloorPixels>(FloorPixels::from_calib(*calib, m.opt.photo.sample));
-    } else if (app.count("--photometric") || app.count("--photo-contrast") || app.count("--grout-width") ||
+    } else if (app.count("--photometric") || app.count("--photo-contrast") || app.count("--photo-noise") ||
+               app.count("--grout-width") ||
                app.count("--photo-window") || app.count("--photo-slice") || app.count("--photo-sample")) {
-      throw UsageError("the photometric options (--photometric, --photo-contrast, --grout-width, --photo-window, "
-                       "--photo-slice, --photo-sample) need --calib: plan-view images carry no gray image");
+      throw UsageError("the photometric options (--photometric, --photo-contrast, --photo-noise, --grout-width, "
+                       "--photo-window, --photo-slice, --photo-sample) need --calib: plan-view images carry no gray image");
     } else if (edge_cli_options_given(edge_cli)) {
       throw UsageError("the edge options (--detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask, "
                        "--edge-smooth, --weight, --direction-filter, --thin) need --calib");

@@ -221,7 +221,7 @@ OurResult our_frame(const Frame& f, const CalibTable& calib, const OurConfig& cf
   plan_edges(*g, calib, cfg.plan, pe);
   r.points = pe.points.size();
   r.m = match_frame(pe, f.prior, cfg.match, &ws);
-  if (cfg.floor) refine_match_photometric(r.m, *g, *cfg.floor, cfg.match, &ws.photo);
+  if (cfg.floor) refine_match_photometric(r.m, *g, *cfg.floor, cfg.match, &ws.photo, f.bayer);
   r.c = assess_match_result(r.m, cfg.cred);
   return r;
 }
@@ -665,7 +665,7 @@ int main(int argc, char** argv) {
             po.photometric = mode;
             MatchResult mr = m;
             const double ta = thread_cpu_ms();
-            refine_match_photometric(mr, f.gray, floor, po, &ws.photo);
+            refine_match_photometric(mr, f.gray, floor, po, &ws.photo, f.bayer);
             return std::pair{mr.photometric.has_value(), thread_cpu_ms() - ta};
           };
           const auto [refined, auto_ms] = refine_timed(mo.photometric);

@@ -28,7 +28,7 @@ tilefuse --odom "$S/s2/loop/odom.jsonl" --truth "$S/s2/loop/truth.jsonl" --learn
 export TRACK_NOISE=$S/noise.json
 pairs=()
 for seed in 2 3; do
-  for pf in loop:-1 straight:-1 static:20 noise:20 distracters:24 blur:10 metric:20; do
+  for pf in "${BENCH_PRESETS[@]}"; do
     p=${pf%%:*} r=$S/s$seed/$p
     [[ -f $r/truth.jsonl ]] || render_preset "$pf" "$r" 1 --seed "$seed" -q
     tilematch_run "$r" "$r/match.jsonl" -q

@@ -1,5 +1,13 @@
 # Shell helpers shared by the bench scripts (sourced, not run). They need jq and tilematch on PATH.
 
+# The tilesim runs the benchmark measures and the shipped credibility file is learned from, as
+# PRESET:FRAMES (-1 = the preset's own length). The presets of random poses get 60 frames: with
+# 10-24, a ratio of assigned to measured variance scatters by more than 2x from sampling alone
+# (10 independent errors: 14% of the time), and frames as rare as a wall over 3/4 of the view
+# went unseen (two false trusts in 60-frame runs that 24-frame runs never showed). static is one
+# pose in four floor variants, so more frames would add no independent errors.
+BENCH_PRESETS=(loop:-1 straight:-1 static:20 noise:60 distracters:60 blur:60 metric:60)
+
 # The start pose of a tracking run (no per-frame prior): its first true frame pose.
 start_of() {
   jq -rn 'first(inputs | select(.kind=="frame")) | "\(.x)m,\(.y)m,\(.theta)rad"' "$1/truth.jsonl"

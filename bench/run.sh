@@ -76,7 +76,7 @@ if [[ $QUICK == 1 ]]; then
   PASSES=1
   LOOP_RATE=2
 else
-  PRESETS=(loop:-1 straight:-1 static:20 noise:20 distracters:24 blur:10 metric:20)
+  PRESETS=("${BENCH_PRESETS[@]}")
   PASSES=3
   LOOP_RATE=1
 fi

@@ -885,6 +885,7 @@ void validate(const MatchOptions& o) {
   if (o.refine_passes < 1 || o.refine_passes > 10) bad("--refine-passes: must be in [1, 10]");
   if (o.hough_stride < 1 || o.hough_stride > 64) bad("--hough-stride: must be in [1, 64]");
   if (!(o.photo_contrast >= 0) || !std::isfinite(o.photo_contrast)) bad("--photo-contrast: must be a non-negative number");
+  if (!(o.photo_noise >= 0) || !std::isfinite(o.photo_noise)) bad("--photo-noise: must be a non-negative number");
   validate(o.photo);
 }
 
@@ -1074,14 +1075,18 @@ void put_uncertainty(Json& j, const FitUncertainty& u) {
 }  // namespace
 
 void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPixels& floor, const MatchOptions& o,
-                              PhotometricWorkspace* ws) {
+                              PhotometricWorkspace* ws, bool demosaiced) {
   if (!m.ok || o.photometric == PhotometricMode::off) return;
   // Automatic: only where the edge fit is weakest. Where the grid's edges stand out well from
   // the clutter beside them the edge fit is within about 2 mm and 0.1 deg already, and the
   // refinement would cost about as much as the rest of the frame.
-  if (o.photometric == PhotometricMode::automatic &&
-      !(std::min(m.contrast_x, m.contrast_y) < o.photo_contrast))
-    return;
+  // Under heavy sensor noise the edges can still stand out while the fit is several millimetres
+  // off: the image's noise is the second trigger (about 0.02 ms to measure).
+  if (o.photometric == PhotometricMode::automatic && !(std::min(m.contrast_x, m.contrast_y) < o.photo_contrast)) {
+    if (!(o.photo_noise > 0)) return;
+    m.image_noise = image_noise(gray, demosaiced);
+    if (!(m.image_noise > o.photo_noise)) return;
+  }
   const PhotometricResult p = refine_photometric(gray, floor, o.grid, m.pose, o.photo, ws);
   m.photometric = p;
   m.time.photometric = p.time_ms;
@@ -1147,6 +1152,7 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
     }
     j["photometric"] = ph;
   }
+  if (std::isfinite(r.image_noise)) j["image_noise"] = r.image_noise;
   j["flags"] = r.flags;
   if (o.timing) {
     j["time_ms"] = Json{{"hough", r.time.hough}, {"modspace", r.time.modspace}, {"refine", r.time.refine},

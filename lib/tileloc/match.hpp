@@ -42,7 +42,8 @@ enum class LineModel {
 // at hand: tilematch --calib).
 enum class PhotometricMode {
   off,
-  automatic,  // where the edges stand out weakly: a family's grid-line contrast below photo_contrast
+  automatic,  // where the edge fit is weak: a family's grid-line contrast below photo_contrast, or
+              // the image's noise (image_noise()) above photo_noise
   always,
 };
 
@@ -74,6 +75,12 @@ struct MatchOptions {
   // 1.3-1.6 at 2.0, which refines 15-20% of the loop); every refined frame costs about 1 ms,
   // and the share refined moves the median time per frame.
   double photo_contrast = 1.8;
+  // automatic: refine also when the gray image's noise is above this (gray levels, image_noise());
+  // 0 = never for the noise. Under noise the edge fit can be 7-9 mm and 0.5 deg off on a frame
+  // whose edges still stand out (contrast 1.9-2.1; tilesim noise preset, read noise 5-9 DN);
+  // 1.6 refines the noise preset's frames from a read noise of about 3.5 DN up, and no frame of
+  // the other presets (at most 1.32).
+  double photo_noise = 1.6;
   PhotometricOptions photo;
 };
 
@@ -115,6 +122,9 @@ struct MatchResult {
   // The photometric refinement, when it was tried (refine_match_photometric): when ok, `pose`
   // is its pose and tilecred takes its uncertainty instead of the edge fit's.
   std::optional<PhotometricResult> photometric;
+  // The gray image's noise (image_noise()) when refine_match_photometric measured it (the
+  // automatic mode's second trigger); NaN otherwise.
+  double image_noise = std::numeric_limits<double>::quiet_NaN();
   MatchTimes time;
   std::shared_ptr<ModSpace> modspace_x, modspace_y;  // when keep_modspace
 };
@@ -142,9 +152,10 @@ MatchResult match_frame(const PlanEdges& edges, const Pose2& prior, const MatchO
 
 // The photometric refinement of an ok match on its frame's gray image, as the options' mode
 // says: replaces m.pose (and m.heading) when it succeeds, records what it did in m.photometric
-// either way (a failed refinement keeps the edge fit's pose and says why).
+// either way (a failed refinement keeps the edge fit's pose and says why). demosaiced: the gray
+// image is a Bayer frame's conversion (for image_noise()).
 void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPixels& floor, const MatchOptions& opt,
-                              PhotometricWorkspace* ws = nullptr);
+                              PhotometricWorkspace* ws = nullptr, bool demosaiced = true);
 
 // The uncertainty tilecred weighs a match's pose with: the photometric refinement's when it
 // succeeded, else the edge fit's.

@@ -1,8 +1,10 @@
 #include "tileloc/photometric.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Dense>
 
@@ -170,6 +172,53 @@ void validate(const PhotometricOptions& o) {
   if (o.sample != 1 && o.sample != 2) throw UsageError("--photo-sample: must be 1 or 2");
   if (!(o.deep_dip == 0 || o.deep_dip > 1) || !std::isfinite(o.deep_dip))
     throw UsageError("photometric deep_dip: must be 0 (off) or more than 1");
+}
+
+namespace {
+// The median of integer samples given by their histogram, each value k taken as spread evenly
+// over [k - 1/2, k + 1/2) (0 over [0, 1/2): they are absolute values); NaN when empty.
+template <size_t N>
+double histogram_median(const std::array<long, N>& hist) {
+  long n = 0;
+  for (long c : hist) n += c;
+  if (n == 0) return std::numeric_limits<double>::quiet_NaN();
+  long below = 0;
+  size_t m = 0;
+  while (m + 1 < N && 2 * (below + hist[m]) < n) below += hist[m++];
+  const double frac = (0.5 * static_cast<double>(n) - static_cast<double>(below)) / static_cast<double>(hist[m]);
+  return m == 0 ? 0.5 * frac : static_cast<double>(m) - 0.5 + frac;
+}
+}  // namespace
+
+double image_noise(const cv::Mat& gray, bool demosaiced, int row_step) {
+  if (gray.type() != CV_8UC1) throw UsageError("image_noise: the image must be 8-bit gray");
+  if (row_step < 1) throw UsageError("image_noise: row_step must be at least 1");
+  if (demosaiced) {
+    // |second difference| <= 510; the last bin holds everything from 255 up, far beyond the
+    // median of any usable image
+    std::array<long, 256> hist{};
+    for (int v = 0; v < gray.rows; v += row_step) {
+      const uint8_t* p = gray.ptr<uint8_t>(v);
+      for (int u = 1; u + 1 < gray.cols; ++u)
+        ++hist[static_cast<size_t>(std::min(std::abs(int{p[u - 1]} - 2 * int{p[u]} + int{p[u + 1]}), 255))];
+    }
+    return 1.4826 * histogram_median(hist) / std::sqrt(6.0);
+  }
+  // A gray frame straight from the camera: the rows through the 3x3 binomial first, as the Bayer
+  // conversion smooths (integer sums in 1/16 gray level), so that both measure alike.
+  std::array<long, 4096> hist{};
+  std::vector<int> row(static_cast<size_t>(std::max(gray.cols, 0)));
+  for (int v = std::max(row_step / 2, 1); v + 1 < gray.rows; v += row_step) {
+    const uint8_t *a = gray.ptr<uint8_t>(v - 1), *b = gray.ptr<uint8_t>(v), *c = gray.ptr<uint8_t>(v + 1);
+    for (int u = 0; u < gray.cols; ++u) row[static_cast<size_t>(u)] = a[u] + 2 * b[u] + c[u];
+    int prev = 0, cur = 0;
+    for (int u = 1; u + 1 < gray.cols; ++u) {
+      const int s = row[static_cast<size_t>(u - 1)] + 2 * row[static_cast<size_t>(u)] + row[static_cast<size_t>(u + 1)];
+      if (u >= 3) ++hist[static_cast<size_t>(std::min(std::abs(prev - 2 * cur + s), 4095))];
+      prev = cur, cur = s;
+    }
+  }
+  return 1.4826 * histogram_median(hist) / 16.0 / std::sqrt(6.0);
 }
 
 FloorPixels FloorPixels::from_calib(const CalibTable& calib, int sample) {

@@ -60,6 +60,20 @@ struct PhotometricOptions {
 // Throws UsageError naming the option.
 void validate(const PhotometricOptions& o);
 
+// The pixel noise of an 8-bit gray image (a standard deviation, in gray levels), from the
+// median of |p(u-1) - 2 p(u) + p(u+1)| along every row_step-th row: a second difference cancels
+// the floor's shading and a tile's gradual brightness, the median ignores the grout lines and
+// edges, and for white noise the second difference's standard deviation is sqrt(6) sigma. The
+// median is interpolated within its histogram bin, since the noise of a good camera is about
+// one gray level. What a single frame cannot tell apart from noise is texture at the pixel
+// scale, and a Bayer conversion (demosaiced) smooths both away in part; a frame that is gray
+// from the camera is smoothed alike (the 3x3 binomial) before it is measured, so that both kinds
+// of frame read alike (a tilesim loop frame: 1.35 gray, 1.30 Bayer; 7.3 unsmoothed). The value
+// is a level to compare one camera's frames by rather than the sensor's noise, which the
+// smoothing has reduced. On the tilesim presets' Bayer frames: 1.09-1.32 on every floor but the
+// noise preset's, whose read noise of 0.5 to 12 DN gives 0.90 to 3.0.
+double image_noise(const cv::Mat& gray, bool demosaiced = true, int row_step = 8);
+
 // The calibration's floor pixels in a compact form, built once per table: the robot-frame floor
 // point of each pixel that sees the floor (all of them, or a checkerboard of them), and a coarse
 // map of the pixels' footprint on the floor (the mean of J J^T, J = d floor / d (u, v), per

@@ -2,7 +2,8 @@
 # The photometric refinement (tilematch --photometric) on the noise preset's noisiest frames,
 # priors = the true poses: refined on the gray image's grout lines, every frame lands within
 # 2 mm and 0.1 deg and the RMS falls well below the edge fit's. auto refines only frames whose
-# grid-line contrast is below --photo-contrast; tilecred then takes the refinement's sigmas.
+# grid-line contrast is below --photo-contrast or whose image noise is above --photo-noise;
+# tilecred then takes the refinement's sigmas.
 # Measured when written: position RMS 3.0 -> 0.7 mm, heading 0.12 -> 0.03 deg.
 source "$TILELOC_SRC/tests/cli/lib.sh"
 tilesim --preset noise --frames 20 --threads 1 -o run -q
@@ -11,7 +12,8 @@ with_truth_priors run run/pri.jsonl
 tail -n 8 run/pri.jsonl > run/noisy.jsonl
 expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --no-timing -o off.jsonl run/noisy.jsonl
 expect_exit 0 tilematch --photometric always --calib run/calib-exact.json -o always.jsonl run/noisy.jsonl
-expect_exit 0 tilematch --photo-contrast 1.7 --calib run/calib-exact.json --no-timing -o auto.jsonl run/noisy.jsonl
+expect_exit 0 tilematch --photo-contrast 1.7 --photo-noise 0 --calib run/calib-exact.json --no-timing -o auto.jsonl run/noisy.jsonl
+expect_exit 0 tilematch --photo-contrast 0 --calib run/calib-exact.json --no-timing -o auto-noise.jsonl run/pri.jsonl
 cat > errors.py <<'PY'
 import json, math, sys
 truth = {t["frame"]: t for t in map(json.loads, open("run/truth.jsonl")) if t["kind"] == "frame"}
@@ -37,6 +39,14 @@ python3 -c "import sys; p0, h0, p1, h1, pm, hm = map(float, sys.argv[1:]); sys.e
 # auto: refined exactly where a family's contrast is below the bound
 [[ $(jq_py auto.jsonl 'all(("photometric" in r["match"]) == (min(r["match"]["refine"]["contrast_x"], r["match"]["refine"]["contrast_y"]) < 1.7) for r in recs)') == True ]] \
   || fail "auto: refined frames do not follow the contrast bound"
+[[ $(jq_py auto.jsonl 'any("image_noise" in r["match"] for r in recs)') == False ]] || fail "auto, --photo-noise 0: noise measured"
+# auto with the noise trigger alone: refined exactly where the image noise is above 1.6, which
+# the noisiest frames (read noise 8 to 12 DN) all are and the first ones (0.5 to 2 DN) are not
+[[ $(jq_py auto-noise.jsonl 'all(("photometric" in r["match"]) == (r["match"]["image_noise"] > 1.6) for r in recs)') == True ]] \
+  || fail "auto: refined frames do not follow the noise bound"
+[[ $(jq_py auto-noise.jsonl '[("photometric" in r["match"]) for r in recs[-8:]] == [True] * 8 and not any("photometric" in r["match"] for r in recs[:4])') == True ]] \
+  || fail "auto: the noise bound did not pick the noisy frames"
+expect_exit 2 tilematch --photo-noise -1 --calib run/calib-exact.json run/noisy.jsonl
 # tilecred takes the refinement's sigmas: its variances follow them, not the edge fit's
 expect_exit 0 tilecred always.jsonl -o cred.jsonl
 [[ $(jq_py cred.jsonl 'sum(1 for r in recs if r["cred"]["x"]["trusted"])') -ge 4 ]] || fail "too few trusted frames"

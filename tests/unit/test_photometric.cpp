@@ -180,10 +180,13 @@ TEST_CASE("photometric: refine_match_photometric follows the mode and the contra
   refine_match_photometric(m, f.gray, fp, mo);
   CHECK_FALSE(m.photometric.has_value());
   mo.photometric = PhotometricMode::automatic;
-  mo.photo_contrast = 1.0;  // the frame's edges stand out more than that: not refined
+  mo.photo_contrast = 1.0;  // the frame's edges stand out more than that, its noise is low: not refined
   refine_match_photometric(m, f.gray, fp, mo);
   CHECK_FALSE(m.photometric.has_value());
   CHECK(&pose_uncertainty(m) == &m.uncertainty);
+  CHECK(m.image_noise == doctest::Approx(image_noise(f.gray)));  // measured for the second trigger
+  CHECK(m.image_noise < mo.photo_noise);
+  CHECK(to_json(m, mo)["image_noise"].get<double>() == doctest::Approx(m.image_noise));
   mo.photometric = PhotometricMode::always;
   refine_match_photometric(m, f.gray, fp, mo);
   REQUIRE(m.photometric.has_value());
@@ -194,4 +197,62 @@ TEST_CASE("photometric: refine_match_photometric follows the mode and the contra
   CHECK(j["photometric"]["ok"].get<bool>());
   CHECK(j["photometric"]["sigma_x"].get<double>() > 0);
   CHECK(j["pose"]["x"].get<double>() == doctest::Approx(m.pose.x));
+}
+
+TEST_CASE("photometric: image_noise measures the pixel noise, not the floor's shading or its grout") {
+  // a ramp (shading) with Gaussian noise of 2.5 gray levels
+  cv::Mat ramp(480, 640, CV_8UC1);
+  cv::Mat noise(480, 640, CV_32F);
+  cv::RNG rng(7);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 2.5);
+  for (int v = 0; v < ramp.rows; ++v)
+    for (int u = 0; u < ramp.cols; ++u)
+      ramp.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(60 + 0.2 * u + 0.1 * v + noise.at<float>(v, u));
+  CHECK(image_noise(ramp, true, 1) == doctest::Approx(2.5).epsilon(0.06));
+  CHECK(image_noise(ramp) == doctest::Approx(2.5).epsilon(0.1));
+  // a flat image: no noise but the median's rounding within its bin
+  CHECK(image_noise(cv::Mat(100, 100, CV_8UC1, cv::Scalar(90))) < 0.2);
+  CHECK_THROWS_AS(image_noise(cv::Mat(10, 10, CV_32F)), UsageError);
+  CHECK_THROWS_AS(image_noise(ramp, true, 0), UsageError);
+  // rendered floors: the preset's read noise of 1.2 DN and a noisy sensor's 11 DN
+  const Pose2 pose{2.13, -1.41, 0.37};
+  const double quiet = image_noise(render(pose, 1.2, 3).gray), noisy = image_noise(render(pose, 11.0, 3).gray);
+  MESSAGE("image noise: read noise 1.2 DN -> ", quiet, ", 11 DN -> ", noisy);
+  CHECK(quiet < 1.4);
+  CHECK(noisy > 2.0);
+  // the same floor as a gray camera sees it: its pixel-scale texture reads as noise unless the
+  // frame is smoothed as a Bayer conversion would
+  Frame g{sim_preset_scene("static", 1), {}, {}};
+  SimRenderOptions ro;
+  ro.bayer = false;
+  ro.noise_seed = 3;
+  const cv::Mat gray = render_frame(g.scene, pose, ro);
+  MESSAGE("gray frame: ", image_noise(gray, false), " smoothed, ", image_noise(gray, true), " as it is");
+  CHECK(image_noise(gray, false) == doctest::Approx(quiet).epsilon(0.15));
+  CHECK(image_noise(gray, true) > 3 * quiet);
+}
+
+TEST_CASE("photometric: automatic mode refines a noisy frame whose edges still stand out") {
+  const Pose2 truth{-0.77, 3.02, -2.05};
+  const Frame f = render(truth, 11.0, 9);
+  const FloorPixels fp = FloorPixels::from_calib(f.table);
+  const PlanEdges e = plan_edges(f.gray, f.table, PlanOptions{});
+  MatchOptions mo;
+  mo.grid = f.scene.grid;
+  const MatchResult m0 = match_frame(e, Pose2{truth.x + 0.03, truth.y - 0.02, truth.theta + deg2rad(0.5)}, mo);
+  REQUIRE(m0.ok);
+  mo.photo_contrast = 0.5;  // the contrast trigger off: only the noise can call for it
+  MatchResult m = m0;
+  mo.photo_noise = 0;  // the noise trigger off too
+  refine_match_photometric(m, f.gray, fp, mo);
+  CHECK_FALSE(m.photometric.has_value());
+  mo.photo_noise = 1.6;
+  refine_match_photometric(m, f.gray, fp, mo);
+  REQUIRE(m.photometric.has_value());
+  CHECK(m.photometric->ok);
+  CHECK(m.image_noise > 1.6);
+  CHECK(pos_err_mm(m.pose, truth) < 1.5);
+  MatchOptions bad = mo;
+  bad.photo_noise = -1;
+  CHECK_THROWS_AS(validate(bad), UsageError);
 }
