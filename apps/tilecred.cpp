@@ -114,7 +114,7 @@ void set_baseline(CredibilityParams& p, const std::string& b) {
 struct ApplyOptions {
   std::string input = "-", output = "-", params, plot_dir, baseline, grout;
   AxisOverride x, y, theta;
-  std::optional<double> prior_gate, gate_variance_cap;
+  std::optional<double> prior_gate, gate_variance_cap, depth_balance_min;
 };
 
 void run_apply(const ApplyOptions& o, const CommonOptions& common) {
@@ -131,6 +131,11 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
     if (!*value) continue;
     if (!(**value >= 0) || !std::isfinite(**value)) throw UsageError(std::string(option) + ": must be a number >= 0");
     *target = **value;
+  }
+  if (o.depth_balance_min) {
+    if (!(*o.depth_balance_min >= 0 && *o.depth_balance_min <= 1))
+      throw UsageError("--depth-balance-min: must be a number in [0, 1]");
+    p.depth_balance_min = *o.depth_balance_min;
   }
   RecordOutput out(o.output);
   std::vector<EstimatePoint> pts;
@@ -315,6 +320,10 @@ int main(int argc, char** argv) {
                  "In the prior gate, count an axis's assigned variance as at most K times its constant variance "
                  "(default: the parameter file's, 2; 0 = no bound)")
       ->type_name("K");
+  app.add_option("--depth-balance-min", ap.depth_balance_min,
+                 "Untrust x (y) where the photometric refinement found its family's grout dips less than R times "
+                 "as deep as the other family's (default: the parameter file's, 0.7; 0 = off)")
+      ->type_name("R");
 
   CLI::App* learn = app.add_subcommand("learn", "Learn thresholds and variances from measurements with ground truth");
   LearnCli lc;

@@ -74,6 +74,12 @@ MatchView read_match(const Json& rec, const Where& w) {
   const Json* photo_ok = find_field(rec, "match.photometric.ok");
   v.uncertainty.photometric = photo_ok && !photo_ok->is_null() && require_bool(rec, "match.photometric.ok", w);
   const std::string from = v.uncertainty.photometric ? "match.photometric." : "match.refine.";
+  // the grout's dip depth per family (the grout-depth balance test), when the refinement succeeded
+  if (v.uncertainty.photometric)
+    for (auto [path, target] : {std::pair{"match.photometric.depth_x", &v.evidence.depth_x},
+                                std::pair{"match.photometric.depth_y", &v.evidence.depth_y}})
+      read_optional(rec, w, path, *target, [](double x) { return x >= 0 && std::isfinite(x); },
+                    "must be a non-negative number");
   for (auto [name, target] : {std::pair{"sigma_x", &v.uncertainty.x}, std::pair{"sigma_y", &v.uncertainty.y},
                               std::pair{"sigma_theta", &v.uncertainty.theta}})
     read_optional(rec, w, from + name, *target, [](double x) { return x >= 0 && std::isfinite(x); },
@@ -137,6 +143,8 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.rival_full.fill(kNaN);
   s.sigma = {m.uncertainty.x, m.uncertainty.y, m.uncertainty.theta};
   s.photometric = m.uncertainty.photometric;
+  if (m.evidence.depth_x > 0 && m.evidence.depth_y > 0)
+    s.depth_balance = {m.evidence.depth_x / m.evidence.depth_y, m.evidence.depth_y / m.evidence.depth_x};
   if (std::isfinite(m.uncertainty.xy) && std::isfinite(m.uncertainty.xtheta) && std::isfinite(m.uncertainty.ytheta))
     s.correlation = std::array<double, 3>{m.uncertainty.xy, m.uncertainty.xtheta, m.uncertainty.ytheta};
   s.prior = m.prior;
@@ -389,8 +397,10 @@ struct VarianceModel {
 // The variance model var = scale * sigma^p * contrast^q (times f where sigma is the photometric
 // refinement's), fitted to the errors e of the good trusted measurements by maximum likelihood
 // (e ~ N(0, var)): log var is linear in (1, log sigma, log contrast, photometric), the Gaussian
-// log-likelihood is concave in those coefficients, and Fisher scoring (step I^-1 g with
-// I = S x x^T, g = S x (e^2 / var - 1)) converges in a few steps. Why exponents and not only a
+// log-likelihood is concave in those coefficients, and Newton's method (step H^-1 g with
+// H = S (e^2 / var) x x^T, g = S x (e^2 / var - 1), the logs taken about their means) converges
+// in a few steps. (Fisher scoring, H's expectation S x x^T in its place, zigzagged for 100 steps
+// on the heavy-tailed heading errors of a benchmark fold and the fit was discarded.) Why exponents and not only a
 // scale of sigma^2: on the tilesim presets the errors grow faster than the fit's sigma between
 // floors (noise: squared errors 7-23 times sigma^2, blur 2-4 times), and a low grid-line contrast
 // (faint or hidden grout) means larger errors for the same sigma. Learned on seeds 2 and 3 and
@@ -429,6 +439,12 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
     lp[i] = photometric[i] ? 1.0 : 0.0;
   }
   if (!contrasts) std::fill(lc.begin(), lc.end(), 0.0);
+  // The logs about their means, so that the scale's coefficient does not move with the
+  // exponents (log sigma is about -7 for a heading in radians: uncentred, the intercept and the
+  // exponent are correlated to 1 - 1e-4 and the steps along that direction are long and slow).
+  const double ls_mean = std::accumulate(ls.begin(), ls.end(), 0.0) / static_cast<double>(n);
+  const double lc_mean = std::accumulate(lc.begin(), lc.end(), 0.0) / static_cast<double>(n);
+  for (size_t i = 0; i < n; ++i) ls[i] -= ls_mean, lc[i] -= lc_mean;
   auto spread = [n](const std::vector<double>& v) {
     const double mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(n);
     double s2 = 0;
@@ -437,9 +453,9 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
   };
   const bool free_p = spread(ls) > 1e-3, free_q = contrasts && spread(lc) > 1e-3;  // 0.1% relative
   if (!free_p && !free_q && !both) return m;
-  // coefficients b = (log scale, p, q, log f); a held one keeps its value
+  // coefficients b = (log scale at the mean logs, p, q, log f); a held one keeps its value
   using Vec4 = Eigen::Vector4d;
-  Vec4 b(std::log(m.scale), 2.0, 0.0, std::log(m.photometric_factor));
+  Vec4 b(std::log(m.scale) + 2.0 * ls_mean, 2.0, 0.0, std::log(m.photometric_factor));
   const std::array<bool, 4> free{true, free_p, free_q, both};
   auto nll = [&](const Vec4& c) {
     double s = 0;
@@ -452,18 +468,32 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
   double f = nll(b);
   bool converged = false;
   for (int it = 0; it < 100 && !converged; ++it) {
-    Eigen::Matrix4d I = Eigen::Matrix4d::Zero();
+    // H: the Hessian of the negative log-likelihood (times 2), S (e^2 / var) x x^T; F: its
+    // expectation, S x x^T (Fisher scoring), for when H is singular
+    Eigen::Matrix4d H = Eigen::Matrix4d::Zero(), F = Eigen::Matrix4d::Zero();
     Vec4 g = Vec4::Zero();
     for (size_t i = 0; i < n; ++i) {
       const Vec4 x(1.0, ls[i], lc[i], lp[i]);
-      const double lv = b.dot(x);
-      g += x * (e[i] * e[i] * std::exp(-lv) - 1);
-      I += x * x.transpose();
+      const double r = e[i] * e[i] * std::exp(-b.dot(x));
+      g += x * (r - 1);
+      H += r * x * x.transpose();
+      F += x * x.transpose();
     }
     for (int k = 0; k < 4; ++k)
-      if (!free[k]) I.row(k).setZero(), I.col(k).setZero(), I(k, k) = 1, g[k] = 0;
-    const Vec4 step = I.ldlt().solve(g);
+      if (!free[k]) {
+        H.row(k).setZero(), H.col(k).setZero(), H(k, k) = 1, g[k] = 0;
+        F.row(k).setZero(), F.col(k).setZero(), F(k, k) = 1;
+      }
+    const Eigen::LDLT<Eigen::Matrix4d> newton(H);
+    const bool use_newton = newton.info() == Eigen::Success && newton.isPositive() && newton.vectorD().minCoeff() > 1e-12 * H.trace();
+    const Vec4 step = use_newton ? Vec4(newton.solve(g)) : Vec4(F.ldlt().solve(g));
     if (!step.allFinite()) break;
+    // the Newton decrement: about twice the log-likelihood a full step would still gain
+    const double decrement = g.dot(step);
+    if (decrement < 1e-10) {
+      converged = true;
+      break;
+    }
     double t = 1;  // halve the step until the likelihood rises
     bool moved = false;
     while (t > 1e-6) {
@@ -477,17 +507,16 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
       t *= 0.5;
     }
     if (!moved) {  // no step helps: at the optimum to rounding, or a fit that went wrong
-      converged = step.cwiseAbs().maxCoeff() < 1e-6;
+      converged = decrement < 1e-6;
       break;
     }
-    converged = (t * step).cwiseAbs().maxCoeff() < 1e-9;
   }
   if (!converged || !b.allFinite() || std::abs(b[1]) > kMaxVarianceExponent || std::abs(b[2]) > kMaxVarianceExponent) {
     m.note = "the variance model's exponents did not fit (sigma " + fmt(b[1]) + ", contrast " + fmt(b[2]) +
              "): kept the scale of sigma^2";
     return m;
   }
-  m.scale = std::exp(b[0]);
+  m.scale = std::exp(b[0] - b[1] * ls_mean - b[2] * lc_mean);
   m.sigma_exponent = b[1];
   m.contrast_exponent = b[2];
   m.photometric_factor = std::exp(b[3]);
@@ -606,6 +635,13 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
       ac.polarity = s.polarity[a];
       ac.trusted = s.ok && passes_thresholds(s.rms[a], s.mse[a], s.contrast[a], s.rival[a], s.polarity[a],
                                              axis_params(applied, a));
+    }
+    // the grout-depth balance, as tilecred applies it (not learned: the thresholds are searched
+    // without it, so they do not lean on it)
+    for (int a = 0; a < 2; ++a) {
+      AxisCredibility& ac = axis_result(cr, a);
+      ac.depth_balance = s.depth_balance[static_cast<size_t>(a)];
+      if (ac.depth_balance < applied.depth_balance_min) ac.trusted = false;
     }
     if (!cr.theta.trusted) cr.x.trusted = cr.y.trusted = false;
     cr.correlation = s.correlation;

@@ -13,6 +13,7 @@
 // alone, which need not separate the failures that the gate rejects.
 #include <array>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -78,6 +79,9 @@ struct CredSample {
   std::array<double, 3> rival_full{};    // the same over the whole tile period
   std::array<double, 3> sigma{};         // the fit's standard error per axis; NaN when absent
   bool photometric = false;              // sigma is the photometric refinement's
+  // x, y: the family's photometric grout depth over the other's (the grout-depth balance); NaN
+  // when the refinement did not succeed
+  std::array<double, 2> depth_balance{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   std::array<double, 3> est{}, truth{};  // world pose estimate and truth
   std::array<double, 3> err{};           // labelling error (mod-space unless world_error)
   std::array<double, 3> world_err{};     // plain world error (theta wrapped to [-pi, pi))

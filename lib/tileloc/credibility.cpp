@@ -279,6 +279,11 @@ CredibilityParams CredibilityParams::from_json(const Json& doc, const std::strin
       throw InputError(name, 0, key, "must be a finite number >= 0");
     *target = g->get<double>();
   }
+  if (auto g = doc.find("depth_balance_min"); g != doc.end() && !g->is_null()) {
+    if (!g->is_number() || !(g->get<double>() >= 0 && g->get<double>() <= 1))
+      throw InputError(name, 0, "depth_balance_min", "must be a number in [0, 1]");
+    p.depth_balance_min = g->get<double>();
+  }
   read_choice(doc, "grout", "grout", name, p.grout, parse_grout_polarity, "expected \"auto\", \"dark\" or \"light\"");
   if (auto t = doc.find("tracked"); t != doc.end() && !t->is_null()) {
     p.tracked = tracked_from_json(*t, name, p);
@@ -359,6 +364,7 @@ Json CredibilityParams::to_json() const {
   j["theta"] = axis_to_json(theta);
   j["prior_gate"] = prior_gate;
   j["gate_variance_cap"] = gate_variance_cap;
+  j["depth_balance_min"] = depth_balance_min;
   j["grout"] = tileloc::to_string(grout);
   if (tracked) {
     Json t;
@@ -450,6 +456,15 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
     if (a->trusted) a->variance = trusted_variance(*p, s, c, fit.photometric);
   if (std::isfinite(fit.xy) && std::isfinite(fit.xtheta) && std::isfinite(fit.ytheta))
     r.correlation = std::array<double, 3>{fit.xy, fit.xtheta, fit.ytheta};
+  if (evidence.depth_x > 0 && evidence.depth_y > 0 && std::isfinite(evidence.depth_x) && std::isfinite(evidence.depth_y)) {
+    r.x.depth_balance = evidence.depth_x / evidence.depth_y;
+    r.y.depth_balance = evidence.depth_y / evidence.depth_x;
+    for (AxisCredibility* a : {&r.x, &r.y})
+      if (a->depth_balance < params.depth_balance_min) {
+        a->trusted = false;
+        a->variance.reset();
+      }
+  }
   if (!r.theta.trusted) {
     r.x.trusted = r.y.trusted = false;
     r.x.variance.reset();
@@ -546,6 +561,7 @@ Json to_json(const AxisCredibility& a) {
   j["polarity"] = std::isfinite(a.polarity) ? Json(a.polarity) : Json(nullptr);
   j["rival"] = std::isfinite(a.rival) ? Json(a.rival) : Json(nullptr);
   j["rival_window"] = std::isfinite(a.rival) && std::isfinite(a.rival_window) ? Json(a.rival_window) : Json(nullptr);
+  j["depth_balance"] = std::isfinite(a.depth_balance) ? Json(a.depth_balance) : Json(nullptr);
   j["trusted"] = a.trusted;
   j["variance"] = (a.trusted && a.variance) ? Json(*a.variance) : Json(nullptr);
   j["innovation"] = std::isfinite(a.innovation) ? Json(a.innovation) : Json(nullptr);

@@ -139,6 +139,16 @@ struct CredibilityParams {
   // (Mahalanobis distance) from the prior; 0 = off. Matches against a prior without a covariance (the
   // record's own "prior") are never gated.
   double prior_gate = 4.0;
+  // The grout-depth balance: where the photometric refinement measured both families' grout
+  // dips, x (y) is untrusted when its family's are less than depth_balance_min times as deep as
+  // the other family's; 0 = off. Both families are the same grout, so on a pose that puts both on
+  // their lines the two depths agree; an offset taken over by a distracter (a tape strip, the
+  // foot of a wall) puts its family's profiles beside the grout, and what they find there is
+  // shallower. On the tilesim presets (seeds 1-5, --photometric always) the ratio was 0.79 or
+  // more on all of 518 frames the edge fit got right, and 0.34-0.68 on 11 of the 17 where it
+  // was more than 1/2 in off on one axis (the others were off on both, or by less than a tile's
+  // tenth). Not learned: `tilecred learn` keeps the value it is given.
+  double depth_balance_min = 0.7;
   // The floor's grout (the orientation of the edge polarities; "grout" in the file).
   GroutPolarity grout = GroutPolarity::automatic;
   // In the prior gate, a trusted axis's assigned variance counts at most gate_variance_cap times
@@ -195,6 +205,8 @@ struct AxisCredibility {
   double contrast = std::numeric_limits<double>::quiet_NaN();  // NaN = the match carries none
   double polarity = std::numeric_limits<double>::quiet_NaN();  // oriented_polarity(); NaN = none
   double rival = std::numeric_limits<double>::quiet_NaN();     // offset functions only (x, y)
+  // x, y: the family's grout depth over the other family's (LineEvidence); NaN = not measured
+  double depth_balance = std::numeric_limits<double>::quiet_NaN();
   // the farthest a rival was looked for from the peak (rival_window(); m); infinite = the period
   double rival_window = std::numeric_limits<double>::infinity();
   bool trusted = false;
@@ -228,6 +240,10 @@ struct LineEvidence {
   double contrast_y = std::numeric_limits<double>::quiet_NaN();
   double polarity_x = std::numeric_limits<double>::quiet_NaN();
   double polarity_y = std::numeric_limits<double>::quiet_NaN();
+  // The photometric refinement's median grout-dip depth per family (match.photometric.depth_x/y,
+  // gray levels times mm); NaN when it did not succeed.
+  double depth_x = std::numeric_limits<double>::quiet_NaN();
+  double depth_y = std::numeric_limits<double>::quiet_NaN();
   double contrast_theta() const;  // min(x, y); NaN when either is NaN
 };
 

@@ -1100,12 +1100,21 @@ const FitUncertainty& pose_uncertainty(const MatchResult& m) {
   return m.photometric && m.photometric->ok ? m.photometric->uncertainty : m.uncertainty;
 }
 
+namespace {
+// What tilecred reads of a match's line evidence from its record (cred_learn.cpp, read_match).
+LineEvidence line_evidence_of(const MatchResult& m) {
+  LineEvidence e{m.contrast_x, m.contrast_y, m.polarity_x, m.polarity_y};
+  if (m.photometric && m.photometric->ok) e.depth_x = m.photometric->depth_x, e.depth_y = m.photometric->depth_y;
+  return e;
+}
+}  // namespace
+
 CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params) {
   if (!m.has_conf) return untrusted_credibility();
   std::optional<PriorWithCovariance> prior;
   if (m.prior_cov) prior = PriorWithCovariance{m.prior, *m.prior_cov};
   return assess_against_prior(m.conf_theta, m.conf_x, m.conf_y,
-                              LineEvidence{m.contrast_x, m.contrast_y, m.polarity_x, m.polarity_y},
+                              line_evidence_of(m),
                               pose_uncertainty(m), params, prior, m.ok ? &m.pose : nullptr);
 }
 
@@ -1148,6 +1157,8 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
       ph["shift"] = pose_json(p.shift);
       ph["rounds"] = p.rounds;
       ph["weight_used"] = p.weight_used;
+      ph["depth_x"] = p.depth_x;
+      ph["depth_y"] = p.depth_y;
       put_uncertainty(ph, p.uncertainty);
     }
     j["photometric"] = ph;

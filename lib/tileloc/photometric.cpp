@@ -434,6 +434,14 @@ PhotometricResult refine_photometric(const cv::Mat& gray_in, const FloorPixels& 
     int nx = 0, ny = 0;
     for (const PhotometricSlice& r : rows) (r.x_family ? nx : ny) += 1;
     res.slices_x = nx, res.slices_y = ny;
+    for (const bool xf : {true, false}) {
+      ws.zs.clear();
+      for (const PhotometricSlice& r : rows)
+        if (r.x_family == xf) ws.zs.push_back(r.depth * grout_sign);
+      if (ws.zs.empty()) continue;
+      std::nth_element(ws.zs.begin(), ws.zs.begin() + ws.zs.size() / 2, ws.zs.end());
+      (xf ? res.depth_x : res.depth_y) = 1000 * ws.zs[ws.zs.size() / 2];  // gray levels x mm
+    }
     if (nx < o.min_slices || ny < o.min_slices)
       return fail("too few grout-line slices (" + std::to_string(nx) + " x, " + std::to_string(ny) + " y)");
     // x line: c = -dX + dTheta lever; y line: c = -dY - dTheta lever

@@ -102,6 +102,10 @@ struct PhotometricResult {
   int slices_x = 0, slices_y = 0;  // slices fitted per family (last round)
   double weight_used = 0;      // fraction of the slices' weight the robust fit kept (last round)
   int rounds = 0;              // binning rounds done
+  // per family, the median slice's dip depth (PhotometricSlice::depth in gray levels times mm,
+  // signed as the grout; last round): alike for both families where the pose puts both on their
+  // grout lines (tilecred's grout-depth balance)
+  double depth_x = 0, depth_y = 0;
   double time_ms = 0;
 };
 

@@ -377,3 +377,44 @@ TEST_CASE("credibility: baseline removal restores the contrast of a function on 
   CHECK(CredibilityParams::from_json(q.to_json()).theta.baseline == CredibilityBaseline::median);
   CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"x":{"baseline":"mode"}})")), InputError);
 }
+
+TEST_CASE("credibility: the grout-depth balance untrusts the family whose photometric dips are shallow") {
+  ConfidenceFunction th = make(41, 0.0, 0.001745, 0.0, 1.0);
+  th.values[20] = 10;
+  ConfidenceFunction x = make(100, 0.0015, 0.003, 0.3, 1.0), y = x;
+  x.values[10] = y.values[30] = 10;
+  CredibilityParams p;
+  for (AxisCredibilityParams* a : {&p.x, &p.y, &p.theta}) a->rms_max = a->mse_max = 1, a->contrast_min = 0;
+  const FitUncertainty fit;
+  LineEvidence e;
+  // no photometric result: nothing to compare, both trusted
+  CredibilityResult r = assess_credibility(th, x, y, e, p, fit);
+  CHECK(r.x.trusted);
+  CHECK(r.y.trusted);
+  CHECK(std::isnan(r.x.depth_balance));
+  CHECK(to_json(r)["x"]["depth_balance"].is_null());
+  // alike (0.85 and its inverse, both above 0.7): both trusted
+  e.depth_x = 14.0, e.depth_y = 16.5;
+  r = assess_credibility(th, x, y, e, p, fit);
+  CHECK(r.x.depth_balance == doctest::Approx(14.0 / 16.5));
+  CHECK(r.x.trusted);
+  CHECK(r.y.trusted);
+  // x's dips under half as deep as y's (the tilesim frame whose x offset a wall's joints took:
+  // 4.8 against 10.5): x untrusted, y and theta kept
+  e.depth_x = 4.8, e.depth_y = 10.5;
+  r = assess_credibility(th, x, y, e, p, fit);
+  CHECK_FALSE(r.x.trusted);
+  CHECK_FALSE(r.x.variance.has_value());
+  CHECK(r.y.trusted);
+  CHECK(r.theta.trusted);
+  CHECK(to_json(r)["y"]["depth_balance"].get<double>() == doctest::Approx(10.5 / 4.8));
+  // the test off
+  p.depth_balance_min = 0;
+  CHECK(assess_credibility(th, x, y, e, p, fit).x.trusted);
+  // the parameter file: read, written, checked
+  p.depth_balance_min = 0.6;
+  CHECK(CredibilityParams::from_json(p.to_json(), "p.json").depth_balance_min == 0.6);
+  Json bad = p.to_json();
+  bad["depth_balance_min"] = 1.5;
+  CHECK_THROWS_AS(CredibilityParams::from_json(bad, "p.json"), InputError);
+}

@@ -39,6 +39,23 @@ Frame render(const Pose2& pose, double read_noise, std::uint64_t seed) {
 double pos_err_mm(const Pose2& a, const Pose2& b) { return 1000 * std::hypot(a.x - b.x, a.y - b.y); }
 double head_err_deg(const Pose2& a, const Pose2& b) { return rad2deg(std::abs(angle_diff(a.theta, b.theta))); }
 
+// A frame under heavy sensor noise (read noise 11 DN), its edges matched from a prior 36 mm and
+// 0.5 deg off.
+struct NoisyMatch {
+  Pose2 truth{-0.77, 3.02, -2.05};
+  Frame f;
+  MatchOptions mo;
+  MatchResult m;
+};
+NoisyMatch noisy_match() {
+  NoisyMatch n;
+  n.f = render(n.truth, 11.0, 9);
+  const PlanEdges e = plan_edges(n.f.gray, n.f.table, PlanOptions{});
+  n.mo.grid = n.f.scene.grid;
+  n.m = match_frame(e, Pose2{n.truth.x + 0.03, n.truth.y - 0.02, n.truth.theta + deg2rad(0.5)}, n.mo);
+  return n;
+}
+
 }  // namespace
 
 TEST_CASE("photometric: the grout lines' brightness brings a start 6 mm and 0.3 deg off to within 1 mm and 0.05 deg") {
@@ -64,16 +81,12 @@ TEST_CASE("photometric: the grout lines' brightness brings a start 6 mm and 0.3 
 }
 
 TEST_CASE("photometric: under heavy sensor noise it still lands within 1.5 mm, where the edge fit is several mm off") {
-  const Pose2 truth{-0.77, 3.02, -2.05};
-  const Frame f = render(truth, 11.0, 9);
-  const FloorPixels fp = FloorPixels::from_calib(f.table);
-  const PlanEdges e = plan_edges(f.gray, f.table, PlanOptions{});
-  MatchOptions mo;
-  mo.grid = f.scene.grid;
-  const Pose2 prior{truth.x + 0.03, truth.y - 0.02, truth.theta + deg2rad(0.5)};
-  const MatchResult m = match_frame(e, prior, mo);
+  const NoisyMatch n = noisy_match();
+  const Pose2& truth = n.truth;
+  const MatchResult& m = n.m;
   REQUIRE(m.ok);
-  const PhotometricResult r = refine_photometric(f.gray, fp, f.scene.grid, m.pose, PhotometricOptions{});
+  const FloorPixels fp = FloorPixels::from_calib(n.f.table);
+  const PhotometricResult r = refine_photometric(n.f.gray, fp, n.f.scene.grid, m.pose, PhotometricOptions{});
   REQUIRE(r.ok);
   CHECK(pos_err_mm(r.pose, truth) < 1.5);
   CHECK(head_err_deg(r.pose, truth) < 0.08);
@@ -233,14 +246,13 @@ TEST_CASE("photometric: image_noise measures the pixel noise, not the floor's sh
 }
 
 TEST_CASE("photometric: automatic mode refines a noisy frame whose edges still stand out") {
-  const Pose2 truth{-0.77, 3.02, -2.05};
-  const Frame f = render(truth, 11.0, 9);
-  const FloorPixels fp = FloorPixels::from_calib(f.table);
-  const PlanEdges e = plan_edges(f.gray, f.table, PlanOptions{});
-  MatchOptions mo;
-  mo.grid = f.scene.grid;
-  const MatchResult m0 = match_frame(e, Pose2{truth.x + 0.03, truth.y - 0.02, truth.theta + deg2rad(0.5)}, mo);
+  NoisyMatch n = noisy_match();
+  const Pose2& truth = n.truth;
+  const Frame& f = n.f;
+  MatchOptions& mo = n.mo;
+  const MatchResult& m0 = n.m;
   REQUIRE(m0.ok);
+  const FloorPixels fp = FloorPixels::from_calib(f.table);
   mo.photo_contrast = 0.5;  // the contrast trigger off: only the noise can call for it
   MatchResult m = m0;
   mo.photo_noise = 0;  // the noise trigger off too
