@@ -1081,7 +1081,7 @@ void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPi
   // the clutter beside them the edge fit is within about 2 mm and 0.1 deg already, and the
   // refinement would cost about as much as the rest of the frame.
   // Under heavy sensor noise the edges can still stand out while the fit is several millimetres
-  // off: the image's noise is the second trigger (about 0.02 ms to measure).
+  // off: the image's noise is the second trigger (about 0.03 ms to measure).
   if (o.photometric == PhotometricMode::automatic && !(std::min(m.contrast_x, m.contrast_y) < o.photo_contrast)) {
     if (!(o.photo_noise > 0)) return;
     m.image_noise = image_noise(gray, demosaiced);

@@ -72,7 +72,7 @@ void validate(const PhotometricOptions& o);
 // is a level to compare one camera's frames by rather than the sensor's noise, which the
 // smoothing has reduced. On the tilesim presets' Bayer frames: 1.09-1.32 on every floor but the
 // noise preset's, whose read noise of 0.5 to 12 DN gives 0.90 to 3.0.
-double image_noise(const cv::Mat& gray, bool demosaiced = true, int row_step = 8);
+double image_noise(const cv::Mat& gray, bool demosaiced = true, int row_step = 16);
 
 // The calibration's floor pixels in a compact form, built once per table: the robot-frame floor
 // point of each pixel that sees the floor (all of them, or a checkerboard of them), and a coarse

@@ -2,10 +2,11 @@
 
 #include "approx.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <random>
-#include <filesystem>
 
 #include "tileloc/cred_learn.hpp"
 #include "tileloc/errors.hpp"
@@ -370,6 +371,38 @@ TEST_CASE("cred_learn: the variance model's exponents of sigma and contrast are 
   CHECK(q.params.x.variance_scale == doctest::Approx(se / ss));
   // a contrast exponent makes a frame without a contrast fall back to the constant variance
   CHECK(trusted_variance(x, s, std::numeric_limits<double>::quiet_NaN()) == x.variance);
+}
+
+TEST_CASE("cred_learn: the variance model fits heavy-tailed heading errors whose sigmas are small numbers") {
+  // theta errors from a Student t (4 degrees of freedom, scaled to unit variance) with
+  // var = 0.05 * sigma^1.4 * contrast^-0.6, sigma 0.3-2 mrad: log sigma about -7 (the fit takes
+  // the logs about their means), the errors' tails long; the fit must converge (no "did not
+  // fit" note, which would hold the exponents at 2 and 0) and recover the model.
+  const double P = 12 * kInch;
+  LearnOptions opt;
+  std::mt19937 rng(5);
+  std::student_t_distribution<double> t4(4.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<CredSample> samples;
+  for (int f = 0; f < 800; ++f) {
+    const Pose2 truth{1.0 + 0.001 * f, 0.5, 0.02};
+    const double sigma = 3e-4 * std::pow(6.6, unit(rng)), contrast = 1.2 * std::pow(3.0, unit(rng));
+    const double var = 0.05 * std::pow(sigma, 1.4) * std::pow(contrast, -0.6);
+    const double e = std::clamp(std::sqrt(var / 2.0) * t4(rng), -0.008, 0.008);  // t4's variance is 2
+    const Pose2 est{truth.x, truth.y, truth.theta + e};
+    Json rec = match_record(f, est, spike(-0.015, 0.00175, 21, 0, 11, 0.3), spike(0, P / 100, 100, P, 20, 0.05),
+                            spike(0, P / 100, 100, P, 60, 0.3));
+    rec["match"]["refine"] = Json{{"sigma_x", 0.0005}, {"sigma_y", 0.0005}, {"sigma_theta", sigma},
+                                  {"contrast_x", contrast}, {"contrast_y", contrast}};
+    samples.push_back(make_sample(rec, Where{"t.jsonl", f + 1}, truth, opt.label));
+  }
+  const LearnResult r = learn_credibility(samples, opt);
+  const AxisCredibilityParams& th = r.params.theta;
+  for (const std::string& note : r.axes[kAxisTheta].notes) CHECK(note.find("did not fit") == std::string::npos);
+  CHECK(th.variance_sigma_exponent == doctest::Approx(1.4).epsilon(0.25));
+  CHECK(th.variance_contrast_exponent == doctest::Approx(-0.6).epsilon(0.6));
+  const double s = 3e-4 * std::sqrt(6.6), c = 1.2 * std::sqrt(3.0);
+  CHECK(trusted_variance(th, s, c) == doctest::Approx(0.05 * std::pow(s, 1.4) * std::pow(c, -0.6)).epsilon(0.3));
 }
 
 TEST_CASE("cred_learn: the variance scale of the sigmas makes the assigned variances add up to the squared errors") {
