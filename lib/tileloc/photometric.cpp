@@ -207,15 +207,16 @@ double image_noise(const cv::Mat& gray, bool demosaiced, int row_step) {
   // A gray frame straight from the camera: the rows through the 3x3 binomial first, as the Bayer
   // conversion smooths (integer sums in 1/16 gray level), so that both measure alike.
   std::array<long, 4096> hist{};
-  std::vector<int> row(static_cast<size_t>(std::max(gray.cols, 0)));
   for (int v = std::max(row_step / 2, 1); v + 1 < gray.rows; v += row_step) {
     const uint8_t *a = gray.ptr<uint8_t>(v - 1), *b = gray.ptr<uint8_t>(v), *c = gray.ptr<uint8_t>(v + 1);
-    for (int u = 0; u < gray.cols; ++u) row[static_cast<size_t>(u)] = a[u] + 2 * b[u] + c[u];
-    int prev = 0, cur = 0;
-    for (int u = 1; u + 1 < gray.cols; ++u) {
-      const int s = row[static_cast<size_t>(u - 1)] + 2 * row[static_cast<size_t>(u)] + row[static_cast<size_t>(u + 1)];
-      if (u >= 3) ++hist[static_cast<size_t>(std::min(std::abs(prev - 2 * cur + s), 4095))];
-      prev = cur, cur = s;
+    // sliding along the row: the last three column sums (1 2 1 down) and smoothed values
+    auto col = [&](int u) { return a[u] + 2 * b[u] + c[u]; };
+    if (gray.cols < 5) break;
+    int c0 = col(0), c1 = col(1), s0 = 0, s1 = 0;
+    for (int u = 2; u < gray.cols; ++u) {
+      const int c2 = col(u), s2 = c0 + 2 * c1 + c2;  // the smoothed value at u - 1, times 16
+      if (u >= 4) ++hist[static_cast<size_t>(std::min(std::abs(s0 - 2 * s1 + s2), 4095))];
+      c0 = c1, c1 = c2, s0 = s1, s1 = s2;
     }
   }
   return 1.4826 * histogram_median(hist) / 16.0 / std::sqrt(6.0);
