@@ -4,10 +4,12 @@
 # numbers are never measured on the data the shipped file was learned from), matched with
 # tilematch's defaults, labelled by their world error, then `tilecred learn`. Good = within 1/2 in
 # and 0.5 deg; bad = beyond 1 in or 1 deg; in between is the marginal zone, which the thresholds
-# need not separate. With bad = beyond 1/2 in / 0.5 deg the four frames of these 520 whose heading
-# is 0.55-0.86 deg off have theta credibilities in the middle of the good ones, and the only
-# threshold that excludes them trusts 19 of 514 good frames: useless to a filter, which has its own
-# gate for the rare marginal measurement. Takes a few minutes on two cores.
+# need not separate. When it was chosen, four of 520 frames whose heading was 0.55-0.86 deg off
+# had theta credibilities in the middle of the good ones, and the only threshold excluding them
+# trusted 19 of 514 good frames. On today's 852 samples the strict labels (bad = beyond 1/2 in and
+# 0.5 deg) trust as many good frames (833 / 837 / 842 of 843 / 847 / 849), with a tighter theta
+# contrast_min (1.17 instead of 1.09); the marginal zone is kept, the filter having its own gate
+# for the rare marginal measurement. Takes a few minutes on two cores.
 #   bash bench/learn_shipped_credibility.sh [BUILD_DIR]      (default <src>/build-bench)
 # Environment: LEARN_SCRATCH=DIR keeps the runs there (default a temporary directory).
 set -euo pipefail
