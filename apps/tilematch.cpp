@@ -24,6 +24,7 @@
 #include "tileloc/credibility.hpp"
 #include "tileloc/edge_cli.hpp"
 #include "tileloc/errors.hpp"
+#include "tileloc/frame_image.hpp"
 #include "tileloc/image_io.hpp"
 #include "tileloc/match.hpp"
 #include "tileloc/odometry.hpp"
@@ -99,7 +100,7 @@ struct Matcher {
       j.result = match_frame(e, *j.prior, opt, &ws);
       if (floor)
         refine_match_photometric(j.result, gray, *floor, opt, &ws.photo,
-                                 j.rec["plan"].value("pixel", "gray8") == "bayer_rggb8");
+                                 frame_pixel_format(j.rec, j.where) == PixelFormat::bayer_rggb8);
       j.result.prior_cov = j.prior_cov;
       j.rec["match"] = to_json(j.result, opt);
       if (!overlay_dir.empty()) write_pictures(j, e);

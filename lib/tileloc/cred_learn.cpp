@@ -143,8 +143,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.rival_full.fill(kNaN);
   s.sigma = {m.uncertainty.x, m.uncertainty.y, m.uncertainty.theta};
   s.photometric = m.uncertainty.photometric;
-  if (m.evidence.depth_x > 0 && m.evidence.depth_y > 0)
-    s.depth_balance = {m.evidence.depth_x / m.evidence.depth_y, m.evidence.depth_y / m.evidence.depth_x};
+  s.depth_balance = m.evidence.depth_balance();
   if (std::isfinite(m.uncertainty.xy) && std::isfinite(m.uncertainty.xtheta) && std::isfinite(m.uncertainty.ytheta))
     s.correlation = std::array<double, 3>{m.uncertainty.xy, m.uncertainty.xtheta, m.uncertainty.ytheta};
   s.prior = m.prior;
@@ -465,28 +464,38 @@ VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector
     }
     return s;
   };
+  // a held coefficient's row and column of a matrix: the identity's
+  auto hold = [&](Eigen::Matrix4d& M) {
+    for (int k = 0; k < 4; ++k)
+      if (!free[k]) M.row(k).setZero(), M.col(k).setZero(), M(k, k) = 1;
+  };
+  // F: the Hessian's expectation S x x^T (Fisher scoring), for when the Hessian is singular; it
+  // does not depend on the coefficients
+  Eigen::Matrix4d F = Eigen::Matrix4d::Zero();
+  for (size_t i = 0; i < n; ++i) {
+    const Vec4 x(1.0, ls[i], lc[i], lp[i]);
+    F += x * x.transpose();
+  }
+  hold(F);
+  const Eigen::LDLT<Eigen::Matrix4d> fisher(F);
   double f = nll(b);
   bool converged = false;
   for (int it = 0; it < 100 && !converged; ++it) {
-    // H: the Hessian of the negative log-likelihood (times 2), S (e^2 / var) x x^T; F: its
-    // expectation, S x x^T (Fisher scoring), for when H is singular
-    Eigen::Matrix4d H = Eigen::Matrix4d::Zero(), F = Eigen::Matrix4d::Zero();
+    // H: the Hessian of the negative log-likelihood (times 2), S (e^2 / var) x x^T
+    Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
     Vec4 g = Vec4::Zero();
     for (size_t i = 0; i < n; ++i) {
       const Vec4 x(1.0, ls[i], lc[i], lp[i]);
       const double r = e[i] * e[i] * std::exp(-b.dot(x));
       g += x * (r - 1);
       H += r * x * x.transpose();
-      F += x * x.transpose();
     }
+    hold(H);
     for (int k = 0; k < 4; ++k)
-      if (!free[k]) {
-        H.row(k).setZero(), H.col(k).setZero(), H(k, k) = 1, g[k] = 0;
-        F.row(k).setZero(), F.col(k).setZero(), F(k, k) = 1;
-      }
+      if (!free[k]) g[k] = 0;
     const Eigen::LDLT<Eigen::Matrix4d> newton(H);
     const bool use_newton = newton.info() == Eigen::Success && newton.isPositive() && newton.vectorD().minCoeff() > 1e-12 * H.trace();
-    const Vec4 step = use_newton ? Vec4(newton.solve(g)) : Vec4(F.ldlt().solve(g));
+    const Vec4 step = use_newton ? Vec4(newton.solve(g)) : Vec4(fisher.solve(g));
     if (!step.allFinite()) break;
     // the Newton decrement: about twice the log-likelihood a full step would still gain
     const double decrement = g.dot(step);

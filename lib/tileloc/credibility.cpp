@@ -386,6 +386,12 @@ double LineEvidence::contrast_theta() const {
                                                           : std::min(contrast_x, contrast_y);
 }
 
+std::array<double, 2> LineEvidence::depth_balance() const {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (!(depth_x > 0 && depth_y > 0 && std::isfinite(depth_x) && std::isfinite(depth_y))) return {nan, nan};
+  return {depth_x / depth_y, depth_y / depth_x};
+}
+
 double grout_sign(double polarity_x, double polarity_y, GroutPolarity grout) {
   if (grout == GroutPolarity::dark) return 1;
   if (grout == GroutPolarity::light) return -1;
@@ -456,15 +462,13 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
     if (a->trusted) a->variance = trusted_variance(*p, s, c, fit.photometric);
   if (std::isfinite(fit.xy) && std::isfinite(fit.xtheta) && std::isfinite(fit.ytheta))
     r.correlation = std::array<double, 3>{fit.xy, fit.xtheta, fit.ytheta};
-  if (evidence.depth_x > 0 && evidence.depth_y > 0 && std::isfinite(evidence.depth_x) && std::isfinite(evidence.depth_y)) {
-    r.x.depth_balance = evidence.depth_x / evidence.depth_y;
-    r.y.depth_balance = evidence.depth_y / evidence.depth_x;
-    for (AxisCredibility* a : {&r.x, &r.y})
-      if (a->depth_balance < params.depth_balance_min) {
-        a->trusted = false;
-        a->variance.reset();
-      }
-  }
+  const std::array<double, 2> balance = evidence.depth_balance();
+  r.x.depth_balance = balance[0], r.y.depth_balance = balance[1];
+  for (AxisCredibility* a : {&r.x, &r.y})
+    if (a->depth_balance < params.depth_balance_min) {  // NaN: not measured, passes
+      a->trusted = false;
+      a->variance.reset();
+    }
   if (!r.theta.trusted) {
     r.x.trusted = r.y.trusted = false;
     r.x.variance.reset();

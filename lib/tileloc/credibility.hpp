@@ -245,6 +245,9 @@ struct LineEvidence {
   double depth_x = std::numeric_limits<double>::quiet_NaN();
   double depth_y = std::numeric_limits<double>::quiet_NaN();
   double contrast_theta() const;  // min(x, y); NaN when either is NaN
+  // The grout-depth balance of x and y: {depth_x / depth_y, depth_y / depth_x}; NaN unless both
+  // depths are positive and finite.
+  std::array<double, 2> depth_balance() const;
 };
 
 // The polarities oriented to the floor's grout, per axis (x, y, theta): positive = edges as the

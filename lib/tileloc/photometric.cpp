@@ -140,6 +140,13 @@ void classify_chunk(const float* xs, const float* ys, size_t len, const BinGeome
   }
 }
 
+// The upper median of v (the element at size / 2 once sorted); reorders v, which must not be
+// empty.
+double upper_median(std::vector<double>& v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 // Grout takes the same depth out of every profile (PhotometricSlice::depth), so a dip several
 // times deeper than the median is something else lying along a predicted line: the dark
 // baseboard of a wall, a tape strip, a shadow's edge. Its slices agree with each other and have
@@ -152,8 +159,7 @@ void drop_deep_dips(std::vector<PhotometricSlice>& rows, double grout_sign, doub
   if (rows.empty() || factor <= 0) return;
   scratch.resize(rows.size());
   for (size_t i = 0; i < rows.size(); ++i) scratch[i] = rows[i].depth * grout_sign;
-  std::nth_element(scratch.begin(), scratch.begin() + scratch.size() / 2, scratch.end());
-  const double limit = factor * scratch[scratch.size() / 2];
+  const double limit = factor * upper_median(scratch);
   rows.erase(std::remove_if(rows.begin(), rows.end(),
                             [&](const PhotometricSlice& r) { return r.depth * grout_sign > limit; }),
              rows.end());
@@ -439,9 +445,7 @@ PhotometricResult refine_photometric(const cv::Mat& gray_in, const FloorPixels& 
       ws.zs.clear();
       for (const PhotometricSlice& r : rows)
         if (r.x_family == xf) ws.zs.push_back(r.depth * grout_sign);
-      if (ws.zs.empty()) continue;
-      std::nth_element(ws.zs.begin(), ws.zs.begin() + ws.zs.size() / 2, ws.zs.end());
-      (xf ? res.depth_x : res.depth_y) = 1000 * ws.zs[ws.zs.size() / 2];  // gray levels x mm
+      if (!ws.zs.empty()) (xf ? res.depth_x : res.depth_y) = 1000 * upper_median(ws.zs);  // gray levels x mm
     }
     if (nx < o.min_slices || ny < o.min_slices)
       return fail("too few grout-line slices (" + std::to_string(nx) + " x, " + std::to_string(ny) + " y)");
@@ -471,9 +475,8 @@ PhotometricResult refine_photometric(const cv::Mat& gray_in, const FloorPixels& 
       for (size_t i = 0; i < rows.size(); ++i)
         z[i] = std::abs(rows[i].c - jac(rows[i]).dot(step)) / std::sqrt(rows[i].var);
       ws.zs = z;
-      std::nth_element(ws.zs.begin(), ws.zs.begin() + ws.zs.size() / 2, ws.zs.end());
       // the robust scale of the normalized residuals: at least 1, the dips' own noise
-      scale = std::max(1.0, 1.4826 * ws.zs[ws.zs.size() / 2]);
+      scale = std::max(1.0, 1.4826 * upper_median(ws.zs));
       for (size_t i = 0; i < rows.size(); ++i) {
         const double u = z[i] / (kTukey * scale);
         rw[i] = u < 1 ? (1 - u * u) * (1 - u * u) : 0;
