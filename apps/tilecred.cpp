@@ -114,7 +114,7 @@ void set_baseline(CredibilityParams& p, const std::string& b) {
 struct ApplyOptions {
   std::string input = "-", output = "-", params, plot_dir, baseline, grout;
   AxisOverride x, y, theta;
-  std::optional<double> prior_gate, gate_variance_cap, depth_balance_min;
+  std::optional<double> prior_gate, gate_variance_cap, depth_balance_min, depth_min;
 };
 
 void run_apply(const ApplyOptions& o, const CommonOptions& common) {
@@ -127,7 +127,8 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
   set_baseline(p, o.baseline);
   if (!o.grout.empty()) p.grout = parse_grout_polarity(o.grout);
   for (auto [option, value, target] : {std::tuple{"--prior-gate", &o.prior_gate, &p.prior_gate},
-                                        std::tuple{"--gate-variance-cap", &o.gate_variance_cap, &p.gate_variance_cap}}) {
+                                        std::tuple{"--gate-variance-cap", &o.gate_variance_cap, &p.gate_variance_cap},
+                                        std::tuple{"--depth-min", &o.depth_min, &p.depth_min}}) {
     if (!*value) continue;
     if (!(**value >= 0) || !std::isfinite(**value)) throw UsageError(std::string(option) + ": must be a number >= 0");
     *target = **value;
@@ -217,6 +218,20 @@ void print_summary(const LearnResult& r) {
         log_info(std::string(kCredAxisNames[a]) + ": " + n);
     }
   }
+  {
+    const DepthLearnStats& d = r.depth;
+    char buf[256];
+    if (d.learned)
+      std::snprintf(buf, sizeof buf,
+                    "grout depth: depth_min %.3g from %zu good depths (median %.3g, shallowest %.3g; %zu below); %zu "
+                    "of %zu bad axes with a depth lie below it",
+                    r.params.depth_min, d.good_samples, d.good_median, d.good_min, d.good_below, d.bad_below,
+                    d.bad_samples);
+    else
+      std::snprintf(buf, sizeof buf, "grout depth: depth_min %.3g kept (%zu good depths)", r.params.depth_min,
+                    d.good_samples);
+    log_info(buf);
+  }
   if (!r.tracked_learned) {
     if (r.tracked_samples > 0)
       log_info("tracked: " + std::to_string(r.tracked_samples) +
@@ -252,6 +267,7 @@ void run_learn(LearnCli& c, const CommonOptions& common) {
   if (!(c.opt.polarity_quantile >= 0 && c.opt.polarity_quantile < 0.5))
     throw UsageError("--polarity-quantile: must be in [0, 0.5)");
   if (c.bins < 1) throw UsageError("--bins: must be positive");
+  if (!(c.opt.depth_fraction >= 0 && c.opt.depth_fraction <= 1)) throw UsageError("--depth-fraction: must be in [0, 1]");
   c.opt.base = load_params(c.params);
   set_baseline(c.opt.base, c.baseline);
   if (!c.grout.empty()) c.opt.base.grout = parse_grout_polarity(c.grout);
@@ -324,6 +340,10 @@ int main(int argc, char** argv) {
                  "Untrust x (y) where the photometric refinement found its family's grout dips less than R times "
                  "as deep as the other family's (default: the parameter file's, 0.7; 0 = off)")
       ->type_name("R");
+  app.add_option("--depth-min", ap.depth_min,
+                 "Untrust x (y) where the photometric refinement found its family's grout dips shallower than D "
+                 "(gray levels times mm), theta where both families' are (default: the parameter file's; 0 = off)")
+      ->type_name("D");
 
   CLI::App* learn = app.add_subcommand("learn", "Learn thresholds and variances from measurements with ground truth");
   LearnCli lc;
@@ -389,6 +409,10 @@ int main(int argc, char** argv) {
   learn->add_option("--polarity-quantile", lc.opt.polarity_quantile,
                     "The polarity bound is at least this quantile of the goods' polarities (default 0.005; 0 = none)")
       ->type_name("Q");
+  learn->add_option("--depth-fraction", lc.opt.depth_fraction,
+                    "Learn depth_min as F times the good measurements' median grout depth (default 0.5; 0 = keep "
+                    "the --params file's)")
+      ->type_name("F");
   learn->add_flag("--constant-variance", [&lc](std::int64_t) { lc.opt.scaled_variance = false; },
                   "Learn only the constant variances (variance_scale 0), not the scale of the fit's own sigma");
   learn->add_flag("--fixed-exponents", [&lc](std::int64_t) { lc.opt.fit_variance_exponents = false; },

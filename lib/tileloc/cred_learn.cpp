@@ -143,7 +143,7 @@ CredSample make_sample(const Json& rec, const Where& w, const Pose2& truth, cons
   s.rival_full.fill(kNaN);
   s.sigma = {m.uncertainty.x, m.uncertainty.y, m.uncertainty.theta};
   s.photometric = m.uncertainty.photometric;
-  s.depth_balance = m.evidence.depth_balance();
+  s.depth = {m.evidence.depth_x, m.evidence.depth_y};
   if (std::isfinite(m.uncertainty.xy) && std::isfinite(m.uncertainty.xtheta) && std::isfinite(m.uncertainty.ytheta))
     s.correlation = std::array<double, 3>{m.uncertainty.xy, m.uncertainty.xtheta, m.uncertainty.ytheta};
   s.prior = m.prior;
@@ -645,13 +645,11 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
       ac.trusted = s.ok && passes_thresholds(s.rms[a], s.mse[a], s.contrast[a], s.rival[a], s.polarity[a],
                                              axis_params(applied, a));
     }
-    // the grout-depth balance, as tilecred applies it (not learned: the thresholds are searched
-    // without it, so they do not lean on it)
-    for (int a = 0; a < 2; ++a) {
-      AxisCredibility& ac = axis_result(cr, a);
-      ac.depth_balance = s.depth_balance[static_cast<size_t>(a)];
-      if (ac.depth_balance < applied.depth_balance_min) ac.trusted = false;
-    }
+    // the grout-depth tests, as tilecred applies them (the thresholds are searched without them,
+    // so they do not lean on them)
+    LineEvidence depths;
+    depths.depth_x = s.depth[0], depths.depth_y = s.depth[1];
+    apply_depth_tests(cr, depths, applied);
     if (!cr.theta.trusted) cr.x.trusted = cr.y.trusted = false;
     cr.correlation = s.correlation;
     for (int a = 0; a < 3; ++a) {
@@ -781,6 +779,43 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
   }
 }
 
+// depth_min from the good measurements' grout depths (LearnOptions::depth_fraction), and how
+// the bad ones lie against it.
+void learn_depth_min(const std::vector<CredSample>& samples, const LearnOptions& opt, LearnResult& res) {
+  if (!(opt.depth_fraction >= 0 && opt.depth_fraction <= 1)) throw UsageError("--depth-fraction: must be in [0, 1]");
+  DepthLearnStats& st = res.depth;
+  std::vector<double> good;
+  for (const CredSample& s : samples) {
+    if (!s.ok) continue;
+    for (size_t a = 0; a < 2; ++a)
+      if (s.good[a] && s.depth[a] > 0 && std::isfinite(s.depth[a])) good.push_back(s.depth[a]);
+  }
+  st.good_samples = good.size();
+  if (!good.empty()) {
+    std::sort(good.begin(), good.end());
+    st.good_min = good.front();
+    const size_t h = good.size() / 2;
+    st.good_median = good.size() % 2 ? good[h] : 0.5 * (good[h - 1] + good[h]);
+  }
+  if (opt.depth_fraction > 0 && good.size() >= std::max<size_t>(opt.min_depth_samples, 1)) {
+    res.params.depth_min = opt.depth_fraction * st.good_median;
+    st.learned = true;
+  }
+  if (res.params.depth_min > 0)
+    st.good_below = static_cast<size_t>(std::count_if(good.begin(), good.end(), [&](double d) { return d < res.params.depth_min; }));
+  for (const CredSample& s : samples) {
+    if (!s.ok) continue;
+    LineEvidence e;
+    e.depth_x = s.depth[0], e.depth_y = s.depth[1];
+    const std::array<double, 3> d = e.axis_depths();
+    for (size_t a = 0; a < 3; ++a) {
+      if (!s.bad[a] || std::isnan(d[a])) continue;
+      ++st.bad_samples;
+      st.bad_below += res.params.depth_min > 0 && d[a] < res.params.depth_min;
+    }
+  }
+}
+
 }  // namespace
 
 LearnResult learn_credibility(const std::vector<CredSample>& samples, const LearnOptions& opt) {
@@ -819,6 +854,7 @@ LearnResult learn_credibility(const std::vector<CredSample>& samples, const Lear
   // thresholds every sample counts as tilecred will score it.
   search_thresholds(samples, use_all, skip_none, learn_tracked ? use_tracked : skip_none, opt, res.params, res.axes,
                     res.params.theta);
+  learn_depth_min(samples, opt, res);
   if (!learn_tracked) {
     assess_learned(samples, opt, res);
     return res;
@@ -964,6 +1000,15 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt) {
   }
   j["axes"] = axes;
   j["gated"] = r.gated;
+  j["depth"] = Json{{"learned", r.depth.learned},
+                    {"depth_min", r.params.depth_min},
+                    {"fraction", opt.depth_fraction},
+                    {"good_samples", r.depth.good_samples},
+                    {"good_median", num_or_null(r.depth.good_median)},
+                    {"good_min", num_or_null(r.depth.good_min)},
+                    {"good_below", r.depth.good_below},
+                    {"bad_samples", r.depth.bad_samples},
+                    {"bad_below", r.depth.bad_below}};
   Json tr;
   tr["samples"] = r.tracked_samples;
   tr["min_samples"] = opt.min_tracked_samples;
@@ -1009,6 +1054,11 @@ Json learned_params_json(const LearnResult& r, const LearnOptions& opt) {
   }
   l["confusion"] = conf;
   l["gated"] = r.gated;
+  l["depth"] = Json{{"learned", r.depth.learned},
+                    {"fraction", opt.depth_fraction},
+                    {"good_samples", r.depth.good_samples},
+                    {"good_median", num_or_null(r.depth.good_median)},
+                    {"bad_below", r.depth.bad_below}};
   if (r.tracked_learned) {
     Json t = Json::object();
     for (int a = 0; a < 3; ++a) {

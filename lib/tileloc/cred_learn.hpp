@@ -79,9 +79,9 @@ struct CredSample {
   std::array<double, 3> rival_full{};    // the same over the whole tile period
   std::array<double, 3> sigma{};         // the fit's standard error per axis; NaN when absent
   bool photometric = false;              // sigma is the photometric refinement's
-  // x, y: the family's photometric grout depth over the other's (the grout-depth balance); NaN
-  // when the refinement did not succeed
-  std::array<double, 2> depth_balance{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  // x, y: the family's photometric grout depth (match.photometric.depth_x/y, for the grout-depth
+  // tests); NaN when the refinement did not succeed
+  std::array<double, 2> depth{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   std::array<double, 3> est{}, truth{};  // world pose estimate and truth
   std::array<double, 3> err{};           // labelling error (mod-space unless world_error)
   std::array<double, 3> world_err{};     // plain world error (theta wrapped to [-pi, pi))
@@ -111,6 +111,15 @@ struct LearnOptions {
   // measurement does is not trusted, even when no training bad lies there (the wrong fits a
   // training set lacks: tape, a wall).
   double polarity_quantile = 0.005;
+  // depth_min (CredibilityParams) is learned as depth_fraction times the median grout depth of
+  // the good measurements (each family's depth where its axis is good), when there are at least
+  // min_depth_samples of them; else, or with depth_fraction 0, the base's depth_min is kept. It is
+  // a floor under the floor's usual grout, not a search against the bads: the other thresholds
+  // are searched without it, so that they still hold on matches the refinement did not measure.
+  // The median, not a low quantile: a good family with its lines half under a wall is as shallow
+  // as a wrong one, and the median does not follow a few of them.
+  double depth_fraction = 0.5;
+  size_t min_depth_samples = 20;
   bool scaled_variance = true;  // learn variance_scale too (off, or a good trusted sample without
                                 // a sigma: 0, the constant variance only)
   bool fit_variance_exponents = true;  // and the variance model's exponents of sigma and contrast
@@ -150,10 +159,22 @@ struct AxisLearnStats {
   std::vector<std::string> notes;  // human-readable findings (overlap, no bad data, ...)
 };
 
+// What learn_credibility found on the grout depths (LearnOptions::depth_fraction).
+struct DepthLearnStats {
+  bool learned = false;        // depth_min was learned (else the base's was kept)
+  size_t good_samples = 0;     // good family depths the quantile is taken over
+  size_t bad_samples = 0;      // bad axes (x, y: their family's depth; theta: the deeper) with a depth
+  size_t bad_below = 0;        // of those, shallower than the learned depth_min
+  size_t good_below = 0;       // good family depths shallower than the learned depth_min
+  double good_median = std::numeric_limits<double>::quiet_NaN();  // the goods' median depth
+  double good_min = std::numeric_limits<double>::quiet_NaN();     // the goods' shallowest
+};
+
 struct LearnResult {
   CredibilityParams params;
   std::array<AxisLearnStats, 3> axes;
   size_t samples = 0, not_ok = 0;
+  DepthLearnStats depth;
   std::vector<CredibilityResult> assessed;  // per sample, with the learned params (the prior gate included)
   // The tracked thresholds (params.tracked): learned on the tracked samples alone. Their search
   // leaves a tracked sample's bad axis to the prior gate while the gate, with the learned

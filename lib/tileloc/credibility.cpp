@@ -284,6 +284,11 @@ CredibilityParams CredibilityParams::from_json(const Json& doc, const std::strin
       throw InputError(name, 0, "depth_balance_min", "must be a number in [0, 1]");
     p.depth_balance_min = g->get<double>();
   }
+  if (auto g = doc.find("depth_min"); g != doc.end() && !g->is_null()) {
+    if (!g->is_number() || !std::isfinite(g->get<double>()) || g->get<double>() < 0)
+      throw InputError(name, 0, "depth_min", "must be a finite number >= 0");
+    p.depth_min = g->get<double>();
+  }
   read_choice(doc, "grout", "grout", name, p.grout, parse_grout_polarity, "expected \"auto\", \"dark\" or \"light\"");
   if (auto t = doc.find("tracked"); t != doc.end() && !t->is_null()) {
     p.tracked = tracked_from_json(*t, name, p);
@@ -365,6 +370,7 @@ Json CredibilityParams::to_json() const {
   j["prior_gate"] = prior_gate;
   j["gate_variance_cap"] = gate_variance_cap;
   j["depth_balance_min"] = depth_balance_min;
+  j["depth_min"] = depth_min;
   j["grout"] = tileloc::to_string(grout);
   if (tracked) {
     Json t;
@@ -384,6 +390,15 @@ void CredibilityParams::save(const std::string& path) const { write_json_file(pa
 double LineEvidence::contrast_theta() const {
   return std::isnan(contrast_x) || std::isnan(contrast_y) ? std::numeric_limits<double>::quiet_NaN()
                                                           : std::min(contrast_x, contrast_y);
+}
+
+std::array<double, 3> LineEvidence::axis_depths() const {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto usable = [nan](double d) { return d > 0 && std::isfinite(d) ? d : nan; };
+  const double x = usable(depth_x), y = usable(depth_y);
+  // the deeper family; one that was not measured leaves the other's
+  const double theta = std::isnan(x) ? y : std::isnan(y) ? x : std::max(x, y);
+  return {x, y, theta};
 }
 
 std::array<double, 2> LineEvidence::depth_balance() const {
@@ -445,6 +460,24 @@ double trusted_variance(const AxisCredibilityParams& p, double sigma, double con
   return std::isfinite(v) && v > 0 ? v : p.variance;
 }
 
+void apply_depth_tests(CredibilityResult& r, const LineEvidence& evidence, const CredibilityParams& params) {
+  const std::array<double, 2> balance = evidence.depth_balance();
+  const std::array<double, 3> depth = evidence.axis_depths();
+  r.x.depth_balance = balance[0], r.y.depth_balance = balance[1];
+  AxisCredibility* axes[3] = {&r.x, &r.y, &r.theta};
+  for (size_t a = 0; a < 3; ++a) {
+    AxisCredibility& ac = *axes[a];
+    ac.depth = depth[a];
+    // NaN (not measured) passes both
+    const bool unbalanced = a < 2 && ac.depth_balance < params.depth_balance_min;
+    const bool shallow = params.depth_min > 0 && ac.depth < params.depth_min;
+    if (unbalanced || shallow) {
+      ac.trusted = false;
+      ac.variance.reset();
+    }
+  }
+}
+
 CredibilityResult assess_credibility(const ConfidenceFunction& theta, const ConfidenceFunction& x,
                                      const ConfidenceFunction& y, const LineEvidence& evidence,
                                      const CredibilityParams& params, const FitUncertainty& fit,
@@ -462,13 +495,7 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
     if (a->trusted) a->variance = trusted_variance(*p, s, c, fit.photometric);
   if (std::isfinite(fit.xy) && std::isfinite(fit.xtheta) && std::isfinite(fit.ytheta))
     r.correlation = std::array<double, 3>{fit.xy, fit.xtheta, fit.ytheta};
-  const std::array<double, 2> balance = evidence.depth_balance();
-  r.x.depth_balance = balance[0], r.y.depth_balance = balance[1];
-  for (AxisCredibility* a : {&r.x, &r.y})
-    if (a->depth_balance < params.depth_balance_min) {  // NaN: not measured, passes
-      a->trusted = false;
-      a->variance.reset();
-    }
+  apply_depth_tests(r, evidence, params);
   if (!r.theta.trusted) {
     r.x.trusted = r.y.trusted = false;
     r.x.variance.reset();
@@ -566,6 +593,7 @@ Json to_json(const AxisCredibility& a) {
   j["rival"] = std::isfinite(a.rival) ? Json(a.rival) : Json(nullptr);
   j["rival_window"] = std::isfinite(a.rival) && std::isfinite(a.rival_window) ? Json(a.rival_window) : Json(nullptr);
   j["depth_balance"] = std::isfinite(a.depth_balance) ? Json(a.depth_balance) : Json(nullptr);
+  j["depth"] = std::isfinite(a.depth) ? Json(a.depth) : Json(nullptr);
   j["trusted"] = a.trusted;
   j["variance"] = (a.trusted && a.variance) ? Json(*a.variance) : Json(nullptr);
   j["innovation"] = std::isfinite(a.innovation) ? Json(a.innovation) : Json(nullptr);

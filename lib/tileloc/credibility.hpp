@@ -149,6 +149,16 @@ struct CredibilityParams {
   // was more than 1/2 in off on one axis (the others were off on both, or by less than a tile's
   // tenth). Not learned: `tilecred learn` keeps the value it is given.
   double depth_balance_min = 0.7;
+  // The grout depth itself (gray levels times mm, as match.photometric.depth_x/y): x (y) is
+  // untrusted when its family's dips are shallower than depth_min, theta when both families' are
+  // (one family on its grout fixes the heading; 0 = off). A pose that clutter took over on both
+  // axes at once (a wall over most of the view) keeps the two depths in balance, but what its
+  // profiles find is shallower than the grout's: on the tilesim distracter frame where that
+  // happened, 6.1 and 7.3, where every good frame measured at least 13. The depth scales with
+  // the floor's grout and the exposure, so it is learned per floor (`tilecred learn`:
+  // LearnOptions::depth_fraction of a low quantile of the good measurements' depths); a match
+  // the refinement did not measure passes.
+  double depth_min = 0;
   // The floor's grout (the orientation of the edge polarities; "grout" in the file).
   GroutPolarity grout = GroutPolarity::automatic;
   // In the prior gate, a trusted axis's assigned variance counts at most gate_variance_cap times
@@ -207,6 +217,8 @@ struct AxisCredibility {
   double rival = std::numeric_limits<double>::quiet_NaN();     // offset functions only (x, y)
   // x, y: the family's grout depth over the other family's (LineEvidence); NaN = not measured
   double depth_balance = std::numeric_limits<double>::quiet_NaN();
+  // the grout depth the depth_min test uses (LineEvidence::axis_depths()); NaN = not measured
+  double depth = std::numeric_limits<double>::quiet_NaN();
   // the farthest a rival was looked for from the peak (rival_window(); m); infinite = the period
   double rival_window = std::numeric_limits<double>::infinity();
   bool trusted = false;
@@ -248,7 +260,15 @@ struct LineEvidence {
   // The grout-depth balance of x and y: {depth_x / depth_y, depth_y / depth_x}; NaN unless both
   // depths are positive and finite.
   std::array<double, 2> depth_balance() const;
+  // The depth each axis's depth_min test uses: x, y their family's, theta the deeper of the two
+  // (NaN when that is not a positive finite number).
+  std::array<double, 3> axis_depths() const;
 };
+
+// The grout-depth tests of a scored match (CredibilityParams::depth_balance_min and depth_min):
+// fills in each axis's depth_balance and depth and untrusts (variance cleared) the axes that
+// fail; a depth that was not measured passes. x and y are not made to follow theta here.
+void apply_depth_tests(CredibilityResult& r, const LineEvidence& evidence, const CredibilityParams& params);
 
 // The polarities oriented to the floor's grout, per axis (x, y, theta): positive = edges as the
 // grout's. Theta takes the larger of x and y: one family of true grout lines fixes the heading,

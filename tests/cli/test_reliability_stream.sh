@@ -42,7 +42,7 @@ run_pipe "$n"
 # Every record came through tilecred, in order, with its frame id and a cred object.
 awk -v n="$n" 'BEGIN { bad = 0 } {
     if (index($0, "{\"version\":1,\"frame\":" (NR - 1) ",") != 1) { bad = NR; exit }
-    if (index($0, "\"cred\":{\"x\":{\"rms\":null,\"mse\":null,\"contrast\":null,\"polarity\":null,\"rival\":null,\"rival_window\":null,\"depth_balance\":null,\"trusted\":false,\"variance\":null,\"innovation\":null}") == 0) { bad = NR; exit }
+    if (index($0, "\"cred\":{\"x\":{\"rms\":null,\"mse\":null,\"contrast\":null,\"polarity\":null,\"rival\":null,\"rival_window\":null,\"depth_balance\":null,\"depth\":null,\"trusted\":false,\"variance\":null,\"innovation\":null}") == 0) { bad = NR; exit }
   } END { if (bad || NR != n) { print "bad line " bad " of " NR; exit 1 } }' "cred-$n.jsonl" \
   || fail "tilecred lost, reordered or changed records of the $n-record stream"
 # One fused pose per frame, at the frame's time, times strictly increasing.

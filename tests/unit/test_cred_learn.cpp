@@ -809,3 +809,75 @@ TEST_CASE("cred_learn: the axes' own thresholds learn from a tracked failure wit
   CHECK(r.axes[kAxisX].trusted_bad == 0);
   for (size_t i : bads) CHECK(r.assessed[i].prior_gated);
 }
+
+TEST_CASE("cred_learn: depth_min is learned as a fraction of the good measurements' median grout depth") {
+  const double P = 12 * kInch;
+  LearnOptions opt;
+  std::mt19937 gen(7);
+  std::normal_distribution<double> depth(18.0, 1.5);
+  std::vector<CredSample> samples;
+  // 40 good frames refined with dips about 18 deep, and two that a wall took on every axis (30 mm
+  // and 1 deg off) whose confidence functions have a rival peak and whose dips are 6 and 7 deep
+  std::vector<double> good_depths;
+  for (int f = 0; f < 42; ++f) {
+    const bool bad = f >= 40;
+    const Pose2 truth{1.0 + 0.01 * f, 0.5, 0.02};
+    const double e = bad ? 0.03 : 0.001 * ((f % 3) - 1);
+    const Pose2 est{truth.x + e, truth.y + e, truth.theta + (bad ? deg2rad(1.0) : 0.0)};
+    const auto second = [bad](size_t at) { return bad ? std::optional<size_t>(at) : std::nullopt; };
+    Json rec = match_record(f, est, spike(-0.015, 0.00175, 21, 0, 11, 0.3, second(3)),
+                            spike(0, P / 100, 100, P, 20, 0.3, second(70)), spike(0, P / 100, 100, P, 60, 0.3, second(10)));
+    const double dx = bad ? 6.0 : depth(gen), dy = bad ? 7.0 : depth(gen);
+    if (!bad) good_depths.push_back(dx), good_depths.push_back(dy);
+    rec["match"]["photometric"] = Json{{"ok", true}, {"depth_x", dx}, {"depth_y", dy}};
+    samples.push_back(make_sample(rec, Where{"t.jsonl", f + 1}, truth, opt.label));
+  }
+  CHECK(samples[0].depth[0] == doctest::Approx(good_depths[0]));
+  std::sort(good_depths.begin(), good_depths.end());
+  const double median = 0.5 * (good_depths[39] + good_depths[40]);
+  const LearnResult r = learn_credibility(samples, opt);
+  CHECK(r.depth.learned);
+  CHECK(r.depth.good_samples == 80);
+  CHECK(r.depth.good_median == doctest::Approx(median));
+  CHECK(r.params.depth_min == doctest::Approx(0.5 * median));
+  CHECK(r.depth.good_below == 0);
+  CHECK(r.depth.bad_samples == 6);  // two frames, three axes each
+  CHECK(r.depth.bad_below == 6);
+  CHECK(r.axes[kAxisTheta].trusted_good == 40);
+  CHECK(r.axes[kAxisTheta].trusted_bad == 0);
+  // the learned file carries it, and tilecred applies it: a frame whose confidence functions look
+  // like the goods' but whose dips are as shallow as the wall's is untrusted on every axis
+  const CredibilityParams back = CredibilityParams::from_json(learned_params_json(r, opt), "learned.json");
+  CHECK(back.depth_min == doctest::Approx(r.params.depth_min));
+  Json wall = match_record(50, {}, spike(-0.015, 0.00175, 21, 0, 11, 0.3), spike(0, P / 100, 100, P, 20, 0.3),
+                           spike(0, P / 100, 100, P, 60, 0.3));
+  Json floor = wall;
+  CHECK(add_cred(floor, Where{"m.jsonl", 1}, back).theta.trusted);  // not refined: passes
+  wall["match"]["photometric"] = Json{{"ok", true}, {"depth_x", 6.5}, {"depth_y", 7.5}};
+  floor["match"]["photometric"] = Json{{"ok", true}, {"depth_x", 17.0}, {"depth_y", 19.0}};
+  const CredibilityResult cw = add_cred(wall, Where{"m.jsonl", 1}, back);
+  const CredibilityResult cf = add_cred(floor, Where{"m.jsonl", 2}, back);
+  CHECK_FALSE(cw.theta.trusted);
+  CHECK_FALSE(cw.x.trusted);
+  CHECK(wall["cred"]["theta"]["depth"].get<double>() == doctest::Approx(7.5));
+  CHECK(cf.theta.trusted == r.assessed[0].theta.trusted);
+  CHECK(cf.x.trusted == r.assessed[0].x.trusted);
+  CHECK(cf.theta.trusted);
+  const Json rep = learn_report(r, opt);
+  CHECK(rep["depth"]["bad_below"] == 6);
+  CHECK(rep["depth"]["depth_min"].get<double>() == doctest::Approx(0.5 * median));
+  // depth_fraction 0, or too few good depths: the base's depth_min is kept
+  LearnOptions off = opt;
+  off.depth_fraction = 0;
+  off.base.depth_min = 3.0;
+  CHECK(learn_credibility(samples, off).params.depth_min == 3.0);
+  LearnOptions few = off;
+  few.depth_fraction = 0.5;
+  few.min_depth_samples = 81;
+  const LearnResult rf = learn_credibility(samples, few);
+  CHECK_FALSE(rf.depth.learned);
+  CHECK(rf.params.depth_min == 3.0);
+  CHECK(rf.depth.bad_below == 0);  // 6 and 7 are not below 3
+  off.depth_fraction = 1.5;
+  CHECK_THROWS_AS(learn_credibility(samples, off), UsageError);
+}

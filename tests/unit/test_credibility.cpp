@@ -378,13 +378,23 @@ TEST_CASE("credibility: baseline removal restores the contrast of a function on 
   CHECK_THROWS_AS(CredibilityParams::from_json(Json::parse(R"({"x":{"baseline":"mode"}})")), InputError);
 }
 
-TEST_CASE("credibility: the grout-depth balance untrusts the family whose photometric dips are shallow") {
+// Three sharp confidence functions and thresholds that pass them: what is left to decide a
+// match's trust is the grout-depth tests.
+struct SharpMatch {
   ConfidenceFunction th = make(41, 0.0, 0.001745, 0.0, 1.0);
-  th.values[20] = 10;
   ConfidenceFunction x = make(100, 0.0015, 0.003, 0.3, 1.0), y = x;
-  x.values[10] = y.values[30] = 10;
   CredibilityParams p;
-  for (AxisCredibilityParams* a : {&p.x, &p.y, &p.theta}) a->rms_max = a->mse_max = 1, a->contrast_min = 0;
+  SharpMatch() {
+    th.values[20] = 10;
+    x.values[10] = y.values[30] = 10;
+    for (AxisCredibilityParams* a : {&p.x, &p.y, &p.theta}) a->rms_max = a->mse_max = 1, a->contrast_min = 0;
+  }
+};
+
+TEST_CASE("credibility: the grout-depth balance untrusts the family whose photometric dips are shallow") {
+  SharpMatch m;
+  const ConfidenceFunction &th = m.th, &x = m.x, &y = m.y;
+  CredibilityParams& p = m.p;
   const FitUncertainty fit;
   LineEvidence e;
   // no photometric result: nothing to compare, both trusted
@@ -417,4 +427,55 @@ TEST_CASE("credibility: the grout-depth balance untrusts the family whose photom
   Json bad = p.to_json();
   bad["depth_balance_min"] = 1.5;
   CHECK_THROWS_AS(CredibilityParams::from_json(bad, "p.json"), InputError);
+}
+
+TEST_CASE("credibility: depth_min untrusts a family whose grout dips are shallow, theta when both are") {
+  SharpMatch m;
+  const ConfidenceFunction &th = m.th, &x = m.x, &y = m.y;
+  CredibilityParams& p = m.p;
+  p.depth_balance_min = 0;  // the depth alone
+  const FitUncertainty fit;
+  LineEvidence e;
+  // off by default: the tilesim frame where a wall over 81% of the view took every axis (x, y
+  // and theta 123 mm, 108 mm and 0.93 deg off), its two families' dips 6.1 and 7.3 deep
+  e.depth_x = 6.1, e.depth_y = 7.3;
+  CHECK(p.depth_min == 0);
+  CredibilityResult r = assess_credibility(th, x, y, e, p, fit);
+  CHECK(r.theta.trusted);
+  CHECK(r.x.trusted);
+  CHECK(r.x.depth == doctest::Approx(6.1));
+  CHECK(r.theta.depth == doctest::Approx(7.3));  // the deeper family
+  // half the floor's usual 18: both families shallower, every axis untrusted
+  p.depth_min = 9.0;
+  r = assess_credibility(th, x, y, e, p, fit);
+  CHECK_FALSE(r.theta.trusted);
+  CHECK_FALSE(r.x.trusted);
+  CHECK_FALSE(r.y.trusted);
+  CHECK_FALSE(r.theta.variance.has_value());
+  CHECK(to_json(r)["theta"]["depth"].get<double>() == doctest::Approx(7.3));
+  // one family on its grout: the heading stands, only the shallow family is untrusted
+  e.depth_y = 16.0;
+  r = assess_credibility(th, x, y, e, p, fit);
+  CHECK(r.theta.trusted);
+  CHECK_FALSE(r.x.trusted);
+  CHECK(r.y.trusted);
+  CHECK(r.y.variance.has_value());
+  // both at the floor's depth: all trusted; not measured (no refinement): passes
+  e.depth_x = 15.0;
+  CHECK(assess_credibility(th, x, y, e, p, fit).x.trusted);
+  r = assess_credibility(th, x, y, LineEvidence{}, p, fit);
+  CHECK(r.x.trusted);
+  CHECK(r.theta.trusted);
+  CHECK(std::isnan(r.theta.depth));
+  CHECK(to_json(r)["x"]["depth"].is_null());
+  // the parameter file: read, written, checked
+  CHECK(CredibilityParams::from_json(p.to_json(), "p.json").depth_min == 9.0);
+  Json bad = p.to_json();
+  bad["depth_min"] = -1;
+  try {
+    (void)CredibilityParams::from_json(bad, "p.json");
+    FAIL("no error");
+  } catch (const InputError& err) {
+    CHECK(std::string(err.what()).find("depth_min") != std::string::npos);
+  }
 }
