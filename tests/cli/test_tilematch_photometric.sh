@@ -50,6 +50,32 @@ expect_exit 2 tilematch --photo-noise -1 --calib run/calib-exact.json run/noisy.
 # tilecred takes the refinement's sigmas: its variances follow them, not the edge fit's
 expect_exit 0 tilecred always.jsonl -o cred.jsonl
 [[ $(jq_py cred.jsonl 'sum(1 for r in recs if r["cred"]["x"]["trusted"])') -ge 4 ]] || fail "too few trusted frames"
+# the grout depth: tilecred compares the refinement's depths (theta: the deeper family) with
+# depth_min; a bound deeper than any grout untrusts every axis, 0 turns it off
+[[ $(jq_py cred.jsonl 'all(r["cred"]["x"]["depth"] == r["match"]["photometric"]["depth_x"] and r["cred"]["theta"]["depth"] == max(r["match"]["photometric"]["depth_x"], r["match"]["photometric"]["depth_y"]) for r in recs)') == True ]] \
+  || fail "cred depths are not the refinement's"
+expect_exit 0 tilecred --depth-min 1000 always.jsonl -o deep.jsonl
+[[ $(jq_py deep.jsonl 'any(r["cred"][a]["trusted"] for r in recs for a in ("x", "y", "theta"))') == False ]] \
+  || fail "--depth-min 1000: an axis still trusted"
+expect_exit 0 tilecred --depth-min 0 --depth-balance-min 0 always.jsonl -o nodepth.jsonl
+[[ $(jq_py nodepth.jsonl 'sum(1 for r in recs if r["cred"]["theta"]["trusted"])') -ge 4 ]] || fail "--depth-min 0: too few trusted"
+expect_exit 2 tilecred --depth-min -1 always.jsonl
+# tilecred learn: depth_min is half the good measurements' median depth (all 20 frames refined:
+# 40 family depths, every one good with the true poses as priors)
+expect_exit 0 tilematch --photometric always --calib run/calib-exact.json --no-timing -o always-all.jsonl run/pri.jsonl
+expect_exit 0 tilecred learn --truth run/truth.jsonl -o learned.json --report learned-report.json always-all.jsonl
+python3 - <<'PY' || fail "learned depth_min is not half the median good depth"
+import json, statistics
+d = [r["match"]["photometric"][k] for r in map(json.loads, open("always-all.jsonl")) for k in ("depth_x", "depth_y")]
+p, rep = json.load(open("learned.json")), json.load(open("learned-report.json"))
+assert rep["depth"]["learned"] and rep["depth"]["good_samples"] == 40, rep["depth"]
+assert abs(p["depth_min"] - 0.5 * statistics.median(d)) < 1e-9 * p["depth_min"], (p["depth_min"], statistics.median(d))
+assert rep["depth"]["good_below"] == 0
+PY
+expect_exit 0 tilecred learn --truth run/truth.jsonl --depth-fraction 0 -o kept.json always-all.jsonl
+[[ $(jq -r .depth_min kept.json) == "$(jq -r '.depth_min // 0' "$TILELOC_SRC/share/tileloc/credibility.json")" ]] \
+  || fail "--depth-fraction 0: depth_min not the base file's"
+expect_exit 2 tilecred learn --truth run/truth.jsonl --depth-fraction 1.5 -o bad.json always-all.jsonl
 # usage errors: a photometric option without --calib, a bad mode
 expect_exit 2 tilematch --photometric always off.jsonl
 expect_err "need --calib"
