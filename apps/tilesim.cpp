@@ -38,6 +38,10 @@ int main(int argc, char** argv) {
   tileloc::add_tile_options(app, grid);
   app.add_option("--speed", opt.speed, "Driving speed of the loop/straight presets in m/s (default 0.5)")
       ->type_name("M/S");
+  app.add_option("--stations", opt.stations,
+                 "static: stand at N poses in turn, the preset's and N-1 random ones, each through the four "
+                 "variants (default 1)")
+      ->type_name("N");
   app.add_option("--snapshots", opt.snapshots, "calib: number of snapshots (default 10)")->type_name("N");
   app.add_option("--pick-noise", opt.pick_noise, "calib: pick noise in pixels, std dev per axis (default 0.3)")
       ->type_name("PX");

@@ -4,9 +4,10 @@
 # PRESET:FRAMES (-1 = the preset's own length). The presets of random poses get 60 frames: with
 # 10-24, a ratio of assigned to measured variance scatters by more than 2x from sampling alone
 # (10 independent errors: 14% of the time), and frames as rare as a wall over 3/4 of the view
-# went unseen (two false trusts in 60-frame runs that 24-frame runs never showed). static is one
-# pose in four floor variants, so more frames would add no independent errors.
-BENCH_PRESETS=(loop:-1 straight:-1 static:20 noise:60 distracters:60 blur:60 metric:60)
+# went unseen (two false trusts in 60-frame runs that 24-frame runs never showed). static stands
+# at one pose per 20 frames (tilesim --stations): the frames of one pose share its error, so a
+# single pose's variance ratio was one draw (3.0 on seed 1, 0.75-1.4 on seeds 4 and 5).
+BENCH_PRESETS=(loop:-1 straight:-1 static:80 noise:60 distracters:60 blur:60 metric:60)
 
 # The start pose of a tracking run (no per-frame prior): its first true frame pose.
 start_of() {
@@ -17,13 +18,15 @@ tile_args() {
   jq -r '.grid | "--tile-x=\(.period_x)m --tile-y=\(.period_y)m"' "$1/run.json"
 }
 # render_preset PRESET:FRAMES OUT LOOP_RATE [tilesim options...]: a tilesim run of one benchmark
-# preset as Bayer frames (FRAMES -1 = the preset's default; LOOP_RATE frames/s for the loop).
+# preset as Bayer frames (FRAMES -1 = the preset's default; LOOP_RATE frames/s for the loop;
+# static: a station per 20 frames).
 render_preset() {
   local p=${1%%:*} n=${1##*:} out=$2 rate=$3
   shift 3
   local args=(--preset "$p" --bayer --out "$out")
   [[ $n != -1 ]] && args+=(--frames "$n")
   [[ $p == loop ]] && args+=(--rate "$rate")
+  [[ $p == static && $n -ge 40 ]] && args+=(--stations $((n / 20)))
   tilesim "${args[@]}" "$@"
 }
 has_prior() { jq -en 'first(inputs) | has("prior")' "$1/frames.jsonl" >/dev/null; }

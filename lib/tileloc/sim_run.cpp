@@ -297,38 +297,53 @@ Plan make_plan(const SimOptions& opt, const SimScene& base) {
   pl.rate = opt.rate > 0 ? opt.rate : 1.0;
 
   if (pr == "static") {
-    const Pose2 pose{3.21, 2.13, deg2rad(11.0)};
+    // Station 0 is the preset's pose; further stations (--stations) stand at random poses, each
+    // with its block of frames through the four variants, so that the errors of a static run
+    // are more than one pose's.
     const int n = nframes(20);
+    const int stations = std::max(1, std::min(opt.stations, std::max(n, 1)));
+    std::vector<Pose2> poses{Pose2{3.21, 2.13, deg2rad(11.0)}};
+    Rng rs(sim_hash(opt.seed, 0x57A710u));
+    while (static_cast<int>(poses.size()) < stations) poses.push_back(random_pose(rs));
     const char* variants[4] = {"control", "wood_x", "wood_y", "tarp"};
-    SimScene wx = base, wy = base;
-    Rng r2(sim_hash(opt.seed, 0x57A7u));
-    add_wood(wx, pose, r2, true, 2);
-    add_wood(wy, pose, r2, false, 2);
-    pl.scenes.push_back(wx);
-    pl.scenes.push_back(wy);
-    for (int i = 0; i < n; ++i) {
-      FramePlan f;
-      f.t = i / pl.rate;
-      f.truth = pose;
-      f.prior = make_prior(pose, rng);
-      const int var = n > 0 ? std::min(3, i * 4 / std::max(n, 1)) : 0;
-      f.sim["variant"] = variants[var];
-      if (var < 3) {
-        f.scene = var;
-      } else {  // a tarp, shaken between frames
-        SimScene t = base;
-        Rng r3(sim_hash(opt.seed, 0x7A49u));
-        SimTarp tarp = tarp_near(pose, r3, 2.1, 0.45, 1.5, 1.1, 0.0);
-        Rng r4(sim_hash(opt.seed, 0x5A4Eu + static_cast<std::uint64_t>(i)));
-        for (auto& c : tarp.corners) { c.x += r4.uni(-0.04, 0.04); c.y += r4.uni(-0.04, 0.04); }
-        tarp.seed = r4.next();
-        t.tarps.push_back(tarp);
-        pl.scenes.push_back(t);
-        f.scene = static_cast<int>(pl.scenes.size()) - 1;
+    for (int k = 0; k < stations; ++k) {
+      const Pose2& pose = poses[static_cast<size_t>(k)];
+      const int first = k * n / stations, end = (k + 1) * n / stations, nb = end - first;
+      SimScene wx = base, wy = base;
+      Rng r2(sim_hash(opt.seed, 0x57A7u) + static_cast<std::uint64_t>(k));
+      add_wood(wx, pose, r2, true, 2);
+      add_wood(wy, pose, r2, false, 2);
+      const int scene_wx = static_cast<int>(pl.scenes.size());
+      pl.scenes.push_back(wx);
+      pl.scenes.push_back(wy);
+      for (int i = first; i < end; ++i) {
+        FramePlan f;
+        f.t = i / pl.rate;
+        f.truth = pose;
+        f.prior = make_prior(pose, rng);
+        const int var = std::min(3, (i - first) * 4 / std::max(nb, 1));
+        f.sim["variant"] = variants[var];
+        if (stations > 1) f.sim["station"] = k;
+        if (var == 0) {
+          f.scene = 0;  // the base scene
+        } else if (var < 3) {
+          f.scene = scene_wx + var - 1;
+        } else {  // a tarp, shaken between frames
+          SimScene t = base;
+          Rng r3(sim_hash(opt.seed, 0x7A49u) + static_cast<std::uint64_t>(k));
+          SimTarp tarp = tarp_near(pose, r3, 2.1, 0.45, 1.5, 1.1, 0.0);
+          Rng r4(sim_hash(opt.seed, 0x5A4Eu + static_cast<std::uint64_t>(i)));
+          for (auto& c : tarp.corners) { c.x += r4.uni(-0.04, 0.04); c.y += r4.uni(-0.04, 0.04); }
+          tarp.seed = r4.next();
+          t.tarps.push_back(tarp);
+          pl.scenes.push_back(t);
+          f.scene = static_cast<int>(pl.scenes.size()) - 1;
+        }
+        pl.frames.push_back(f);
       }
-      pl.frames.push_back(f);
     }
-    pl.stationary_odom = true;
+    // a robot carried between stations: its odometry saw nothing of it, so there is none
+    pl.stationary_odom = stations == 1;
     return pl;
   }
   if (pr == "noise" || pr == "metric" || pr == "blur" || pr == "distracters") {
@@ -418,6 +433,8 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
   if (opt.frames < -1) throw UsageError("--frames must be >= 0");
   if (opt.rate < 0) throw UsageError("--rate must be positive");
   if (opt.leds < 0 || opt.leds > 48) throw UsageError("--leds must be 0..48");
+  if (opt.stations < 1) throw UsageError("--stations must be >= 1");
+  if (opt.stations > 1 && opt.preset != "static") throw UsageError("--stations: only for the static preset");
   if (opt.park_error < 0 || opt.park_angle_error < 0 || opt.pick_noise < 0)
     throw UsageError("--park-error, --park-angle-error and --pick-noise must be >= 0");
   const auto t_start = std::chrono::steady_clock::now();

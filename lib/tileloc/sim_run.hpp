@@ -29,6 +29,7 @@ struct SimOptions {
   std::optional<TileGrid> grid;  // overrides the preset's tile grid
   double speed = 0;              // m/s for moving presets; 0: the preset's default
   int snapshots = 0;             // calib: snapshots (0: frames or 10)
+  int stations = 1;              // static: poses the robot stands at in turn (frames split evenly)
   double pick_noise = 0.3;       // calib: pick noise, px (std dev per axis)
   double park_error = 0.008;     // calib: parking error, m (std dev per axis)
   double park_angle_error = 0.25 * kPi / 180;  // calib: parking heading error, rad (std dev)

@@ -25,6 +25,28 @@ head -c 2 st/frames/000000.pgm | grep -q P5 || fail "frames are not binary PGM"
 expect_exit 0 tilesim --preset static --frames 4 --threads 1 --latency 25ms --no-calib-exact -q -o st2
 for f in frames.jsonl truth.jsonl odom.jsonl frames/000003.pgm; do cmp -s "st/$f" "st2/$f" || fail "$f differs"; done
 
+# Stations: 8 frames at 2 poses, the preset's first, each through the four variants; a robot
+# carried between them has no odometry; one station is the plain static run.
+expect_exit 0 tilesim --preset static --frames 8 --stations 2 --threads 2 --no-calib-exact -q -o sta
+python3 - <<'EOF' || fail "static stations"
+import json
+f = [json.loads(l) for l in open("sta/frames.jsonl")]
+t = [r for r in map(json.loads, open("sta/truth.jsonl")) if r["kind"] == "frame"]
+assert [r["sim"]["station"] for r in f] == [0] * 4 + [1] * 4, [r["sim"].get("station") for r in f]
+assert [r["sim"]["variant"] for r in f] == ["control", "wood_x", "wood_y", "tarp"] * 2
+assert all(abs(r["x"] - 3.21) < 1e-12 and abs(r["y"] - 2.13) < 1e-12 for r in t[:4])
+assert len({(r["x"], r["y"], r["theta"]) for r in t[4:]}) == 1
+assert abs(t[4]["x"] - 3.21) + abs(t[4]["y"] - 2.13) > 0.1, t[4]
+assert all(abs(a["prior"]["x"] - b["x"]) < 0.081 for a, b in zip(f, t))
+EOF
+[ ! -s sta/odom.jsonl ] || fail "odometry across stations"
+expect_exit 0 tilesim --preset static --frames 4 --stations 1 --threads 1 --latency 25ms --no-calib-exact -q -o st1
+for f in frames.jsonl truth.jsonl odom.jsonl frames/000003.pgm; do cmp -s "st/$f" "st1/$f" || fail "--stations 1: $f differs"; done
+expect_exit 2 tilesim --preset static --stations 0 -o x
+expect_err "--stations"
+expect_exit 2 tilesim --preset noise --stations 2 -o x
+expect_err "only for the static preset"
+
 # Calibration snapshots with picks: pick noise ~0.3 px against the exact projections.
 expect_exit 0 tilesim --preset calib --snapshots 2 --threads 2 -o cal
 [ -s cal/calib-exact.json ] && [ -s cal/calib-exact.bin ] || fail "no exact calibration"
