@@ -12,22 +12,13 @@
 
 #include "tileloc/cli.hpp"
 #include "tileloc/errors.hpp"
+#include "tileloc/order_stats.hpp"
 
 namespace tileloc {
 namespace fs = std::filesystem;
 namespace {
 constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
 constexpr double kRayleighMedian = 1.1774100225154747;  // median of a Rayleigh(1) = sqrt(2 ln 2)
-
-double median_of(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  const size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + m, v.end());
-  double hi = v[m];
-  if (v.size() % 2) return hi;
-  const double lo = *std::max_element(v.begin(), v.begin() + m);
-  return 0.5 * (lo + hi);
-}
 
 cv::Point2d apply_h(const cv::Matx33d& H, cv::Point2d p) {
   const cv::Vec3d q = H * cv::Vec3d(p.x, p.y, 1.0);
@@ -73,7 +64,7 @@ bool robust_image_homography(const std::vector<cv::Point2d>& a, const std::vecto
     const cv::Point2d p = apply_h(H, a[i]);
     r.push_back(std::hypot(p.x - b[i].x, p.y - b[i].y));
   }
-  const double thr = std::max(3.0 * median_of(r) / kRayleighMedian, 1.0);
+  const double thr = std::max(3.0 * median(r) / kRayleighMedian, 1.0);
   std::vector<cv::Point2d> a2, b2;
   for (size_t i = 0; i < a.size(); ++i)
     if (r[i] <= thr) {
@@ -186,7 +177,7 @@ PointSet group_picks(const std::vector<Pick>& picks, const GroupOptions& opt) {
         us.push_back(aligned[i].x);
         vs.push_back(aligned[i].y);
       }
-      med[k] = {median_of(us), median_of(vs)};
+      med[k] = {median(us), median(vs)};
     }
   };
   compute_medians();
@@ -238,7 +229,7 @@ PointSet group_picks(const std::vector<Pick>& picks, const GroupOptions& opt) {
     for (int s = 0; s < ps.snapshots; ++s)
       ps.snapshot_stats[s].residual_rms = ps.snapshot_stats[s].picks ? std::sqrt(ss[s] / ps.snapshot_stats[s].picks) : 0.0;
   }
-  ps.pooled_sd = pooled.empty() ? 0.0 : median_of(pooled) / kRayleighMedian;
+  ps.pooled_sd = pooled.empty() ? 0.0 : median(pooled) / kRayleighMedian;
   for (size_t k = 0; k < members.size(); ++k) {
     CalibPoint cp;
     cp.median_u = med[k].x;
@@ -246,7 +237,7 @@ PointSet group_picks(const std::vector<Pick>& picks, const GroupOptions& opt) {
     double thr = std::numeric_limits<double>::infinity();
     if (opt.outliers.sigma > 0 && members[k].size() >= 3) {
       const double corr = std::sqrt(double(members[k].size()) / double(members[k].size() - 1));
-      const double own = corr * median_of(dist[k]) / kRayleighMedian;
+      const double own = corr * median(dist[k]) / kRayleighMedian;
       thr = std::max(opt.outliers.sigma * std::max(own, ps.pooled_sd), opt.outliers.min_px);
     }
     double sx = 0, sy = 0;

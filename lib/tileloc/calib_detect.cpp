@@ -10,6 +10,7 @@
 
 #include "tileloc/cli.hpp"
 #include "tileloc/errors.hpp"
+#include "tileloc/order_stats.hpp"
 #include "tileloc/frame_image.hpp"
 #include "tileloc/image_io.hpp"
 
@@ -67,11 +68,9 @@ bool refine_dark_centroid(const cv::Mat& img, cv::Point2d c, double half, double
       med = sigma = 0;
       return;
     }
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    med = v[v.size() / 2];
+    med = upper_median(v);
     for (double& x : v) x = std::abs(x - med);
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    sigma = std::max(0.5, 1.4826 * v[v.size() / 2]);
+    sigma = std::max(0.5, 1.4826 * upper_median(v));
   };
   for (int it = 0; it < 15; ++it) {
     double bg, sigma;

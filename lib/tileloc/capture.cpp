@@ -24,16 +24,6 @@
 namespace tileloc {
 namespace fs = std::filesystem;
 
-const char* pixel_format_name(PixelFormat p) {
-  return p == PixelFormat::bayer_rggb8 ? "bayer_rggb8" : "gray8";
-}
-
-std::optional<PixelFormat> parse_pixel_format(const std::string& s) {
-  if (s == "gray8") return PixelFormat::gray8;
-  if (s == "bayer_rggb8") return PixelFormat::bayer_rggb8;
-  return std::nullopt;
-}
-
 SensorKind parse_sensor_kind(const std::string& s) {
   if (s == "auto") return SensorKind::automatic;
   if (s == "gray") return SensorKind::gray;

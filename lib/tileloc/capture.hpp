@@ -20,17 +20,12 @@
 #include <opencv2/core.hpp>
 
 #include "tileloc/bayer.hpp"
+#include "tileloc/pixel_format.hpp"
 #include "tileloc/records.hpp"
 
 namespace tileloc {
 
 class RecordWriter;
-
-enum class PixelFormat { gray8, bayer_rggb8 };
-// "gray8" / "bayer_rggb8" (the record's "pixel" field).
-const char* pixel_format_name(PixelFormat p);
-// Parses a record's "pixel" value; returns nullopt for an unknown name.
-std::optional<PixelFormat> parse_pixel_format(const std::string& s);
 
 // What a source's 8-bit frames are when the source itself cannot tell (a colour camera in a
 // MONO8 mode sends its raw mosaic; an image directory may hold raw frames).

@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 
 #include "tileloc/errors.hpp"
+#include "tileloc/order_stats.hpp"
 #include "tileloc/svg_plot.hpp"
 
 namespace tileloc {
@@ -792,10 +793,8 @@ void learn_depth_min(const std::vector<CredSample>& samples, const LearnOptions&
   }
   st.good_samples = good.size();
   if (!good.empty()) {
-    std::sort(good.begin(), good.end());
-    st.good_min = good.front();
-    const size_t h = good.size() / 2;
-    st.good_median = good.size() % 2 ? good[h] : 0.5 * (good[h - 1] + good[h]);
+    st.good_min = *std::min_element(good.begin(), good.end());
+    st.good_median = median(good);
   }
   if (opt.depth_fraction > 0 && good.size() >= std::max<size_t>(opt.min_depth_samples, 1)) {
     res.params.depth_min = opt.depth_fraction * st.good_median;

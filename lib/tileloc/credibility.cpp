@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "tileloc/errors.hpp"
+#include "tileloc/order_stats.hpp"
 #include "tileloc/geometry.hpp"
 #include "tileloc/pose_update.hpp"
 
@@ -152,10 +153,7 @@ ConfidenceFunction subtract_baseline(const ConfidenceFunction& f, CredibilityBas
   if (b == CredibilityBaseline::min) {
     base = *std::min_element(v.begin(), v.end());
   } else {
-    const size_t mid = v.size() / 2;
-    std::nth_element(v.begin(), v.begin() + static_cast<long>(mid), v.end());
-    base = v[mid];
-    if (v.size() % 2 == 0) base = 0.5 * (base + *std::max_element(v.begin(), v.begin() + static_cast<long>(mid)));
+    base = median(std::move(v));
   }
   for (double& x : g.values) x = std::isfinite(x) ? std::max(0.0, x - base) : x;
   return g;

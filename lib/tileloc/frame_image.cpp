@@ -6,13 +6,10 @@
 namespace tileloc {
 namespace fs = std::filesystem;
 
-std::string to_string(PixelFormat p) { return p == PixelFormat::gray8 ? "gray8" : "bayer_rggb8"; }
-
 PixelFormat frame_pixel_format(const Json& rec, const Where& w) {
   if (!rec.contains("pixel")) return PixelFormat::gray8;
   const std::string s = require_string(rec, "pixel", w);
-  if (s == "gray8") return PixelFormat::gray8;
-  if (s == "bayer_rggb8") return PixelFormat::bayer_rggb8;
+  if (const std::optional<PixelFormat> p = parse_pixel_format(s)) return *p;
   throw_field_error(w, "pixel", "unknown pixel format \"" + s + "\" (expected \"gray8\" or \"bayer_rggb8\")");
 }
 

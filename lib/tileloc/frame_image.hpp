@@ -9,12 +9,10 @@
 #include <opencv2/core.hpp>
 
 #include "tileloc/bayer.hpp"
+#include "tileloc/pixel_format.hpp"
 #include "tileloc/records.hpp"
 
 namespace tileloc {
-
-enum class PixelFormat { gray8, bayer_rggb8 };
-std::string to_string(PixelFormat p);
 
 struct FrameImage {
   cv::Mat gray;                // CV_8UC1

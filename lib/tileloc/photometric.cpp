@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 
 #include "tileloc/errors.hpp"
+#include "tileloc/order_stats.hpp"
 #include "tileloc/stopwatch.hpp"
 
 namespace tileloc {
@@ -138,13 +139,6 @@ void classify_chunk(const float* xs, const float* ys, size_t len, const BinGeome
     cell[j] = on_x * bx + on_y * by;
     along[j] = static_cast<float>(on_x) * ry + static_cast<float>(on_y) * rx;
   }
-}
-
-// The upper median of v (the element at size / 2 once sorted); reorders v, which must not be
-// empty.
-double upper_median(std::vector<double>& v) {
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
 }
 
 // Grout takes the same depth out of every profile (PhotometricSlice::depth), so a dip several
