@@ -231,6 +231,9 @@ void print_summary(const LearnResult& r) {
       std::snprintf(buf, sizeof buf, "grout depth: depth_min %.3g kept (%zu good depths)", r.params.depth_min,
                     d.good_samples);
     log_info(buf);
+    if (d.learned && 100 * d.good_below > d.good_samples)
+      log_warn("grout depth: " + std::to_string(d.good_below) + " of " + std::to_string(d.good_samples) +
+               " good depths lie below depth_min: the floor's grout depth varies more than --depth-fraction allows");
   }
   if (!r.tracked_learned) {
     if (r.tracked_samples > 0)
@@ -410,7 +413,7 @@ int main(int argc, char** argv) {
                     "The polarity bound is at least this quantile of the goods' polarities (default 0.005; 0 = none)")
       ->type_name("Q");
   learn->add_option("--depth-fraction", lc.opt.depth_fraction,
-                    "Learn depth_min as F times the good measurements' median grout depth (default 0.5; 0 = keep "
+                    "Learn depth_min as F times the good measurements' median grout depth (default 0.65; 0 = keep "
                     "the --params file's)")
       ->type_name("F");
   learn->add_flag("--constant-variance", [&lc](std::int64_t) { lc.opt.scaled_variance = false; },

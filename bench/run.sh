@@ -14,7 +14,7 @@
 #   BENCH_QUICK=1       small frame counts and one pass (a smoke run, numbers are noisier)
 #   BENCH_LONG=0|1      also measure tilematch's peak RSS at 20,000 frames (default 1, 0 with QUICK)
 #   BENCH_NO_README=1   do not touch README.md
-#   BENCH_FRESH_SEEDS="4 5"  tilesim seeds of the unseen-data check (default 4 5; 4 with QUICK)
+#   BENCH_FRESH_SEEDS="4 5 6 7"  tilesim seeds of the unseen-data check (default 4 5 6 7; 4 with QUICK)
 #   BENCH_REUSE=1       with BENCH_SCRATCH: keep the tilesim runs and the speed results already
 #                       there (development only: the published numbers come from a full run)
 set -euo pipefail
@@ -167,8 +167,10 @@ fi
 # ------------------------------------------------------------------ unseen seeds, shipped thresholds
 # The shipped share/tileloc/credibility.json is learned on seeds 2 and 3 (learn_shipped_credibility.sh),
 # the folds above on seed 1; these runs use other seeds, so neither set of thresholds has seen them.
+# Seeds 4 and 5 have been looked at during development (the default --depth-fraction was chosen
+# with a failure of seed 5 in view); 6 and 7 were added afterwards, unseen.
 FRESH_SEEDS=${BENCH_FRESH_SEEDS:-}
-[[ -z $FRESH_SEEDS ]] && { [[ $QUICK == 1 ]] && FRESH_SEEDS="4" || FRESH_SEEDS="4 5"; }
+[[ -z $FRESH_SEEDS ]] && { [[ $QUICK == 1 ]] && FRESH_SEEDS="4" || FRESH_SEEDS="4 5 6 7"; }
 mkdir -p "$S/fresh" "$S/fresh-fold"
 rm -f "$S"/fresh/*.json "$S"/fresh-fold/*.json
 fresh_names=()

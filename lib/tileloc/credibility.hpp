@@ -156,7 +156,7 @@ struct CredibilityParams {
   // profiles find is shallower than the grout's: on the tilesim distracter frame where that
   // happened, 6.1 and 7.3, where every good frame measured at least 13. The depth scales with
   // the floor's grout and the exposure, so it is learned per floor (`tilecred learn`:
-  // LearnOptions::depth_fraction of a low quantile of the good measurements' depths); a match
+  // LearnOptions::depth_fraction of the good measurements' median depth); a match
   // the refinement did not measure passes.
   double depth_min = 0;
   // The floor's grout (the orientation of the edge polarities; "grout" in the file).

@@ -60,16 +60,16 @@ expect_exit 0 tilecred --depth-min 1000 always.jsonl -o deep.jsonl
 expect_exit 0 tilecred --depth-min 0 --depth-balance-min 0 always.jsonl -o nodepth.jsonl
 [[ $(jq_py nodepth.jsonl 'sum(1 for r in recs if r["cred"]["theta"]["trusted"])') -ge 4 ]] || fail "--depth-min 0: too few trusted"
 expect_exit 2 tilecred --depth-min -1 always.jsonl
-# tilecred learn: depth_min is half the good measurements' median depth (all 20 frames refined:
+# tilecred learn: depth_min is 0.65 of the good measurements' median depth (all 20 frames refined:
 # 40 family depths, every one good with the true poses as priors)
 expect_exit 0 tilematch --photometric always --calib run/calib-exact.json --no-timing -o always-all.jsonl run/pri.jsonl
 expect_exit 0 tilecred learn --truth run/truth.jsonl -o learned.json --report learned-report.json always-all.jsonl
-python3 - <<'PY' || fail "learned depth_min is not half the median good depth"
+python3 - <<'PY' || fail "learned depth_min is not 0.65 of the median good depth"
 import json, statistics
 d = [r["match"]["photometric"][k] for r in map(json.loads, open("always-all.jsonl")) for k in ("depth_x", "depth_y")]
 p, rep = json.load(open("learned.json")), json.load(open("learned-report.json"))
 assert rep["depth"]["learned"] and rep["depth"]["good_samples"] == 40, rep["depth"]
-assert abs(p["depth_min"] - 0.5 * statistics.median(d)) < 1e-9 * p["depth_min"], (p["depth_min"], statistics.median(d))
+assert abs(p["depth_min"] - 0.65 * statistics.median(d)) < 1e-9 * p["depth_min"], (p["depth_min"], statistics.median(d))
 assert rep["depth"]["good_below"] == 0
 PY
 expect_exit 0 tilecred learn --truth run/truth.jsonl --depth-fraction 0 -o kept.json always-all.jsonl

@@ -839,7 +839,8 @@ TEST_CASE("cred_learn: depth_min is learned as a fraction of the good measuremen
   CHECK(r.depth.learned);
   CHECK(r.depth.good_samples == 80);
   CHECK(r.depth.good_median == doctest::Approx(median));
-  CHECK(r.params.depth_min == doctest::Approx(0.5 * median));
+  CHECK(opt.depth_fraction == 0.65);
+  CHECK(r.params.depth_min == doctest::Approx(0.65 * median));
   CHECK(r.depth.good_below == 0);
   CHECK(r.depth.bad_samples == 6);  // two frames, three axes each
   CHECK(r.depth.bad_below == 6);
@@ -865,19 +866,23 @@ TEST_CASE("cred_learn: depth_min is learned as a fraction of the good measuremen
   CHECK(cf.theta.trusted);
   const Json rep = learn_report(r, opt);
   CHECK(rep["depth"]["bad_below"] == 6);
-  CHECK(rep["depth"]["depth_min"].get<double>() == doctest::Approx(0.5 * median));
+  CHECK(rep["depth"]["depth_min"].get<double>() == doctest::Approx(0.65 * median));
   // depth_fraction 0, or too few good depths: the base's depth_min is kept
   LearnOptions off = opt;
   off.depth_fraction = 0;
   off.base.depth_min = 3.0;
   CHECK(learn_credibility(samples, off).params.depth_min == 3.0);
   LearnOptions few = off;
-  few.depth_fraction = 0.5;
+  few.depth_fraction = 0.65;
   few.min_depth_samples = 81;
   const LearnResult rf = learn_credibility(samples, few);
   CHECK_FALSE(rf.depth.learned);
   CHECK(rf.params.depth_min == 3.0);
   CHECK(rf.depth.bad_below == 0);  // 6 and 7 are not below 3
+  // a fraction of 1: the median itself, which half the good depths lie below
+  LearnOptions all = opt;
+  all.depth_fraction = 1;
+  CHECK(learn_credibility(samples, all).depth.good_below == 40);
   off.depth_fraction = 1.5;
   CHECK_THROWS_AS(learn_credibility(samples, off), UsageError);
 }
