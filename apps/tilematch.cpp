@@ -198,7 +198,8 @@ int main(int argc, char** argv) {
   std::string photometric = "auto";
   app.add_option("--photometric", photometric,
                  "With --calib: refine the pose on the gray image's grout lines: auto (default; where a family's "
-                 "contrast is below --photo-contrast or the image's noise above --photo-noise), always, off")
+                 "contrast is below --photo-contrast, the image's noise above --photo-noise or a family's edge polarity below "
+                 "--photo-polarity), always, off")
       ->type_name("MODE")
       ->check(CLI::IsMember({"auto", "always", "off"}));
   app.add_option("--photo-contrast", opt.photo_contrast,
@@ -208,6 +209,10 @@ int main(int argc, char** argv) {
                  "With --photometric auto: refine also where the gray image's noise is above N gray levels "
                  "(default 1.6; 0: not for the noise)")
       ->type_name("N");
+  app.add_option("--photo-polarity", opt.photo_polarity,
+                 "With --photometric auto: refine also where a family's edge polarity, oriented as the grout, is "
+                 "below P (default 0.4; -1: not for the polarity)")
+      ->type_name("P");
   add_length_option(app, "--grout-width", opt.photo.grout_width,
                     "Photometric refinement: nominal grout width (default 3mm)");
   add_length_option(app, "--photo-window", opt.photo.window,
@@ -253,9 +258,9 @@ int main(int argc, char** argv) {
       if (m.opt.photometric != PhotometricMode::off)
         m.floor = std::make_unique<FloorPixels>(FloorPixels::from_calib(*calib, m.opt.photo.sample));
     } else if (app.count("--photometric") || app.count("--photo-contrast") || app.count("--photo-noise") ||
-               app.count("--grout-width") ||
+               app.count("--photo-polarity") || app.count("--grout-width") ||
                app.count("--photo-window") || app.count("--photo-slice") || app.count("--photo-sample")) {
-      throw UsageError("the photometric options (--photometric, --photo-contrast, --photo-noise, --grout-width, "
+      throw UsageError("the photometric options (--photometric, --photo-contrast, --photo-noise, --photo-polarity, --grout-width, "
                        "--photo-window, --photo-slice, --photo-sample) need --calib: plan-view images carry no gray image");
     } else if (edge_cli_options_given(edge_cli)) {
       throw UsageError("the edge options (--detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask, "

@@ -886,6 +886,7 @@ void validate(const MatchOptions& o) {
   if (o.hough_stride < 1 || o.hough_stride > 64) bad("--hough-stride: must be in [1, 64]");
   if (!(o.photo_contrast >= 0) || !std::isfinite(o.photo_contrast)) bad("--photo-contrast: must be a non-negative number");
   if (!(o.photo_noise >= 0) || !std::isfinite(o.photo_noise)) bad("--photo-noise: must be a non-negative number");
+  if (!(o.photo_polarity >= -1 && o.photo_polarity <= 1)) bad("--photo-polarity: must be in [-1, 1]");
   validate(o.photo);
 }
 
@@ -1081,11 +1082,22 @@ void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPi
   // the clutter beside them the edge fit is within about 2 mm and 0.1 deg already, and the
   // refinement would cost about as much as the rest of the frame.
   // Under heavy sensor noise the edges can still stand out while the fit is several millimetres
-  // off: the image's noise is the second trigger (about 0.03 ms to measure).
-  if (o.photometric == PhotometricMode::automatic && !(std::min(m.contrast_x, m.contrast_y) < o.photo_contrast)) {
-    if (!(o.photo_noise > 0)) return;
-    m.image_noise = image_noise(gray, demosaiced);
-    if (!(m.image_noise > o.photo_noise)) return;
+  // off: the image's noise is the second trigger (about 0.03 ms to measure). A family whose
+  // edges disagree with the grout's polarity is the third (MatchOptions::photo_polarity).
+  if (o.photometric == PhotometricMode::always) {
+    m.photo_trigger = "always";
+  } else if (std::min(m.contrast_x, m.contrast_y) < o.photo_contrast) {
+    m.photo_trigger = "contrast";
+  } else {
+    const double sign = m.polarity_x + m.polarity_y < 0 ? -1.0 : 1.0;  // the grout's, as tilecred's auto
+    const double weakest = std::min(sign * m.polarity_x, sign * m.polarity_y);  // NaN: no gradients
+    if (o.photo_noise > 0) m.image_noise = image_noise(gray, demosaiced);
+    if (m.image_noise > o.photo_noise)
+      m.photo_trigger = "noise";
+    else if (o.photo_polarity > -1 && weakest < o.photo_polarity)
+      m.photo_trigger = "polarity";
+    else
+      return;
   }
   const PhotometricResult p = refine_photometric(gray, floor, o.grid, m.pose, o.photo, ws);
   m.photometric = p;
@@ -1150,6 +1162,7 @@ Json to_json(const MatchResult& r, const MatchOptions& o) {
   if (r.photometric) {
     const PhotometricResult& p = *r.photometric;
     Json ph = Json{{"ok", p.ok}};
+    if (r.photo_trigger) ph["trigger"] = r.photo_trigger;
     if (!p.ok) ph["reason"] = p.reason;
     ph["slices_x"] = p.slices_x;
     ph["slices_y"] = p.slices_y;

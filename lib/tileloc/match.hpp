@@ -42,8 +42,9 @@ enum class LineModel {
 // at hand: tilematch --calib).
 enum class PhotometricMode {
   off,
-  automatic,  // where the edge fit is weak: a family's grid-line contrast below photo_contrast, or
-              // the image's noise (image_noise()) above photo_noise
+  automatic,  // where the edge fit is weak: a family's grid-line contrast below photo_contrast,
+              // the image's noise (image_noise()) above photo_noise, or a family's edge polarity
+              // below photo_polarity
   always,
 };
 
@@ -81,6 +82,14 @@ struct MatchOptions {
   // 1.6 refines the noise preset's frames from a read noise of about 3.5 DN up, and no frame of
   // the other presets (at most 1.32).
   double photo_noise = 1.6;
+  // automatic: refine also when a family's edge polarity, oriented as the grout (the sign of the
+  // two families' sum), is below this; -1 = never for the polarity. Such a family's fit sits
+  // partly on edges that are not the grout's (a wall's, a strip's), and the heading, which the
+  // fit takes from both families, leans with it: on the tilesim runs (seeds 1, 4-7) three of the
+  // four trusted headings more than 0.3 deg off, none refined, had a family at 0.13-0.39, and
+  // the refinement brought the worst (0.53 deg, a wall over a third of the view) to 0.02 deg.
+  // 0.4 refines 1% of the loop's frames and 7% of the distracter preset's.
+  double photo_polarity = 0.4;
   PhotometricOptions photo;
 };
 
@@ -122,6 +131,9 @@ struct MatchResult {
   // The photometric refinement, when it was tried (refine_match_photometric): when ok, `pose`
   // is its pose and tilecred takes its uncertainty instead of the edge fit's.
   std::optional<PhotometricResult> photometric;
+  // Why refine_match_photometric refined ("always", "contrast", "noise", "polarity"); null when
+  // it did not.
+  const char* photo_trigger = nullptr;
   // The gray image's noise (image_noise()) when refine_match_photometric measured it (the
   // automatic mode's second trigger); NaN otherwise.
   double image_noise = std::numeric_limits<double>::quiet_NaN();

@@ -12,8 +12,8 @@ with_truth_priors run run/pri.jsonl
 tail -n 8 run/pri.jsonl > run/noisy.jsonl
 expect_exit 0 tilematch --photometric off --calib run/calib-exact.json --no-timing -o off.jsonl run/noisy.jsonl
 expect_exit 0 tilematch --photometric always --calib run/calib-exact.json -o always.jsonl run/noisy.jsonl
-expect_exit 0 tilematch --photo-contrast 1.7 --photo-noise 0 --calib run/calib-exact.json --no-timing -o auto.jsonl run/noisy.jsonl
-expect_exit 0 tilematch --photo-contrast 0 --calib run/calib-exact.json --no-timing -o auto-noise.jsonl run/pri.jsonl
+expect_exit 0 tilematch --photo-contrast 1.7 --photo-noise 0 --photo-polarity -1 --calib run/calib-exact.json --no-timing -o auto.jsonl run/noisy.jsonl
+expect_exit 0 tilematch --photo-contrast 0 --photo-polarity -1 --calib run/calib-exact.json --no-timing -o auto-noise.jsonl run/pri.jsonl
 cat > errors.py <<'PY'
 import json, math, sys
 truth = {t["frame"]: t for t in map(json.loads, open("run/truth.jsonl")) if t["kind"] == "frame"}

@@ -1,6 +1,8 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <limits>
+#include <string>
 
 #include <opencv2/core.hpp>
 
@@ -210,6 +212,66 @@ TEST_CASE("photometric: refine_match_photometric follows the mode and the contra
   CHECK(j["photometric"]["ok"].get<bool>());
   CHECK(j["photometric"]["sigma_x"].get<double>() > 0);
   CHECK(j["pose"]["x"].get<double>() == doctest::Approx(m.pose.x));
+}
+
+TEST_CASE("photometric: automatic mode refines a frame with a family whose edges disagree with the grout") {
+  const Pose2 truth{2.13, -1.41, 0.37};
+  const Frame f = render(truth, 1.2, 3);
+  const FloorPixels fp = FloorPixels::from_calib(f.table);
+  PlanOptions po;
+  po.gradients = true;
+  const PlanEdges e = plan_edges(f.gray, f.table, po);
+  MatchOptions mo;
+  mo.grid = f.scene.grid;
+  mo.photo_contrast = 1.0;  // neither the contrast nor the noise calls for it
+  const MatchResult m0 = match_frame(e, Pose2{truth.x + 0.02, truth.y, truth.theta}, mo);
+  REQUIRE(m0.ok);
+  REQUIRE(std::min(m0.contrast_x, m0.contrast_y) > mo.photo_contrast);
+  // a clean floor: both families' edges are the grout's
+  REQUIRE(std::min(m0.polarity_x, m0.polarity_y) > mo.photo_polarity);
+  MatchResult m = m0;
+  refine_match_photometric(m, f.gray, fp, mo);
+  CHECK_FALSE(m.photometric.has_value());
+  CHECK(m.photo_trigger == nullptr);
+  CHECK_FALSE(to_json(m, mo).contains("photometric"));
+  // one family's fit on other edges (polarity 0.13, as on the tilesim loop frame a wall took
+  // the heading of, 0.53 deg off): refined, and the record says why
+  m = m0;
+  m.polarity_y = 0.13;
+  refine_match_photometric(m, f.gray, fp, mo);
+  REQUIRE(m.photometric.has_value());
+  CHECK(m.photometric->ok);
+  CHECK(std::string(m.photo_trigger) == "polarity");
+  CHECK(to_json(m, mo)["photometric"]["trigger"] == "polarity");
+  CHECK(pos_err_mm(m.pose, truth) < 1.0);
+  // the polarity is oriented as the grout: the same magnitudes of the other sign (light grout,
+  // or gradients of the other convention) are alike
+  m = m0;
+  m.polarity_x = -m0.polarity_x, m.polarity_y = -m0.polarity_y;
+  refine_match_photometric(m, f.gray, fp, mo);
+  CHECK_FALSE(m.photometric.has_value());
+  // the trigger off; no gradients (NaN polarity): not refined
+  m = m0;
+  m.polarity_y = 0.13;
+  mo.photo_polarity = -1;
+  refine_match_photometric(m, f.gray, fp, mo);
+  CHECK_FALSE(m.photometric.has_value());
+  mo.photo_polarity = 0.4;
+  m = m0;
+  m.polarity_x = m.polarity_y = std::numeric_limits<double>::quiet_NaN();
+  refine_match_photometric(m, f.gray, fp, mo);
+  CHECK_FALSE(m.photometric.has_value());
+  // the other triggers name themselves
+  m = m0;
+  mo.photo_contrast = 10;
+  refine_match_photometric(m, f.gray, fp, mo);
+  CHECK(std::string(m.photo_trigger) == "contrast");
+  m = m0;
+  mo.photometric = PhotometricMode::always;
+  refine_match_photometric(m, f.gray, fp, mo);
+  CHECK(std::string(m.photo_trigger) == "always");
+  mo.photo_polarity = 1.5;
+  CHECK_THROWS_AS(validate(mo), UsageError);
 }
 
 TEST_CASE("photometric: image_noise measures the pixel noise, not the floor's shading or its grout") {
