@@ -231,7 +231,7 @@ void print_summary(const LearnResult& r) {
       std::snprintf(buf, sizeof buf, "grout depth: depth_min %.3g kept (%zu good depths)", r.params.depth_min,
                     d.good_samples);
     log_info(buf);
-    if (d.learned && 100 * d.good_below > d.good_samples)
+    if (d.learned && 20 * d.good_below > d.good_samples)
       log_warn("grout depth: " + std::to_string(d.good_below) + " of " + std::to_string(d.good_samples) +
                " good depths lie below depth_min: the floor's grout depth varies more than --depth-fraction allows");
   }
