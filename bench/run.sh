@@ -167,8 +167,9 @@ fi
 # ------------------------------------------------------------------ unseen seeds, shipped thresholds
 # The shipped share/tileloc/credibility.json is learned on seeds 2 and 3 (learn_shipped_credibility.sh),
 # the folds above on seed 1; these runs use other seeds, so neither set of thresholds has seen them.
-# Seeds 4 and 5 have been looked at during development (the default --depth-fraction was chosen
-# with a failure of seed 5 in view); 6 and 7 were added afterwards, unseen.
+# Seeds 4 to 6 have been looked at during development (the default --depth-fraction was chosen
+# with a failure of seed 5 in view, tilematch's --photo-polarity with one of seed 6); 7 was
+# added afterwards, unseen.
 FRESH_SEEDS=${BENCH_FRESH_SEEDS:-}
 [[ -z $FRESH_SEEDS ]] && { [[ $QUICK == 1 ]] && FRESH_SEEDS="4" || FRESH_SEEDS="4 5 6 7"; }
 mkdir -p "$S/fresh" "$S/fresh-fold"
