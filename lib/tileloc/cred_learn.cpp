@@ -1183,6 +1183,29 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
       all.push_back(hp);
     }
   }
+  {  // the grout depth each axis's depth test compares (theta: the deeper family), all measured samples
+    std::vector<double> dv;
+    std::vector<bool> dg;
+    double dhi = std::max(1.0, r.params.depth_min);
+    for (const CredSample& s : samples) {
+      if (!s.ok) continue;
+      LineEvidence e;
+      e.depth_x = s.depth[0], e.depth_y = s.depth[1];
+      const std::array<double, 3> d = e.axis_depths();
+      for (size_t a = 0; a < 3; ++a) {
+        if (std::isnan(d[a]) || (!s.good[a] && !s.bad[a])) continue;
+        dv.push_back(d[a]), dg.push_back(s.good[a]);
+        dhi = std::max(dhi, d[a]);
+      }
+    }
+    if (!dv.empty()) {
+      SvgChart hd = hist_chart("Grout depth (x, y: the family's; theta: the deeper)", "depth (gray levels x mm)", dv, dg,
+                               r.params.depth_min, r.params.depth_min > 0 ? fmt(r.params.depth_min) : "not used", 0.0,
+                               dhi * 1.05, bins);
+      hd.save(dir / "hist_depth.svg");
+      all.push_back(hd);
+    }
+  }
   save_svg_grid(dir / "histograms.svg", all, all.size() > 6 ? 3 : 2);
 
   // scatter of the errors coloured by trusted/untrusted

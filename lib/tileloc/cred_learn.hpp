@@ -235,8 +235,9 @@ Json learn_report(const LearnResult& r, const LearnOptions& opt);
 Json learned_params_json(const LearnResult& r, const LearnOptions& opt);
 
 // Pictures (SVG, atomic): histograms of each credibility value for good and bad with the chosen
-// threshold (hist_<axis>_<rms|mse|contrast>.svg, contrast when the samples carry it, and all of
-// them in histograms.svg), scatter of the errors coloured by trusted/untrusted (scatter_x.svg,
+// threshold (hist_<axis>_<rms|mse|contrast|rival|polarity>.svg, contrast and polarity when the
+// samples carry them, and hist_depth.svg, the grout depths against depth_min, when some were
+// refined; all of them in histograms.svg), scatter of the errors coloured by trusted/untrusted (scatter_x.svg,
 // scatter_y.svg, scatter_theta.svg).
 void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredSample>& samples,
                        const LearnResult& r, const LearnOptions& opt, int bins = 40);

@@ -866,6 +866,10 @@ TEST_CASE("cred_learn: depth_min is learned as a fraction of the good measuremen
   CHECK(cf.theta.trusted);
   const Json rep = learn_report(r, opt);
   CHECK(rep["depth"]["bad_below"] == 6);
+  const auto dir = std::filesystem::temp_directory_path() / "tileloc_test_cred_learn_depth";
+  write_learn_plots(dir, samples, r, opt, 20);
+  CHECK(std::filesystem::file_size(dir / "hist_depth.svg") > 500);
+  std::filesystem::remove_all(dir);
   CHECK(rep["depth"]["depth_min"].get<double>() == doctest::Approx(0.65 * median));
   // depth_fraction 0, or too few good depths: the base's depth_min is kept
   LearnOptions off = opt;
