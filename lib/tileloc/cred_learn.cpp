@@ -648,9 +648,7 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
     }
     // the grout-depth tests, as tilecred applies them (the thresholds are searched without them,
     // so they do not lean on them)
-    LineEvidence depths;
-    depths.depth_x = s.depth[0], depths.depth_y = s.depth[1];
-    apply_depth_tests(cr, depths, applied);
+    apply_depth_tests(cr, s.depth_evidence(), applied);
     if (!cr.theta.trusted) cr.x.trusted = cr.y.trusted = false;
     cr.correlation = s.correlation;
     for (int a = 0; a < 3; ++a) {
@@ -804,9 +802,7 @@ void learn_depth_min(const std::vector<CredSample>& samples, const LearnOptions&
     st.good_below = static_cast<size_t>(std::count_if(good.begin(), good.end(), [&](double d) { return d < res.params.depth_min; }));
   for (const CredSample& s : samples) {
     if (!s.ok) continue;
-    LineEvidence e;
-    e.depth_x = s.depth[0], e.depth_y = s.depth[1];
-    const std::array<double, 3> d = e.axis_depths();
+    const std::array<double, 3> d = s.depth_evidence().axis_depths();
     for (size_t a = 0; a < 3; ++a) {
       if (!s.bad[a] || std::isnan(d[a])) continue;
       ++st.bad_samples;
@@ -1189,9 +1185,7 @@ void write_learn_plots(const std::filesystem::path& dir, const std::vector<CredS
     double dhi = std::max(1.0, r.params.depth_min);
     for (const CredSample& s : samples) {
       if (!s.ok) continue;
-      LineEvidence e;
-      e.depth_x = s.depth[0], e.depth_y = s.depth[1];
-      const std::array<double, 3> d = e.axis_depths();
+      const std::array<double, 3> d = s.depth_evidence().axis_depths();
       for (size_t a = 0; a < 3; ++a) {
         if (std::isnan(d[a]) || (!s.good[a] && !s.bad[a])) continue;
         dv.push_back(d[a]), dg.push_back(s.good[a]);

@@ -82,6 +82,12 @@ struct CredSample {
   // x, y: the family's photometric grout depth (match.photometric.depth_x/y, for the grout-depth
   // tests); NaN when the refinement did not succeed
   std::array<double, 2> depth{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  // The depths as the grout-depth tests read them (LineEvidence with depth_x/y only).
+  LineEvidence depth_evidence() const {
+    LineEvidence e;
+    e.depth_x = depth[0], e.depth_y = depth[1];
+    return e;
+  }
   std::array<double, 3> est{}, truth{};  // world pose estimate and truth
   std::array<double, 3> err{};           // labelling error (mod-space unless world_error)
   std::array<double, 3> world_err{};     // plain world error (theta wrapped to [-pi, pi))
