@@ -400,9 +400,8 @@ std::array<double, 3> LineEvidence::axis_depths() const {
 }
 
 std::array<double, 2> LineEvidence::depth_balance() const {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (!(depth_x > 0 && depth_y > 0 && std::isfinite(depth_x) && std::isfinite(depth_y))) return {nan, nan};
-  return {depth_x / depth_y, depth_y / depth_x};
+  const std::array<double, 3> d = axis_depths();  // NaN where a depth is not usable
+  return {d[0] / d[1], d[1] / d[0]};
 }
 
 double grout_sign(double polarity_x, double polarity_y, GroutPolarity grout) {

@@ -1075,6 +1075,15 @@ void put_uncertainty(Json& j, const FitUncertainty& u) {
 }
 }  // namespace
 
+namespace {
+// What tilecred reads of a match's line evidence from its record (cred_learn.cpp, read_match).
+LineEvidence line_evidence_of(const MatchResult& m) {
+  LineEvidence e{m.contrast_x, m.contrast_y, m.polarity_x, m.polarity_y};
+  if (m.photometric && m.photometric->ok) e.depth_x = m.photometric->depth_x, e.depth_y = m.photometric->depth_y;
+  return e;
+}
+}  // namespace
+
 void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPixels& floor, const MatchOptions& o,
                               PhotometricWorkspace* ws, bool demosaiced) {
   if (!m.ok || o.photometric == PhotometricMode::off) return;
@@ -1089,8 +1098,9 @@ void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPi
   } else if (std::min(m.contrast_x, m.contrast_y) < o.photo_contrast) {
     m.photo_trigger = "contrast";
   } else {
-    const double sign = m.polarity_x + m.polarity_y < 0 ? -1.0 : 1.0;  // the grout's, as tilecred's auto
-    const double weakest = std::min(sign * m.polarity_x, sign * m.polarity_y);  // NaN: no gradients
+    // oriented as tilecred's automatic grout does; NaN without point gradients
+    const std::array<double, 3> pol = oriented_polarity(line_evidence_of(m), GroutPolarity::automatic);
+    const double weakest = std::min(pol[0], pol[1]);
     if (o.photo_noise > 0) m.image_noise = image_noise(gray, demosaiced);
     if (m.image_noise > o.photo_noise)
       m.photo_trigger = "noise";
@@ -1111,15 +1121,6 @@ void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPi
 const FitUncertainty& pose_uncertainty(const MatchResult& m) {
   return m.photometric && m.photometric->ok ? m.photometric->uncertainty : m.uncertainty;
 }
-
-namespace {
-// What tilecred reads of a match's line evidence from its record (cred_learn.cpp, read_match).
-LineEvidence line_evidence_of(const MatchResult& m) {
-  LineEvidence e{m.contrast_x, m.contrast_y, m.polarity_x, m.polarity_y};
-  if (m.photometric && m.photometric->ok) e.depth_x = m.photometric->depth_x, e.depth_y = m.photometric->depth_y;
-  return e;
-}
-}  // namespace
 
 CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params) {
   if (!m.has_conf) return untrusted_credibility();

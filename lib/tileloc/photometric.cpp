@@ -207,11 +207,11 @@ double image_noise(const cv::Mat& gray, bool demosaiced, int row_step) {
   // A gray frame straight from the camera: the rows through the 3x3 binomial first, as the Bayer
   // conversion smooths (integer sums in 1/16 gray level), so that both measure alike.
   std::array<long, 4096> hist{};
-  for (int v = std::max(row_step / 2, 1); v + 1 < gray.rows; v += row_step) {
+  // (rows narrower than 5 pixels have no smoothed second difference)
+  for (int v = std::max(row_step / 2, 1); gray.cols >= 5 && v + 1 < gray.rows; v += row_step) {
     const uint8_t *a = gray.ptr<uint8_t>(v - 1), *b = gray.ptr<uint8_t>(v), *c = gray.ptr<uint8_t>(v + 1);
     // sliding along the row: the last three column sums (1 2 1 down) and smoothed values
     auto col = [&](int u) { return a[u] + 2 * b[u] + c[u]; };
-    if (gray.cols < 5) break;
     int c0 = col(0), c1 = col(1), s0 = 0, s1 = 0;
     for (int u = 2; u < gray.cols; ++u) {
       const int c2 = col(u), s2 = c0 + 2 * c1 + c2;  // the smoothed value at u - 1, times 16
