@@ -6,12 +6,12 @@
 #include <string>
 #include <vector>
 
-#include "tileloc/calib.hpp"
-#include "tileloc/calib_check.hpp"
-#include "tileloc/calib_detect.hpp"
-#include "tileloc/cli.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/latency.hpp"
+#include "tileloc/calib/calibration.hpp"
+#include "tileloc/calib/check.hpp"
+#include "tileloc/calib/detect.hpp"
+#include "tileloc/tool/cli.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/calib/latency.hpp"
 
 namespace {
 bool parse_size(const std::string& s, int& w, int& h) {

@@ -1,13 +1,13 @@
 // tilecap: the first stage of every pipe. Frames from an IEEE-1394 camera (libdc1394), a V4L2
 // camera, a test pattern or a recorded run -> frame records (tileloc-records(5)) + image files.
 
-#include "tileloc/capture.hpp"
-#include "tileloc/capture_dc1394.hpp"
-#include "tileloc/capture_v4l2.hpp"
-#include "tileloc/cli.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/records.hpp"
-#include "tileloc/signals.hpp"
+#include "tileloc/capture/capture.hpp"
+#include "tileloc/capture/dc1394.hpp"
+#include "tileloc/capture/v4l2.hpp"
+#include "tileloc/tool/cli.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/records.hpp"
+#include "tileloc/core/signals.hpp"
 
 namespace {
 

@@ -12,13 +12,13 @@
 
 #include <CLI/CLI.hpp>
 
-#include "tileloc/cli.hpp"
-#include "tileloc/cred_learn.hpp"
-#include "tileloc/credibility.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/geometry.hpp"
-#include "tileloc/records.hpp"
-#include "tileloc/units.hpp"
+#include "tileloc/tool/cli.hpp"
+#include "tileloc/cred/learn.hpp"
+#include "tileloc/cred/credibility.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/core/geometry.hpp"
+#include "tileloc/io/records.hpp"
+#include "tileloc/core/units.hpp"
 
 using namespace tileloc;
 

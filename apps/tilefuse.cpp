@@ -3,12 +3,12 @@
 #include <cmath>
 #include <sstream>
 
-#include "tileloc/cli.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/fusion.hpp"
-#include "tileloc/records.hpp"
-#include "tileloc/trajectory_plot.hpp"
-#include "tileloc/units.hpp"
+#include "tileloc/tool/cli.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/fuse/fusion.hpp"
+#include "tileloc/io/records.hpp"
+#include "tileloc/fuse/trajectory_plot.hpp"
+#include "tileloc/core/units.hpp"
 
 using namespace tileloc;
 

@@ -19,19 +19,19 @@
 #include <CLI/CLI.hpp>
 #include <opencv2/core/utils/logger.hpp>
 
-#include "tileloc/calib_table.hpp"
-#include "tileloc/cli.hpp"
-#include "tileloc/credibility.hpp"
-#include "tileloc/edge_cli.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/frame_image.hpp"
-#include "tileloc/image_io.hpp"
-#include "tileloc/match.hpp"
-#include "tileloc/odometry.hpp"
-#include "tileloc/overlay.hpp"
-#include "tileloc/plan.hpp"
-#include "tileloc/pose.hpp"
-#include "tileloc/records.hpp"
+#include "tileloc/calib/table.hpp"
+#include "tileloc/tool/cli.hpp"
+#include "tileloc/cred/credibility.hpp"
+#include "tileloc/tool/edge_options.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/frame_image.hpp"
+#include "tileloc/io/image_io.hpp"
+#include "tileloc/match/match.hpp"
+#include "tileloc/io/odometry.hpp"
+#include "tileloc/match/overlay.hpp"
+#include "tileloc/plan/plan.hpp"
+#include "tileloc/match/pose.hpp"
+#include "tileloc/io/records.hpp"
 
 using namespace tileloc;
 namespace fs = std::filesystem;

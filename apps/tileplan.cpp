@@ -8,15 +8,15 @@
 #include <CLI/CLI.hpp>
 #include <opencv2/core/utils/logger.hpp>
 
-#include "tileloc/calib_table.hpp"
-#include "tileloc/cli.hpp"
-#include "tileloc/edge_cli.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/frame_image.hpp"
-#include "tileloc/image_io.hpp"
-#include "tileloc/plan.hpp"
-#include "tileloc/records.hpp"
-#include "tileloc/units.hpp"
+#include "tileloc/calib/table.hpp"
+#include "tileloc/tool/cli.hpp"
+#include "tileloc/tool/edge_options.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/frame_image.hpp"
+#include "tileloc/io/image_io.hpp"
+#include "tileloc/plan/plan.hpp"
+#include "tileloc/io/records.hpp"
+#include "tileloc/core/units.hpp"
 
 using namespace tileloc;
 

@@ -3,10 +3,10 @@
 #include <cstdio>
 #include <iostream>
 
-#include "tileloc/cli.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/records.hpp"
-#include "tileloc/sim_run.hpp"
+#include "tileloc/tool/cli.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/records.hpp"
+#include "tileloc/sim/run.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"Render a synthetic recorded run of a robot on a tiled floor, with ground truth", "tilesim"};

@@ -33,17 +33,17 @@
 #include <string>
 #include <vector>
 
-#include "tileloc/bayer.hpp"
-#include "tileloc/calib_table.hpp"
-#include "tileloc/cli.hpp"
-#include "tileloc/credibility.hpp"
-#include "tileloc/frame_image.hpp"
-#include "tileloc/geometry.hpp"
-#include "tileloc/match.hpp"
-#include "tileloc/odometry.hpp"
-#include "tileloc/plan.hpp"
-#include "tileloc/pose.hpp"
-#include "tileloc/records.hpp"
+#include "tileloc/io/bayer.hpp"
+#include "tileloc/calib/table.hpp"
+#include "tileloc/tool/cli.hpp"
+#include "tileloc/cred/credibility.hpp"
+#include "tileloc/io/frame_image.hpp"
+#include "tileloc/core/geometry.hpp"
+#include "tileloc/match/match.hpp"
+#include "tileloc/io/odometry.hpp"
+#include "tileloc/plan/plan.hpp"
+#include "tileloc/match/pose.hpp"
+#include "tileloc/io/records.hpp"
 
 namespace fs = std::filesystem;
 using namespace tileloc;

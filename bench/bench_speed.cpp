@@ -46,22 +46,22 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "tileloc/bayer.hpp"
-#include "tileloc/calib_table.hpp"
-#include "tileloc/camera.hpp"
-#include "tileloc/cli.hpp"
-#include "tileloc/credibility.hpp"
-#include "tileloc/edges.hpp"
-#include "tileloc/geometry.hpp"
-#include "tileloc/hough.hpp"
-#include "tileloc/image_io.hpp"
-#include "tileloc/match.hpp"
-#include "tileloc/modspace.hpp"
-#include "tileloc/plan.hpp"
-#include "tileloc/pose.hpp"
-#include "tileloc/records.hpp"
-#include "tileloc/sim_run.hpp"
-#include "tileloc/svg_plot.hpp"
+#include "tileloc/io/bayer.hpp"
+#include "tileloc/calib/table.hpp"
+#include "tileloc/calib/camera.hpp"
+#include "tileloc/tool/cli.hpp"
+#include "tileloc/cred/credibility.hpp"
+#include "tileloc/plan/edges.hpp"
+#include "tileloc/core/geometry.hpp"
+#include "tileloc/match/hough.hpp"
+#include "tileloc/io/image_io.hpp"
+#include "tileloc/match/match.hpp"
+#include "tileloc/match/modspace.hpp"
+#include "tileloc/plan/plan.hpp"
+#include "tileloc/match/pose.hpp"
+#include "tileloc/io/records.hpp"
+#include "tileloc/sim/run.hpp"
+#include "tileloc/plot/svg_plot.hpp"
 
 namespace fs = std::filesystem;
 using namespace tileloc;

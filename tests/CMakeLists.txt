@@ -2,7 +2,7 @@
 # all registered in CTest.
 file(GLOB TILELOC_UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(tileloc_unit ${TILELOC_UNIT_SOURCES})
-target_link_libraries(tileloc_unit PRIVATE tileloc::tileloc doctest::doctest)
+target_link_libraries(tileloc_unit PRIVATE tileloc::tool doctest::doctest)
 target_compile_definitions(tileloc_unit PRIVATE TILELOC_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 include(${doctest_DIR}/doctest.cmake)
 doctest_discover_tests(tileloc_unit PROPERTIES LABELS unit)

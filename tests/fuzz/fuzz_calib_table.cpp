@@ -7,8 +7,8 @@
 #include <cstring>
 
 #include "fuzz_common.hpp"
-#include "tileloc/calib_table.hpp"
-#include "tileloc/errors.hpp"
+#include "tileloc/calib/table.hpp"
+#include "tileloc/core/errors.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size > (1 << 20)) return 0;

@@ -9,8 +9,8 @@
 #include <opencv2/core.hpp>
 
 #include "fuzz_common.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/image_io.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/image_io.hpp"
 
 // OpenCV allows headers of up to 2^30 pixels (2 GiB for 16-bit) and allocates before it finds the
 // data missing; that is its documented limit, not ours, so cap it below libFuzzer's malloc limit.

@@ -7,8 +7,8 @@
 #include <cstdlib>
 
 #include "fuzz_common.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/odometry.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/odometry.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size > (1 << 16)) return 0;

@@ -6,9 +6,9 @@
 #include <cstdlib>
 
 #include "fuzz_common.hpp"
-#include "tileloc/calib.hpp"
-#include "tileloc/cli.hpp"
-#include "tileloc/errors.hpp"
+#include "tileloc/calib/calibration.hpp"
+#include "tileloc/tool/cli.hpp"
+#include "tileloc/core/errors.hpp"
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   tileloc::set_log_level(tileloc::LogLevel::quiet);  // --skip-invalid warnings on every input

@@ -6,10 +6,10 @@
 #include <sstream>
 #include <string>
 
-#include "tileloc/confidence.hpp"
-#include "tileloc/cred_learn.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/records.hpp"
+#include "tileloc/match/confidence.hpp"
+#include "tileloc/cred/learn.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/records.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size));

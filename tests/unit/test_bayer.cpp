@@ -5,9 +5,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "tileloc/bayer.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/frame_image.hpp"
+#include "tileloc/io/bayer.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/frame_image.hpp"
 
 using namespace tileloc;
 namespace fs = std::filesystem;

@@ -5,9 +5,9 @@
 #include <fstream>
 #include <random>
 
-#include "tileloc/calib.hpp"
-#include "tileloc/camera.hpp"
-#include "tileloc/errors.hpp"
+#include "tileloc/calib/calibration.hpp"
+#include "tileloc/calib/camera.hpp"
+#include "tileloc/core/errors.hpp"
 
 using namespace tileloc;
 namespace fs = std::filesystem;

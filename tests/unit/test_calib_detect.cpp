@@ -3,8 +3,8 @@
 #include <cmath>
 #include <random>
 
-#include "tileloc/calib_detect.hpp"
-#include "tileloc/camera.hpp"
+#include "tileloc/calib/detect.hpp"
+#include "tileloc/calib/camera.hpp"
 
 using namespace tileloc;
 

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <filesystem>
 
-#include "tileloc/calib_table.hpp"
-#include "tileloc/camera.hpp"
-#include "tileloc/errors.hpp"
+#include "tileloc/calib/table.hpp"
+#include "tileloc/calib/camera.hpp"
+#include "tileloc/core/errors.hpp"
 
 using namespace tileloc;
 namespace fs = std::filesystem;

@@ -12,15 +12,15 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "tileloc/bayer.hpp"
-#include "tileloc/capture.hpp"
-#include "tileloc/capture_dc1394.hpp"
-#include "tileloc/capture_replay.hpp"
-#include "tileloc/capture_v4l2.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/image_io.hpp"
-#include "tileloc/records.hpp"
-#include "tileloc/signals.hpp"
+#include "tileloc/io/bayer.hpp"
+#include "tileloc/capture/capture.hpp"
+#include "tileloc/capture/dc1394.hpp"
+#include "tileloc/capture/replay.hpp"
+#include "tileloc/capture/v4l2.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/image_io.hpp"
+#include "tileloc/io/records.hpp"
+#include "tileloc/core/signals.hpp"
 
 #include <dc1394/dc1394.h>
 

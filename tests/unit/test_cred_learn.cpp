@@ -8,8 +8,8 @@
 #include <limits>
 #include <random>
 
-#include "tileloc/cred_learn.hpp"
-#include "tileloc/errors.hpp"
+#include "tileloc/cred/learn.hpp"
+#include "tileloc/core/errors.hpp"
 
 using namespace tileloc;
 using tileloc_test::rel;

@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <limits>
 
-#include "tileloc/credibility.hpp"
-#include "tileloc/errors.hpp"
+#include "tileloc/cred/credibility.hpp"
+#include "tileloc/core/errors.hpp"
 
 using namespace tileloc;
 using tileloc_test::rel;

@@ -2,8 +2,8 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "tileloc/edge_guard.hpp"
-#include "tileloc/edges.hpp"
+#include "tileloc/plan/edge_guard.hpp"
+#include "tileloc/plan/edges.hpp"
 
 using namespace tileloc;
 

@@ -5,9 +5,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "tileloc/edges.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/units.hpp"
+#include "tileloc/plan/edges.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/core/units.hpp"
 
 using namespace tileloc;
 

@@ -10,8 +10,8 @@
 
 #include <Eigen/Dense>
 
-#include "tileloc/errors.hpp"
-#include "tileloc/fusion.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/fuse/fusion.hpp"
 
 using namespace tileloc;
 using tileloc_test::rel;

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <numeric>
 
-#include "tileloc/hough.hpp"
+#include "tileloc/match/hough.hpp"
 
 using namespace tileloc;
 

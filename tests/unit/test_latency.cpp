@@ -3,7 +3,7 @@
 #include <cmath>
 #include <random>
 
-#include "tileloc/latency.hpp"
+#include "tileloc/calib/latency.hpp"
 
 using namespace tileloc;
 

@@ -6,9 +6,9 @@
 #include <functional>
 #include <random>
 
-#include "tileloc/errors.hpp"
-#include "tileloc/match.hpp"
-#include "tileloc/pose.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/match/match.hpp"
+#include "tileloc/match/pose.hpp"
 
 using namespace tileloc;
 

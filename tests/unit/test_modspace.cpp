@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "tileloc/modspace.hpp"
+#include "tileloc/match/modspace.hpp"
 
 using namespace tileloc;
 

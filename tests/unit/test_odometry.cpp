@@ -3,8 +3,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "tileloc/errors.hpp"
-#include "tileloc/odometry.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/odometry.hpp"
 
 using namespace tileloc;
 

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <vector>
 
-#include "tileloc/order_stats.hpp"
+#include "tileloc/core/order_stats.hpp"
 
 using namespace tileloc;
 

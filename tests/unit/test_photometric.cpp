@@ -6,15 +6,15 @@
 
 #include <opencv2/core.hpp>
 
-#include "tileloc/bayer.hpp"
-#include "tileloc/calib_table.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/match.hpp"
-#include "tileloc/photometric.hpp"
-#include "tileloc/plan.hpp"
-#include "tileloc/sim_render.hpp"
-#include "tileloc/sim_run.hpp"
-#include "tileloc/sim_scene.hpp"
+#include "tileloc/io/bayer.hpp"
+#include "tileloc/calib/table.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/match/match.hpp"
+#include "tileloc/match/photometric.hpp"
+#include "tileloc/plan/plan.hpp"
+#include "tileloc/sim/render.hpp"
+#include "tileloc/sim/run.hpp"
+#include "tileloc/sim/scene.hpp"
 
 using namespace tileloc;
 

@@ -6,14 +6,14 @@
 
 #include <opencv2/core.hpp>
 
-#include "tileloc/bayer.hpp"
-#include "tileloc/calib_table.hpp"
-#include "tileloc/camera.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/match.hpp"
-#include "tileloc/plan.hpp"
-#include "tileloc/sim_render.hpp"
-#include "tileloc/sim_run.hpp"
+#include "tileloc/io/bayer.hpp"
+#include "tileloc/calib/table.hpp"
+#include "tileloc/calib/camera.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/match/match.hpp"
+#include "tileloc/plan/plan.hpp"
+#include "tileloc/sim/render.hpp"
+#include "tileloc/sim/run.hpp"
 
 using namespace tileloc;
 

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "tileloc/errors.hpp"
-#include "tileloc/pose.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/match/pose.hpp"
 
 using namespace tileloc;
 

@@ -6,10 +6,10 @@
 #include <filesystem>
 #include <random>
 
-#include "tileloc/credibility.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/pose.hpp"
-#include "tileloc/process_noise.hpp"
+#include "tileloc/cred/credibility.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/match/pose.hpp"
+#include "tileloc/motion/process_noise.hpp"
 
 using namespace tileloc;
 using tileloc_test::rel;

@@ -5,8 +5,8 @@
 #include <limits>
 #include <sstream>
 
-#include "tileloc/errors.hpp"
-#include "tileloc/records.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/records.hpp"
 
 using namespace tileloc;
 namespace fs = std::filesystem;

@@ -20,11 +20,11 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "tileloc/calib_table.hpp"
-#include "tileloc/errors.hpp"
-#include "tileloc/frame_image.hpp"
-#include "tileloc/image_io.hpp"
-#include "tileloc/records.hpp"
+#include "tileloc/calib/table.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/frame_image.hpp"
+#include "tileloc/io/image_io.hpp"
+#include "tileloc/io/records.hpp"
 
 using namespace tileloc;
 namespace fs = std::filesystem;

@@ -7,13 +7,13 @@
 
 #include <unistd.h>
 
-#include "tileloc/errors.hpp"
-#include "tileloc/image_io.hpp"
-#include "tileloc/records.hpp"
-#include "tileloc/sim_motion.hpp"
-#include "tileloc/sim_render.hpp"
-#include "tileloc/sim_run.hpp"
-#include "tileloc/sim_scene.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/io/image_io.hpp"
+#include "tileloc/io/records.hpp"
+#include "tileloc/sim/motion.hpp"
+#include "tileloc/sim/render.hpp"
+#include "tileloc/sim/run.hpp"
+#include "tileloc/sim/scene.hpp"
 
 using namespace tileloc;
 namespace fs = std::filesystem;

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "tileloc/svg_plot.hpp"
+#include "tileloc/plot/svg_plot.hpp"
 
 using namespace tileloc;
 

@@ -1,8 +1,8 @@
 #include <doctest/doctest.h>
 
-#include "tileloc/errors.hpp"
-#include "tileloc/geometry.hpp"
-#include "tileloc/units.hpp"
+#include "tileloc/core/errors.hpp"
+#include "tileloc/core/geometry.hpp"
+#include "tileloc/core/units.hpp"
 
 using namespace tileloc;
 

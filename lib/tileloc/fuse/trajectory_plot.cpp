@@ -1,0 +1,140 @@
+#include "tileloc/fuse/trajectory_plot.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "tileloc/core/errors.hpp"
+#include "tileloc/plot/svg_plot.hpp"
+
+namespace tileloc {
+
+OdometryTrack read_truth_file(const std::string& path) {
+  auto r = RecordReader::open(path);
+  std::vector<OdomSample> v;
+  Json rec;
+  while (r->next(rec)) {
+    OdomSample s;
+    s.t = require_number(rec, "t", r->where());
+    s.pose.x = require_number(rec, "x", r->where());
+    s.pose.y = require_number(rec, "y", r->where());
+    s.pose.theta = require_number(rec, "theta", r->where());
+    v.push_back(s);
+  }
+  if (v.empty()) throw InputError(path, 0, "", "no truth records");
+  std::stable_sort(v.begin(), v.end(), [](const OdomSample& a, const OdomSample& b) { return a.t < b.t; });
+  OdometryTrack tr;
+  for (const auto& s : v)
+    if (tr.empty() || s.t > tr.t_end()) tr.push(s);
+  return tr;
+}
+
+ErrorStats trajectory_errors(const std::vector<TimedPose>& traj, const OdometryTrack& truth) {
+  ErrorStats s;
+  double se = 0, st = 0;
+  for (const auto& p : traj) {
+    const auto q = truth.interpolate(p.t);
+    if (!q) continue;
+    const double e = std::hypot(p.pose.x - q->x, p.pose.y - q->y);
+    const double et = std::abs(angle_diff(p.pose.theta, q->theta));
+    ++s.n;
+    se += e * e;
+    st += et * et;
+    s.max = std::max(s.max, e);
+    s.theta_max = std::max(s.theta_max, et);
+    s.final = e;
+    s.final_theta = et;
+  }
+  if (s.n) {
+    s.rms = std::sqrt(se / static_cast<double>(s.n));
+    s.theta_rms = std::sqrt(st / static_cast<double>(s.n));
+  }
+  return s;
+}
+
+Json error_stats_json(const ErrorStats& s) {
+  Json j;
+  j["n"] = s.n;
+  j["rms"] = s.rms;
+  j["max"] = s.max;
+  j["final"] = s.final;
+  j["theta_rms"] = s.theta_rms;
+  j["theta_max"] = s.theta_max;
+  j["final_theta"] = s.final_theta;
+  return j;
+}
+
+double max_step(const std::vector<TimedPose>& traj) {
+  double m = 0;
+  for (std::size_t i = 1; i < traj.size(); ++i)
+    m = std::max(m, std::hypot(traj[i].pose.x - traj[i - 1].pose.x, traj[i].pose.y - traj[i - 1].pose.y));
+  return m;
+}
+
+double max_jump(const std::vector<TimedPose>& traj, const OdometryTrack& odom) {
+  double m = 0;
+  for (std::size_t i = 1; i < traj.size(); ++i) {
+    const auto a = odom.interpolate(traj[i - 1].t), b = odom.interpolate(traj[i].t);
+    if (!a || !b) continue;
+    const Pose2 pred = traj[i - 1].pose.compose(a->between(*b));
+    m = std::max(m, std::hypot(traj[i].pose.x - pred.x, traj[i].pose.y - pred.y));
+  }
+  return m;
+}
+
+namespace {
+void xy(const std::vector<TimedPose>& v, std::vector<double>& x, std::vector<double>& y) {
+  x.clear();
+  y.clear();
+  for (const auto& p : v) {
+    x.push_back(p.pose.x);
+    y.push_back(p.pose.y);
+  }
+}
+
+void add_series(SvgChart& c, const TrajectoryPlotData& d, bool labels) {
+  std::vector<double> x, y;
+  if (!d.truth.empty()) {
+    xy(d.truth, x, y);
+    c.polyline(x, y, line_style("#000000", 3.0), labels ? "truth" : "");
+  }
+  xy(d.odometry, x, y);
+  c.polyline(x, y, line_style(kPlotColors[1], 1.5, "5 3"), labels ? "odometry alone" : "");
+  xy(d.vision, x, y);
+  c.scatter(x, y, point_style(kPlotColors[3], 1.8, "cross", 0.8), labels ? "vision (trusted)" : "");
+  xy(d.fused, x, y);
+  c.polyline(x, y, line_style(kPlotColors[0], 1.5), labels ? "fused" : "");
+}
+
+SvgChart zoom(const TrajectoryPlotData& d, const Pose2& centre, const std::string& name) {
+  SvgChart c(300, 300);
+  const double h = d.inset_half_width;
+  c.title(name).x_range(centre.x - h, centre.x + h).y_range(centre.y - h, centre.y + h).equal_aspect(true).legend(false);
+  add_series(c, d, false);
+  return c;
+}
+}  // namespace
+
+void write_trajectory_plot(const std::string& path, const TrajectoryPlotData& d) {
+  SvgChart main(900, 700);
+  main.title(d.title).x_label("world x (m)").y_label("world y (m)").equal_aspect(true);
+  if (!d.subtitle.empty()) main.subtitle(d.subtitle);
+  add_series(main, d, true);
+  // Zooms centred on the fused trajectory's ends (or the truth's / odometry's without one).
+  const auto& ref = !d.fused.empty() ? d.fused : !d.truth.empty() ? d.truth : d.odometry;
+  std::vector<SvgChart> charts{main};
+  if (!ref.empty()) {
+    std::ostringstream hs;
+    hs << " (+-" << std::lround(d.inset_half_width * 1000) << " mm)";
+    charts.push_back(zoom(d, ref.front().pose, "start" + hs.str()));
+    charts.push_back(zoom(d, ref.back().pose, "end" + hs.str()));
+  }
+  if (charts.size() == 1) {
+    main.save(path);
+    return;
+  }
+  // The whole trajectory on the left, the zooms of the start and the end beside it.
+  save_svg_grid(path, charts, 3);
+}
+
+}  // namespace tileloc
