@@ -18,6 +18,7 @@
 #include "tileloc/core/errors.hpp"
 #include "tileloc/core/geometry.hpp"
 #include "tileloc/io/records.hpp"
+#include "tileloc/io/truth.hpp"
 #include "tileloc/core/units.hpp"
 
 using namespace tileloc;
@@ -174,24 +175,9 @@ struct LearnCli {
   LearnOptions opt;
 };
 
-std::map<long long, Pose2> read_truth(const std::string& path, const CommonOptions& common) {
-  std::map<long long, Pose2> t;
-  auto reader = RecordReader::open(path, common.root);
-  Json rec;
-  long lines = 0;
-  while (reader->next(rec)) {
-    ++lines;
-    const Where& w = reader->where();
-    const Json* kind = find_field(rec, "kind");
-    if (!kind || !kind->is_string()) throw_field_error(w, "kind", "missing (not a tilesim truth file?)");
-    if (kind->get<std::string>() != "frame") continue;
-    const long long f = require_int(rec, "frame", w);
-    Pose2 p{require_number(rec, "x", w), require_number(rec, "y", w), require_number(rec, "theta", w)};
-    if (t.count(f)) throw_field_error(w, "frame", "frame " + std::to_string(f) + " appears twice");
-    t[f] = p;
-  }
+std::map<long long, Pose2> read_frame_truth(const std::string& path, const CommonOptions& common) {
+  std::map<long long, Pose2> t = read_truth(path, common.root).frames;
   if (t.empty()) throw InputError(path, 0, "", "no \"kind\":\"frame\" truth records");
-  log_verbose(path + ": " + std::to_string(t.size()) + " frame truths (" + std::to_string(lines) + " records)");
   return t;
 }
 
@@ -277,7 +263,7 @@ void run_learn(LearnCli& c, const CommonOptions& common) {
   std::map<long long, Pose2> truth;
   std::optional<Pose2> fixed;
   if (!c.truth.empty())
-    truth = read_truth(c.truth, common);
+    truth = read_frame_truth(c.truth, common);
   else
     fixed = parse_pose(c.static_pose);
   std::vector<CredSample> samples;

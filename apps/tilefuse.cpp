@@ -7,6 +7,7 @@
 #include "tileloc/core/errors.hpp"
 #include "tileloc/fuse/fusion.hpp"
 #include "tileloc/io/records.hpp"
+#include "tileloc/io/truth.hpp"
 #include "tileloc/fuse/trajectory_plot.hpp"
 #include "tileloc/core/units.hpp"
 
@@ -98,7 +99,7 @@ int main(int argc, char** argv) {
       NoiseLearnOptions lo;
       lo.segment = segment;
       const NoiseLearnResult r =
-          learn_process_noise(read_odometry_file(odom_path, common.skip_invalid, common.root), read_truth_file(truth), lo);
+          learn_process_noise(read_odometry_file(odom_path, common.skip_invalid, common.root), read_truth(truth, common.root).track, lo);
       Json doc = r.noise.to_json();
       doc["learned"] = r.report();
       write_json_file(learn_noise, doc);
@@ -114,7 +115,7 @@ int main(int argc, char** argv) {
     opt.root = common.root;
     opt.keep = !plot.empty() || !truth.empty() || !report.empty();
     std::optional<OdometryTrack> truth_track;
-    if (!truth.empty()) truth_track = read_truth_file(truth);  // fail early on a bad truth file
+    if (!truth.empty()) truth_track = read_truth(truth, common.root).track;  // fail early on a bad truth file
 
     RecordOutput out(output);
     const FuseRun run = fuse_streams(odom_path, meas_path, out.writer(), opt);

@@ -5,16 +5,8 @@
 // through. Input records come from tileplan (plan.image + plan.geometry) or, with --calib, are
 // frame records whose images are turned into plan-view edges in-process (the fast path).
 #include <algorithm>
-#include <atomic>
-#include <cmath>
-#include <exception>
-#include <filesystem>
-#include <limits>
 #include <memory>
-#include <optional>
 #include <string>
-#include <thread>
-#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core/utils/logger.hpp>
@@ -24,108 +16,12 @@
 #include "tileloc/cred/credibility.hpp"
 #include "tileloc/tool/edge_options.hpp"
 #include "tileloc/core/errors.hpp"
-#include "tileloc/io/frame_image.hpp"
-#include "tileloc/io/image_io.hpp"
-#include "tileloc/match/match.hpp"
 #include "tileloc/io/odometry.hpp"
-#include "tileloc/match/overlay.hpp"
-#include "tileloc/plan/plan.hpp"
-#include "tileloc/match/pose.hpp"
 #include "tileloc/io/records.hpp"
+#include "tileloc/match/match.hpp"
+#include "tileloc/track/run_match.hpp"
 
 using namespace tileloc;
-namespace fs = std::filesystem;
-
-namespace {
-
-struct Job {
-  Json rec;
-  Where where;
-  long index = 0;
-  std::optional<Pose2> prior;  // from the record (or tracking, filled in sequentially)
-  std::optional<std::array<double, 9>> prior_cov;  // tracking: the prior's covariance
-  std::exception_ptr error;
-  MatchResult result;
-};
-
-struct Matcher {
-  MatchOptions opt;
-  const CalibTable* calib = nullptr;
-  std::unique_ptr<PlanRunner> runner;
-  std::unique_ptr<FloorPixels> floor;  // with --calib: the photometric refinement's pixels
-  fs::path base_dir;
-  fs::path overlay_dir;
-  bool use_polarity = true;  // read plan.gradient_image when there is one
-
-  // heading: the prior's, for the direction filter of the in-process edges
-  // gray: receives the frame's gray image when it is at hand (--calib)
-  PlanEdges edges_of(Json& rec, const Where& w, long index, double heading, cv::Mat* gray) const {
-    if (runner) return runner->process(rec, w, base_dir, index, heading, gray);
-    if (!has_field(rec, "plan.image"))
-      throw InputError(w.file, w.line, "plan.image",
-                       has_field(rec, "image") ? "missing (a frame record: give --calib to find its edges in-process)"
-                                               : "missing (run tileplan --save-plan DIR first, or give --calib)");
-    PlanGeometry g;
-    g.x_min = require_number(rec, "plan.geometry.x_min", w);
-    g.x_max = require_number(rec, "plan.geometry.x_max", w);
-    g.y_min = require_number(rec, "plan.geometry.y_min", w);
-    g.y_max = require_number(rec, "plan.geometry.y_max", w);
-    g.cell = require_number(rec, "plan.geometry.cell", w);
-    if (!(g.cell > 0) || !(g.x_max > g.x_min) || !(g.y_max > g.y_min) || g.cols() < 1 || g.rows() < 1 ||
-        static_cast<double>(g.cols()) * g.rows() > 1e8)
-      throw InputError(w.file, w.line, "plan.geometry", "not a valid plan area");
-    // a plan-side image named by the record's field, of the plan view's size
-    auto load_plan_image = [&](const char* field) {
-      const std::string rel = require_string(rec, field, w);
-      const fs::path path = rel.empty() || fs::path(rel).is_absolute() ? fs::path(rel) : base_dir / rel;
-      const std::string where = format_position(w.file, w.line, field, "");
-      cv::Mat img = load_mono8(path, where.substr(0, where.size() - 2));
-      if (img.cols != g.cols() || img.rows != g.rows())
-        throw InputError(w.file, w.line, field,
-                         path.string() + " is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
-                             " but plan.geometry says " + std::to_string(g.cols()) + "x" + std::to_string(g.rows()));
-      return img;
-    };
-    const cv::Mat img = load_plan_image("plan.image");
-    // the points' gradient directions, when tileplan saved them (the edge polarity)
-    cv::Mat grad;
-    if (use_polarity && has_field(rec, "plan.gradient_image")) grad = load_plan_image("plan.gradient_image");
-    return plan_edges_from_image(img, g, grad.empty() ? nullptr : &grad);
-  }
-
-  void run(Job& j, MatchWorkspace& ws) const {
-    try {
-      cv::Mat gray;
-      PlanEdges e = edges_of(j.rec, j.where, j.index, j.prior->theta, floor ? &gray : nullptr);
-      j.result = match_frame(e, *j.prior, opt, &ws);
-      if (floor)
-        refine_match_photometric(j.result, gray, *floor, opt, &ws.photo,
-                                 frame_pixel_format(j.rec, j.where) == PixelFormat::bayer_rggb8);
-      j.result.prior_cov = j.prior_cov;
-      j.rec["match"] = to_json(j.result, opt);
-      if (!overlay_dir.empty()) write_pictures(j, e);
-    } catch (...) {
-      j.error = std::current_exception();
-    }
-  }
-
-  void write_pictures(const Job& j, const PlanEdges& e) const {
-    const long frame = j.rec.contains("frame") && j.rec["frame"].is_number_integer() ? j.rec["frame"].get<long>() : j.index;
-    char name[64];
-    std::snprintf(name, sizeof name, "%06ld", frame);
-    write_image(overlay_dir / (std::string("match-") + name + ".png"), match_overlay(e, j.result, opt));
-    const cv::Mat heat = modspace_heatmap(j.result);
-    if (!heat.empty()) write_image(overlay_dir / (std::string("modspace-") + name + ".png"), heat);
-  }
-};
-
-std::optional<Pose2> record_prior(const Json& rec, const Where& w) {
-  if (!rec.contains("prior")) return std::nullopt;
-  return Pose2{require_number(rec, "prior.x", w), require_number(rec, "prior.y", w),
-               require_number(rec, "prior.theta", w)};
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Match the tile grid in plan-view edges: Hough windows, mod space, pose and confidence functions",
@@ -236,27 +132,26 @@ int main(int argc, char** argv) {
     validate(opt);
     if (odom_path.empty() != start_text.empty()) throw UsageError("--odom and --start go together (tracking mode)");
 
-    Matcher m;
-    m.opt = opt;
+    RunMatchOptions ro;
+    ro.frame.match = opt;
+    ro.input = {common.skip_invalid, common.root};
+    ro.threads = threads;
     std::unique_ptr<CalibTable> calib;
     if (!calib_path.empty()) {
       calib = std::make_unique<CalibTable>(CalibTable::load(calib_path));
-      PlanRunOptions ro;
-      apply_edge_cli_options(edge_cli, ro);
+      ro.frame.calib = calib.get();
+      apply_edge_cli_options(edge_cli, ro.frame.plan);
       // Camera frames carry the gradient at every edge point; the fit measures the edge polarity
       // with it (plan-view images carry it in tileplan's gradient image).
-      ro.plan.gradients = !no_polarity;
+      ro.frame.plan.plan.gradients = !no_polarity;
       // In-process edges carry the weights --weight gives them, and voting with them is what
       // --weight asks for; --weighted alone would vote with weights that are all 1.
       if (edge_cli.weight != "none")
-        m.opt.weighted = true;
+        ro.frame.match.weighted = true;
       else if (opt.weighted)
         throw UsageError("--weighted with --calib: give the points' weight with --weight strength, area or strength+area");
-      ro.timing = !no_timing;
-      ro.calib_name = calib_path;
-      m.runner = std::make_unique<PlanRunner>(*calib, ro);
-      if (m.opt.photometric != PhotometricMode::off)
-        m.floor = std::make_unique<FloorPixels>(FloorPixels::from_calib(*calib, m.opt.photo.sample));
+      ro.frame.plan.timing = !no_timing;
+      ro.frame.plan.calib_name = calib_path;
     } else if (app.count("--photometric") || app.count("--photo-contrast") || app.count("--photo-noise") ||
                app.count("--photo-polarity") || app.count("--grout-width") ||
                app.count("--photo-window") || app.count("--photo-slice") || app.count("--photo-sample")) {
@@ -266,25 +161,22 @@ int main(int argc, char** argv) {
       throw UsageError("the edge options (--detector, --low, --high, --fixed-threshold, --guard, --guard-radius, --bayer, --mask, "
                        "--edge-smooth, --weight, --direction-filter, --thin) need --calib");
     }
-    if (!overlay.empty()) {
-      std::error_code ec;
-      fs::create_directories(overlay, ec);
-      if (ec) throw IoError(overlay + ": cannot create directory: " + ec.message());
-      m.overlay_dir = overlay;
-    }
-    m.use_polarity = !no_polarity;
+    ro.frame.overlay_dir = overlay;
+    ro.frame.use_polarity = !no_polarity;
 
-    std::optional<OdometryTrack> odom;
-    std::optional<PoseTracker> tracker;
-    CredibilityParams cred;
     if (!odom_path.empty()) {
-      odom = read_odometry_file(odom_path, common.skip_invalid, common.root);
+      TrackingOptions t;
+      t.odometry = read_odometry_file(odom_path, common.skip_invalid, common.root);
+      t.start = parse_pose(start_text);
       const Eigen::Vector3d sd = parse_pose_std(start_std, "--start-std");
-      tracker.emplace(*odom, parse_pose(start_text), std::nullopt, noise.resolve(),
-                      Eigen::Matrix3d(sd.cwiseProduct(sd).asDiagonal()));
+      t.start_cov = sd.cwiseProduct(sd).asDiagonal();
+      t.noise = noise.resolve();
       if (!(gate_reset_time >= 0)) throw UsageError("--gate-reset-time: must be >= 0");
-      tracker->set_gate_reset(gate_reset, gate_reset_time);
-      cred = CredibilityParams::load(cred_path.empty() ? share_file("credibility.json") : cred_path);
+      t.gate_reset = gate_reset;
+      t.gate_reset_time = gate_reset_time;
+      t.cred = CredibilityParams::load(cred_path.empty() ? share_file("credibility.json") : cred_path);
+      ro.tracking = std::move(t);
+      if (threads > 1) log_verbose("tracking mode: priors depend on earlier frames, running on one thread");
     } else if (!cred_path.empty()) {
       throw UsageError("--cred-params is for tracking mode (--odom, --start)");
     } else if (!noise.file.empty() || app.count("--start-std") > 0 || app.count("--gate-reset") > 0 ||
@@ -293,95 +185,12 @@ int main(int argc, char** argv) {
     }
 
     auto reader = RecordReader::open(input, common.root);
-    m.base_dir = reader->base_dir();
     RecordOutput out(output);
-    const int nthreads = tracker ? 1 : threads;
-    if (tracker && threads > 1) log_verbose("tracking mode: priors depend on earlier frames, running on one thread");
-    std::vector<MatchWorkspace> ws(static_cast<size_t>(nthreads));
-    long index = 0, skipped = 0, matched = 0, failed = 0, trusted = 0;
-    bool eof = false;
-    const size_t batch = static_cast<size_t>(nthreads) * 8;
-    auto skip_or_throw = [&](const std::exception_ptr& e) {
-      try {
-        std::rethrow_exception(e);
-      } catch (const InputError& ex) {
-        if (!common.skip_invalid) throw;
-        ++skipped;
-        log_warn(std::string(ex.what()) + " (skipped)");
-      }
-    };
-    while (!eof) {
-      std::vector<Job> jobs;
-      while (jobs.size() < batch) {
-        Job j;
-        try {
-          if (!reader->next(j.rec)) {
-            eof = true;
-            break;
-          }
-          j.where = reader->where();
-          j.index = index++;
-          j.prior = record_prior(j.rec, j.where);
-          if (!j.prior && !tracker)
-            throw InputError(j.where.file, j.where.line, "prior",
-                             "missing (frames without a prior need tracking mode: --odom and --start)");
-        } catch (const InputError&) {
-          if (!common.skip_invalid) throw;
-          skip_or_throw(std::current_exception());
-          continue;
-        }
-        jobs.push_back(std::move(j));
-        if (tracker) break;  // sequential: the next prior depends on this result
-      }
-      if (jobs.empty()) continue;
-      if (tracker) {
-        Job& j = jobs.front();
-        try {
-          const double t = require_number(j.rec, "t", j.where);
-          if (!j.prior) {
-            j.prior = tracker->prior_at(t, j.where.file + ":" + std::to_string(j.where.line) + ": t");
-            std::array<double, 9> cov;
-            Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(cov.data()) = tracker->prior_cov();
-            j.prior_cov = cov;
-          }
-          m.run(j, ws[0]);
-          if (!j.error && j.result.ok) {
-            const CredibilityResult c = assess_match_result(j.result, cred);
-            const bool ok = match_trusted(c);
-            const std::array<double, 9> r = measurement_covariance(c);
-            tracker->update(t, j.result.pose, ok, Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r.data()),
-                            c.prior_gated);
-            trusted += ok;
-          }
-        } catch (...) {
-          j.error = std::current_exception();
-        }
-      } else if (nthreads == 1 || jobs.size() == 1) {
-        for (Job& j : jobs) m.run(j, ws[0]);
-      } else {
-        std::atomic<size_t> next{0};
-        std::vector<std::thread> pool;
-        for (int t = 0; t < nthreads; ++t)
-          pool.emplace_back([&, t] {
-            for (size_t i; (i = next++) < jobs.size();) m.run(jobs[i], ws[static_cast<size_t>(t)]);
-          });
-        for (auto& th : pool) th.join();
-      }
-      for (Job& j : jobs) {
-        if (j.error) {
-          skip_or_throw(j.error);
-          continue;
-        }
-        out.write(j.rec);
-        ++matched;
-        failed += !j.result.ok;
-      }
-    }
+    const RunMatchStats st = run_match(*reader, out.writer(), ro);
     out.commit();
-    if (skipped) log_warn("skipped " + std::to_string(skipped) + " invalid record(s)");
-    log_verbose(std::to_string(matched) + " record(s) matched, " + std::to_string(failed) + " without a result" +
-                (tracker ? ", " + std::to_string(trusted) + " trusted (tracking anchors), " +
-                                 std::to_string(tracker->gate_resets()) + " gate resets"
-                           : std::string()));
+    log_verbose(std::to_string(st.matched) + " record(s) matched, " + std::to_string(st.failed) + " without a result" +
+                (ro.tracking ? ", " + std::to_string(st.trusted) + " trusted (tracking anchors), " +
+                                   std::to_string(st.gate_resets) + " gate resets"
+                             : std::string()));
   });
 }

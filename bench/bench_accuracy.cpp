@@ -42,8 +42,10 @@
 #include "tileloc/match/match.hpp"
 #include "tileloc/io/odometry.hpp"
 #include "tileloc/plan/plan.hpp"
-#include "tileloc/match/pose.hpp"
+#include "tileloc/tool/edge_options.hpp"
+#include "tileloc/track/run_match.hpp"
 #include "tileloc/io/records.hpp"
+#include "tileloc/io/truth.hpp"
 
 namespace fs = std::filesystem;
 using namespace tileloc;
@@ -62,23 +64,6 @@ std::string fmt(double x, int prec = 2) {
   char b[64];
   std::snprintf(b, sizeof b, "%.*f", prec, x);
   return b;
-}
-
-struct Truth {
-  std::map<long long, Pose2> frames;
-  std::optional<Pose2> first;
-};
-Truth read_truth(const std::string& path) {
-  Truth t;
-  auto rr = RecordReader::open(path);
-  Json r;
-  while (rr->next(r)) {
-    if (r.value("kind", "") != "frame") continue;
-    const Pose2 p = pose_of(r);
-    t.frames[r.at("frame").get<long long>()] = p;
-    if (!t.first) t.first = p;
-  }
-  return t;
 }
 
 TileGrid run_grid(const fs::path& dir) {
@@ -111,45 +96,30 @@ int cmd_match(const std::vector<std::string>& args) {
   }
   if (run.empty() || out.empty()) die("match: --run and -o are required");
   const fs::path dir = run;
+  // tilematch --calib calib-exact.json with its defaults, tracked from the true start pose where
+  // the frames carry no prior: the same loop as the tool (run_match).
   const CalibTable calib = CalibTable::load(dir / "calib-exact.json");
-  CredibilityParams cred;
-  cred = CredibilityParams::load(params.empty() ? share_file("credibility.json") : params);
-  MatchOptions mo;
-  mo.grid = run_grid(dir);
-  mo.timing = false;
-  PlanOptions po;
-  const Truth truth = read_truth((dir / "truth.jsonl").string());
-  std::optional<OdometryTrack> odom;
-  std::optional<PoseTracker> tracker;
-  auto rr = RecordReader::open((dir / "frames.jsonl").string());
-  RecordOutput ro(out);
-  MatchWorkspace ws;
-  Json r;
-  while (rr->next(r)) {
-    const FrameImage fi = load_frame_gray(r, rr->where(), *rr);
-    const PlanEdges pe = plan_edges(fi.gray, calib, po);
-    Pose2 prior;
-    const bool has_prior = r.contains("prior") && r["prior"].is_object();
-    const double t = r.at("t").get<double>();
-    if (has_prior) {
-      prior = pose_of(r["prior"]);
-    } else {
-      if (!tracker) {
-        odom = read_odometry_file((dir / "odom.jsonl").string());
-        if (!truth.first) die("match: no truth to start tracking from");
-        tracker.emplace(*odom, *truth.first, t);
-      }
-      prior = tracker->prior_at(t);
-    }
-    const MatchResult m = match_frame(pe, prior, mo, &ws);
-    if (tracker && !has_prior) {
-      const CredibilityResult c = assess_match_result(m, cred);
-      tracker->update(t, m.pose, m.ok && match_trusted(c));
-    }
-    r["match"] = to_json(m, mo);
-    ro.writer().write(r);
+  RunMatchOptions ro;
+  ro.frame.match.grid = run_grid(dir);
+  ro.frame.match.timing = false;
+  ro.frame.calib = &calib;
+  apply_edge_cli_options(EdgeCliOptions{}, ro.frame.plan);
+  ro.frame.plan.timing = false;
+  const TruthRecords truth = read_truth((dir / "truth.jsonl").string());
+  if (truth.first_frame && fs::exists(dir / "odom.jsonl")) {
+    TrackingOptions t;
+    t.odometry = read_odometry_file((dir / "odom.jsonl").string());
+    t.start = *truth.first_frame;
+    const Eigen::Vector3d sd = parse_pose_std("5cm,5cm,2deg", "--start-std");  // tilematch's default
+    t.start_cov = sd.cwiseProduct(sd).asDiagonal();
+    t.noise = ProcessNoiseOptions{}.resolve();
+    t.cred = CredibilityParams::load(params.empty() ? share_file("credibility.json") : params);
+    ro.tracking = std::move(t);
   }
-  ro.commit();
+  auto rr = RecordReader::open((dir / "frames.jsonl").string());
+  RecordOutput out_file(out);
+  run_match(*rr, out_file.writer(), ro);
+  out_file.commit();
   return 0;
 }
 
@@ -237,7 +207,7 @@ int cmd_stats(const std::vector<std::string>& args) {
     else die("stats: unknown argument " + args[i]);
   }
   if (recs.empty() || truth_path.empty() || out.empty()) die("stats: --records, --truth and -o are required");
-  const Truth truth = read_truth(truth_path);
+  const TruthRecords truth = read_truth(truth_path);
   const double tol_pos = 0.5 * kInch, tol_th = deg2rad(0.5);
   long frames = 0, ok = 0, tx = 0, ty = 0, tth = 0, tall = 0;
   long false_x = 0, false_y = 0, false_th = 0, bad_unx = 0, bad_uny = 0, bad_unth = 0;

@@ -59,6 +59,7 @@
 #include "tileloc/match/modspace.hpp"
 #include "tileloc/plan/plan.hpp"
 #include "tileloc/match/pose.hpp"
+#include "tileloc/match/record.hpp"
 #include "tileloc/io/records.hpp"
 #include "tileloc/sim/run.hpp"
 #include "tileloc/plot/svg_plot.hpp"
@@ -222,7 +223,7 @@ OurResult our_frame(const Frame& f, const CalibTable& calib, const OurConfig& cf
   r.points = pe.points.size();
   r.m = match_frame(pe, f.prior, cfg.match, &ws);
   if (cfg.floor) refine_match_photometric(r.m, *g, *cfg.floor, cfg.match, &ws.photo, f.bayer);
-  r.c = assess_match_result(r.m, cfg.cred);
+  r.c = assess_match(view_of(r.m), cfg.cred);
   return r;
 }
 
@@ -675,7 +676,7 @@ int main(int argc, char** argv) {
           if (ran) s_photo_always.add(always_ms);
         }
         t0 = thread_cpu_ms();
-        const CredibilityResult c = assess_match_result(m, cfg.cred);
+        const CredibilityResult c = assess_match(view_of(m), cfg.cred);
         t1 = thread_cpu_ms();
         s_cred.add(t1 - t0);
         (void)c;

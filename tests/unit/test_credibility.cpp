@@ -177,8 +177,8 @@ TEST_CASE("credibility: wrap-around peak with a period") {
 
 TEST_CASE("credibility: assess gates x and y on theta") {
   CredibilityParams p;  // thesis-like thresholds on the raw functions
-  p.x = {0.5, 2e-3, 1e-5, CredibilityBaseline::none};
-  p.y = {0.5, 2e-3, 2.25e-6, CredibilityBaseline::none};
+  p.x = {{0.5, 2e-3}, 1e-5, CredibilityBaseline::none};
+  p.y = {{0.5, 2e-3}, 2.25e-6, CredibilityBaseline::none};
   p.theta.rms_max = 0.5;
   p.theta.mse_max = 3e-5;
   p.theta.baseline = CredibilityBaseline::none;

@@ -8,6 +8,7 @@
 
 #include "tileloc/core/errors.hpp"
 #include "tileloc/match/match.hpp"
+#include "tileloc/match/record.hpp"
 #include "tileloc/match/pose.hpp"
 
 using namespace tileloc;

@@ -10,6 +10,7 @@
 #include "tileloc/calib/table.hpp"
 #include "tileloc/core/errors.hpp"
 #include "tileloc/match/match.hpp"
+#include "tileloc/match/record.hpp"
 #include "tileloc/match/photometric.hpp"
 #include "tileloc/plan/plan.hpp"
 #include "tileloc/sim/render.hpp"

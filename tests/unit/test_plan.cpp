@@ -11,6 +11,7 @@
 #include "tileloc/calib/camera.hpp"
 #include "tileloc/core/errors.hpp"
 #include "tileloc/match/match.hpp"
+#include "tileloc/match/record.hpp"
 #include "tileloc/plan/plan.hpp"
 #include "tileloc/sim/render.hpp"
 #include "tileloc/sim/run.hpp"

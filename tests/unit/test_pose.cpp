@@ -4,6 +4,7 @@
 
 #include "tileloc/core/errors.hpp"
 #include "tileloc/match/pose.hpp"
+#include "tileloc/track/tracker.hpp"
 
 using namespace tileloc;
 

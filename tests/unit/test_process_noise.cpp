@@ -9,6 +9,7 @@
 #include "tileloc/cred/credibility.hpp"
 #include "tileloc/core/errors.hpp"
 #include "tileloc/match/pose.hpp"
+#include "tileloc/track/tracker.hpp"
 #include "tileloc/motion/process_noise.hpp"
 
 using namespace tileloc;

@@ -303,16 +303,10 @@ CredibilityParams CredibilityParams::from_json(const Json& doc, const std::strin
 }
 
 AxisThresholds thresholds_of(const AxisCredibilityParams& p) {
-  return AxisThresholds{p.rms_max, p.mse_max, p.contrast_min, p.rival_max, p.polarity_min};
+  return p;  // the base: the five thresholds
 }
 
-void set_thresholds(AxisCredibilityParams& p, const AxisThresholds& t) {
-  p.rms_max = t.rms_max;
-  p.mse_max = t.mse_max;
-  p.contrast_min = t.contrast_min;
-  p.rival_max = t.rival_max;
-  p.polarity_min = t.polarity_min;
-}
+void set_thresholds(AxisCredibilityParams& p, const AxisThresholds& t) { static_cast<AxisThresholds&>(p) = t; }
 
 Json to_json(const AxisThresholds& t) {
   return Json{{"rms_max", t.rms_max},
@@ -320,21 +314,6 @@ Json to_json(const AxisThresholds& t) {
               {"contrast_min", t.contrast_min},
               {"rival_max", t.rival_max},
               {"polarity_min", t.polarity_min}};
-}
-
-std::string to_string(GroutPolarity g) {
-  switch (g) {
-    case GroutPolarity::dark: return "dark";
-    case GroutPolarity::light: return "light";
-    default: return "auto";
-  }
-}
-
-GroutPolarity parse_grout_polarity(const std::string& s) {
-  if (s == "auto") return GroutPolarity::automatic;
-  if (s == "dark") return GroutPolarity::dark;
-  if (s == "light") return GroutPolarity::light;
-  throw std::invalid_argument("grout must be auto, dark or light, got '" + s + "'");
 }
 
 std::array<bool, 3> CredibilityParams::tight_prior(const std::array<double, 9>& c) const {
@@ -385,41 +364,8 @@ void CredibilityParams::save(const std::string& path) const { write_json_file(pa
 
 // ---- assessment ---------------------------------------------------------------------------
 
-double LineEvidence::contrast_theta() const {
-  return std::isnan(contrast_x) || std::isnan(contrast_y) ? std::numeric_limits<double>::quiet_NaN()
-                                                          : std::min(contrast_x, contrast_y);
-}
-
-std::array<double, 3> LineEvidence::axis_depths() const {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  const auto usable = [nan](double d) { return d > 0 && std::isfinite(d) ? d : nan; };
-  const double x = usable(depth_x), y = usable(depth_y);
-  // the deeper family; one that was not measured leaves the other's
-  const double theta = std::isnan(x) ? y : std::isnan(y) ? x : std::max(x, y);
-  return {x, y, theta};
-}
-
-std::array<double, 2> LineEvidence::depth_balance() const {
-  const std::array<double, 3> d = axis_depths();  // NaN where a depth is not usable
-  return {d[0] / d[1], d[1] / d[0]};
-}
-
-double grout_sign(double polarity_x, double polarity_y, GroutPolarity grout) {
-  if (grout == GroutPolarity::dark) return 1;
-  if (grout == GroutPolarity::light) return -1;
-  return polarity_x + polarity_y < 0 ? -1 : 1;
-}
-
-std::array<double, 3> oriented_polarity(const LineEvidence& e, GroutPolarity grout) {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (!std::isfinite(e.polarity_x) || !std::isfinite(e.polarity_y)) return {nan, nan, nan};
-  const double sign = grout_sign(e.polarity_x, e.polarity_y, grout);
-  const double x = sign * e.polarity_x, y = sign * e.polarity_y;
-  return {x, y, std::max(x, y)};
-}
-
 bool passes_thresholds(double rms, double mse, double contrast, double rival, double polarity,
-                       const AxisCredibilityParams& p) {
+                       const AxisThresholds& p) {
   return rms <= p.rms_max && mse <= p.mse_max && (p.contrast_min <= 0 || contrast >= p.contrast_min) &&
          (p.rival_max >= 1 || rival <= p.rival_max) && !(polarity < p.polarity_min);
 }
@@ -486,19 +432,23 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
   r.theta = assess_axis(theta, evidence.contrast_theta(), params.theta, inf, pol[2]);
   r.x = assess_axis(x, evidence.contrast_x, params.x, window[0], pol[0]);
   r.y = assess_axis(y, evidence.contrast_y, params.y, window[1], pol[1]);
+  apply_trust_rule(r, evidence, params);
   for (auto [a, p, s, c] : {std::tuple{&r.x, &params.x, fit.x, evidence.contrast_x},
                             std::tuple{&r.y, &params.y, fit.y, evidence.contrast_y},
                             std::tuple{&r.theta, &params.theta, fit.theta, evidence.contrast_theta()}})
     if (a->trusted) a->variance = trusted_variance(*p, s, c, fit.photometric);
   if (std::isfinite(fit.xy) && std::isfinite(fit.xtheta) && std::isfinite(fit.ytheta))
     r.correlation = std::array<double, 3>{fit.xy, fit.xtheta, fit.ytheta};
-  apply_depth_tests(r, evidence, params);
-  if (!r.theta.trusted) {
-    r.x.trusted = r.y.trusted = false;
-    r.x.variance.reset();
-    r.y.variance.reset();
-  }
   return r;
+}
+
+void apply_trust_rule(CredibilityResult& r, const LineEvidence& evidence, const CredibilityParams& params, bool ok) {
+  for (auto [a, p] : {std::pair{&r.x, &params.x}, std::pair{&r.y, &params.y}, std::pair{&r.theta, &params.theta}})
+    a->trusted = ok && passes_thresholds(a->rms, a->mse, a->contrast, a->rival, a->polarity, *p);
+  apply_depth_tests(r, evidence, params);
+  if (!r.theta.trusted) r.x.trusted = r.y.trusted = false;
+  for (AxisCredibility* a : {&r.x, &r.y, &r.theta})
+    if (!a->trusted) a->variance.reset();
 }
 
 CredibilityResult untrusted_credibility() { return CredibilityResult{}; }
@@ -608,5 +558,28 @@ Json to_json(const CredibilityResult& r) {
                                    : Json(nullptr);
   return j;
 }
+
+// ---- one match ----------------------------------------------------------------------------
+
+CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p) {
+  if (!m.has_conf) return untrusted_credibility();
+  CredibilityResult r = assess_against_prior(m.theta, m.x, m.y, m.evidence, m.uncertainty, p, m.prior,
+                                             m.ok ? &m.pose : nullptr);
+  if (!m.ok)
+    for (AxisCredibility* a : {&r.x, &r.y, &r.theta}) {
+      a->trusted = false;
+      a->variance.reset();
+    }
+  return r;
+}
+
+CredibilityResult add_cred(Json& rec, const Where& w, const CredibilityParams& p) {
+  const MatchView m = read_match(rec, w);
+  CredibilityResult r = assess_match(m, p);
+  rec["cred"] = to_json(r);
+  return r;
+}
+
+bool match_trusted(const CredibilityResult& c) { return c.theta.trusted && c.x.trusted && c.y.trusted; }
 
 }  // namespace tileloc

@@ -21,6 +21,8 @@
 #include <string>
 
 #include "tileloc/match/confidence.hpp"
+#include "tileloc/match/evidence.hpp"
+#include "tileloc/match/record.hpp"
 #include "tileloc/core/geometry.hpp"
 #include "tileloc/io/records.hpp"
 #include "tileloc/core/units.hpp"
@@ -75,19 +77,23 @@ std::string to_string(CredibilityBaseline b);
 CredibilityBaseline parse_baseline(const std::string& s);
 ConfidenceFunction subtract_baseline(const ConfidenceFunction& f, CredibilityBaseline b);
 
-// Per-axis thresholds and trusted variance. Trusted when rms <= rms_max and mse <= mse_max
-// (both computed after subtracting the baseline) and, when contrast_min > 0, the grid-line
-// contrast is at least contrast_min (a match without one is then untrusted), and the edge
-// polarity (oriented_polarity()) is at least polarity_min (a match without one is not tested:
-// plan-view edge images carry no gradients).
-struct AxisCredibilityParams {
+// The five thresholds of one axis (its own, or the tracked ones a tight prior brings): trusted when
+// rms <= rms_max and mse <= mse_max (both computed after subtracting the baseline) and, when
+// contrast_min > 0, the grid-line contrast is at least contrast_min (a match without one is then
+// untrusted), and the edge polarity (oriented_polarity()) is at least polarity_min (a match
+// without one is not tested: plan-view edge images carry no gradients).
+struct AxisThresholds {
   double rms_max = 0.5;
   double mse_max = 1e-3;
+  double contrast_min = 0;   // 0 = the contrast is not tested (the thesis's two-value rule)
+  double rival_max = 1;      // x, y: the rival peak at most this (1 = not tested; theta: never)
+  double polarity_min = -1;  // in [-1, 1]; -1 = the polarity is not tested
+};
+
+// Per-axis thresholds (the base), the baseline and the trusted variance's model.
+struct AxisCredibilityParams : AxisThresholds {
   double variance = 1e-5;  // m^2 (x, y) or rad^2 (theta)
   CredibilityBaseline baseline = CredibilityBaseline::none;
-  double contrast_min = 0;  // 0 = the contrast is not tested (the thesis's two-value rule)
-  double rival_max = 1;     // x, y: the rival peak at most this (1 = not tested; theta: never)
-  double polarity_min = -1;  // in [-1, 1]; -1 = the polarity is not tested
   // > 0: a trusted axis gets variance_scale * sigma^p * contrast^q (p, q the two exponents),
   // sigma being the fit's own standard error (tilematch's match.refine.sigma_*, in m or rad) and
   // contrast the axis's grid-line contrast, and `variance` only when the match carries no sigma
@@ -106,34 +112,18 @@ struct AxisCredibilityParams {
 // variance.
 double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast, bool photometric = false);
 
-// The five thresholds of one axis, apart from its variance model and baseline.
-struct AxisThresholds {
-  double rms_max = 0.5;
-  double mse_max = 1e-3;
-  double contrast_min = 0;
-  double rival_max = 1;
-  double polarity_min = -1;
-};
 AxisThresholds thresholds_of(const AxisCredibilityParams& p);
 void set_thresholds(AxisCredibilityParams& p, const AxisThresholds& t);  // the five, nothing else
 Json to_json(const AxisThresholds& t);  // {"rms_max", "mse_max", "contrast_min", "rival_max", "polarity_min"}
-
-// Which way the floor's grout lines differ from the tiles in brightness, for the edge polarity:
-// darker (the usual joint), lighter, or found per match (auto: the sign of the two families'
-// polarities' sum, so that one family whose fit sits on the wrong edges still shows).
-enum class GroutPolarity { automatic, dark, light };
-std::string to_string(GroutPolarity g);
-// "auto", "dark", "light"; throws std::invalid_argument otherwise.
-GroutPolarity parse_grout_polarity(const std::string& s);
 
 struct CredibilityParams {
   // Built-in defaults: the thesis variances (x 1e-5 m^2, y 2.25e-6 m^2, theta 0.0009 deg^2 in
   // rad^2) with thresholds and baseline rounded from the shipped share/tileloc/credibility.json
   // (learned by `tilecred learn` on tilesim static/noise/distracter runs). Tools load that file;
   // its learned variances are larger than the thesis's.
-  AxisCredibilityParams x{0.375, 0.0165, 1.0e-5, CredibilityBaseline::min};
-  AxisCredibilityParams y{0.475, 0.016, 2.25e-6, CredibilityBaseline::min};
-  AxisCredibilityParams theta{0.76, 7.5e-4, 0.0009 * (kPi / 180.0) * (kPi / 180.0), CredibilityBaseline::min};
+  AxisCredibilityParams x{{0.375, 0.0165}, 1.0e-5, CredibilityBaseline::min};
+  AxisCredibilityParams y{{0.475, 0.016}, 2.25e-6, CredibilityBaseline::min};
+  AxisCredibilityParams theta{{0.76, 7.5e-4}, 0.0009 * (kPi / 180.0) * (kPi / 180.0), CredibilityBaseline::min};
   // The prior gate (apply_prior_gate): a match whose prior carries a covariance (tilematch's
   // tracking mode) loses the trust of every axis when its trusted axes lie more than prior_gate
   // (Mahalanobis distance) from the prior; 0 = off. Matches against a prior without a covariance (the
@@ -239,67 +229,21 @@ struct CredibilityResult {
   bool prior_gated = false;  // apply_prior_gate untrusted every axis (prior_distance > the gate)
 };
 
-// What tilematch measured on the edge points of a match's two line families, beyond the
-// confidence functions (NaN when absent):
-// - the grid-line contrast (match.refine.contrast_x/y); the heading rests on both families, so
-//   its contrast is the smaller one;
-// - the edge polarity (match.refine.polarity_x/y, in [-1, 1]): +1 when the gradients at every
-//   fitted edge point away from the line's centre (lines darker than the tiles), -1 when towards
-//   it. A fit that sits on the wrong pair of edges (one edge of the grout line and clutter, or
-//   both edges of a light strip) shows the wrong sign.
-struct LineEvidence {
-  double contrast_x = std::numeric_limits<double>::quiet_NaN();
-  double contrast_y = std::numeric_limits<double>::quiet_NaN();
-  double polarity_x = std::numeric_limits<double>::quiet_NaN();
-  double polarity_y = std::numeric_limits<double>::quiet_NaN();
-  // The photometric refinement's median grout-dip depth per family (match.photometric.depth_x/y,
-  // gray levels times mm); NaN when it did not succeed.
-  double depth_x = std::numeric_limits<double>::quiet_NaN();
-  double depth_y = std::numeric_limits<double>::quiet_NaN();
-  double contrast_theta() const;  // min(x, y); NaN when either is NaN
-  // The grout-depth balance of x and y: {depth_x / depth_y, depth_y / depth_x}; NaN unless both
-  // depths are positive and finite.
-  std::array<double, 2> depth_balance() const;
-  // The depth each axis's depth_min test uses: x, y their family's, theta the deeper of the two
-  // (NaN when that is not a positive finite number).
-  std::array<double, 3> axis_depths() const;
-};
-
 // The grout-depth tests of a scored match (CredibilityParams::depth_balance_min and depth_min):
 // fills in each axis's depth_balance and depth and untrusts (variance cleared) the axes that
 // fail; a depth that was not measured passes. x and y are not made to follow theta here.
 void apply_depth_tests(CredibilityResult& r, const LineEvidence& evidence, const CredibilityParams& params);
 
-// The polarities oriented to the floor's grout, per axis (x, y, theta): positive = edges as the
-// grout's. Theta takes the larger of x and y: one family of true grout lines fixes the heading,
-// and a family fitted to the wrong edges of its lines still lies parallel to them. NaN when either
-// family has none.
-std::array<double, 3> oriented_polarity(const LineEvidence& e, GroutPolarity grout);
-// The sign that orients a match's two polarities to the floor's grout: +1 for dark grout, -1 for
-// light, and for automatic the sign of their sum (+1 at 0).
-double grout_sign(double polarity_x, double polarity_y, GroutPolarity grout);
-
-// The uncertainty of a match's refined pose from its least-squares fit, each edge of a grout
-// line taken as one independent sample (match.cpp, fit_sigmas): standard errors (tilematch's
-// match.refine.sigma_x/y in m, sigma_theta in rad) and error correlations; NaN when absent.
-struct FitUncertainty {
-  // standard errors
-  double x = std::numeric_limits<double>::quiet_NaN();
-  double y = std::numeric_limits<double>::quiet_NaN();
-  double theta = std::numeric_limits<double>::quiet_NaN();
-  // correlation coefficients of the x, y, theta errors (match.refine.corr_xy/xtheta/ytheta)
-  double xy = std::numeric_limits<double>::quiet_NaN();
-  double xtheta = std::numeric_limits<double>::quiet_NaN();
-  double ytheta = std::numeric_limits<double>::quiet_NaN();
-  // from the photometric refinement (photometric.hpp) rather than the edge fit: the variance
-  // model scales it by its own factor
-  bool photometric = false;
-};
-
 // Whether the values pass an axis's thresholds (NaN rms or mse never passes; NaN contrast passes
 // only when contrast_min is 0, NaN rival only when rival_max is 1; NaN polarity always passes).
 bool passes_thresholds(double rms, double mse, double contrast, double rival, double polarity,
-                       const AxisCredibilityParams& p);
+                       const AxisThresholds& p);
+// The trust rule, one place for applying (assess_credibility) and learning (tilecred learn): an
+// axis of an ok match is trusted when its scores (the axes' rms, mse, contrast, rival and polarity,
+// already filled in) pass its thresholds (passes_thresholds) and the grout-depth tests
+// (apply_depth_tests); x and y only with a trusted theta. Clears the variance of every untrusted
+// axis and sets no other.
+void apply_trust_rule(CredibilityResult& r, const LineEvidence& evidence, const CredibilityParams& params, bool ok = true);
 
 // rival_window() of x and y, and an infinite one for theta (it has no rival), for a match whose
 // prior has this covariance (row-major x, y, theta; null: none, every window infinite) and these
@@ -325,13 +269,6 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
                                      const ConfidenceFunction& y, const LineEvidence& evidence,
                                      const CredibilityParams& params, const FitUncertainty& fit = FitUncertainty{},
                                      const std::array<double, 9>* prior_cov = nullptr);
-
-// The prior a match was made against with the covariance of its error (row-major x, y, theta;
-// m^2, m rad, rad^2), as tilematch's tracking mode carries it along the odometry.
-struct PriorWithCovariance {
-  Pose2 pose;
-  std::array<double, 9> cov{};
-};
 
 // The prior gate: for each axis trusted by the other tests, innovation = |measured - prior|
 // (heading wrapped) / sqrt(prior variance + the axis's assigned variance, at most
@@ -368,6 +305,17 @@ double axis_covariance(const std::array<double, 3>& variance, const std::array<d
 // variances on the diagonal (0 for an untrusted axis) and rho_ab sqrt(var_a var_b) between two
 // trusted axes (0 without correlations).
 std::array<double, 9> measurement_covariance(const CredibilityResult& r);
+
+// Scores one record: not ok -> all axes untrusted (rms/mse still reported when the confidence
+// functions are present); a prior with a covariance -> the prior gate (apply_prior_gate).
+CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p);
+
+// Adds (or replaces in place) rec["cred"]. Returns the result.
+CredibilityResult add_cred(Json& rec, const Where& w, const CredibilityParams& p);
+
+// Whether a credibility result trusts the whole pose: true when x, y
+// and theta are all trusted (x and y need a trusted theta anyway).
+bool match_trusted(const CredibilityResult& c);
 
 // A result with every axis untrusted and no values (a match that is not ok).
 CredibilityResult untrusted_credibility();

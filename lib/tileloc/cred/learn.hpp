@@ -27,27 +27,6 @@ namespace tileloc {
 enum CredAxisIndex : int { kAxisX = 0, kAxisY = 1, kAxisTheta = 2 };
 inline constexpr std::array<const char*, 3> kCredAxisNames = {"x", "y", "theta"};
 
-// What tilecred reads from one record's "match" object.
-struct MatchView {
-  bool ok = false;
-  bool has_conf = false;
-  Pose2 pose;  // world pose (when ok)
-  ConfidenceFunction theta, x, y;
-  LineEvidence evidence;  // match.refine.contrast_x/y and polarity_x/y (NaN when absent)
-  FitUncertainty uncertainty;  // match.refine.sigma_* and corr_* (NaN when absent)
-  std::optional<PriorWithCovariance> prior;  // match.prior with match.prior.cov (when it has one)
-};
-// Parses rec["match"]; throws InputError naming the field (no "match", malformed confidence
-// functions, an ok match without "pose"/"conf").
-MatchView read_match(const Json& rec, const Where& w);
-
-// Scores one record: not ok -> all axes untrusted (rms/mse still reported when the confidence
-// functions are present); a prior with a covariance -> the prior gate (apply_prior_gate).
-CredibilityResult assess_match(const MatchView& m, const CredibilityParams& p);
-
-// Adds (or replaces in place) rec["cred"]. Returns the result.
-CredibilityResult add_cred(Json& rec, const Where& w, const CredibilityParams& p);
-
 // ---- learning ------------------------------------------------------------------------------
 
 struct LabelOptions {

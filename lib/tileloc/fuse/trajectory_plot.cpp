@@ -9,26 +9,6 @@
 
 namespace tileloc {
 
-OdometryTrack read_truth_file(const std::string& path) {
-  auto r = RecordReader::open(path);
-  std::vector<OdomSample> v;
-  Json rec;
-  while (r->next(rec)) {
-    OdomSample s;
-    s.t = require_number(rec, "t", r->where());
-    s.pose.x = require_number(rec, "x", r->where());
-    s.pose.y = require_number(rec, "y", r->where());
-    s.pose.theta = require_number(rec, "theta", r->where());
-    v.push_back(s);
-  }
-  if (v.empty()) throw InputError(path, 0, "", "no truth records");
-  std::stable_sort(v.begin(), v.end(), [](const OdomSample& a, const OdomSample& b) { return a.t < b.t; });
-  OdometryTrack tr;
-  for (const auto& s : v)
-    if (tr.empty() || s.t > tr.t_end()) tr.push(s);
-  return tr;
-}
-
 ErrorStats trajectory_errors(const std::vector<TimedPose>& traj, const OdometryTrack& truth) {
   ErrorStats s;
   double se = 0, st = 0;

@@ -17,11 +17,6 @@ struct TimedPose {
   Pose2 pose;
 };
 
-// Reads a truth file (tilesim truth.jsonl: records {"kind","t","x","y","theta"} of kind "frame"
-// and "odom"; any record with t, x, y, theta is used). Samples are sorted by time and samples at
-// equal times merged (truth may interleave frames and odometry), so the track interpolates the
-// true pose at any time in its span. Throws IoError / InputError.
-OdometryTrack read_truth_file(const std::string& path);
 
 struct ErrorStats {
   long n = 0;              // poses compared (inside the truth's time span)

@@ -1,4 +1,5 @@
 #include "tileloc/match/match.hpp"
+#include "tileloc/match/record.hpp"
 
 #include <algorithm>
 #include <array>
@@ -1056,34 +1057,6 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
   return r;
 }
 
-namespace {
-Json pose_json(const Pose2& p) { return Json{{"x", p.x}, {"y", p.y}, {"theta", p.theta}}; }
-
-// sigma_x/y/theta and corr_xy/xtheta/ytheta of a fit into j, each group only when all of it is
-// finite
-void put_uncertainty(Json& j, const FitUncertainty& u) {
-  if (std::isfinite(u.theta) && std::isfinite(u.x) && std::isfinite(u.y)) {
-    j["sigma_theta"] = u.theta;
-    j["sigma_x"] = u.x;
-    j["sigma_y"] = u.y;
-  }
-  if (std::isfinite(u.xy) && std::isfinite(u.xtheta) && std::isfinite(u.ytheta)) {
-    j["corr_xy"] = u.xy;
-    j["corr_xtheta"] = u.xtheta;
-    j["corr_ytheta"] = u.ytheta;
-  }
-}
-}  // namespace
-
-namespace {
-// What tilecred reads of a match's line evidence from its record (cred_learn.cpp, read_match).
-LineEvidence line_evidence_of(const MatchResult& m) {
-  LineEvidence e{m.contrast_x, m.contrast_y, m.polarity_x, m.polarity_y};
-  if (m.photometric && m.photometric->ok) e.depth_x = m.photometric->depth_x, e.depth_y = m.photometric->depth_y;
-  return e;
-}
-}  // namespace
-
 void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPixels& floor, const MatchOptions& o,
                               PhotometricWorkspace* ws, bool demosaiced) {
   if (!m.ok || o.photometric == PhotometricMode::off) return;
@@ -1116,75 +1089,6 @@ void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPi
   if (!p.ok) return;
   m.pose = p.pose;
   m.heading += p.shift.theta;
-}
-
-const FitUncertainty& pose_uncertainty(const MatchResult& m) {
-  return m.photometric && m.photometric->ok ? m.photometric->uncertainty : m.uncertainty;
-}
-
-CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params) {
-  if (!m.has_conf) return untrusted_credibility();
-  std::optional<PriorWithCovariance> prior;
-  if (m.prior_cov) prior = PriorWithCovariance{m.prior, *m.prior_cov};
-  return assess_against_prior(m.conf_theta, m.conf_x, m.conf_y,
-                              line_evidence_of(m),
-                              pose_uncertainty(m), params, prior, m.ok ? &m.pose : nullptr);
-}
-
-Json to_json(const MatchResult& r, const MatchOptions& o) {
-  Json j = Json::object();
-  j["ok"] = r.ok;
-  if (!r.ok) j["reason"] = r.reason;
-  if (r.ok) j["pose"] = pose_json(r.pose);
-  if (r.has_conf) {
-    j["grid"] = Json{{"heading", r.heading}, {"offset_x", r.offset_x}, {"offset_y", r.offset_y}};
-    j["conf"] = Json{{"theta", r.conf_theta.to_json()}, {"x", r.conf_x.to_json()}, {"y", r.conf_y.to_json()}};
-  }
-  j["prior"] = pose_json(r.prior);
-  if (r.prior_cov) j["prior"]["cov"] = *r.prior_cov;
-  j["points"] = r.points;
-  if (r.has_conf && o.refine) {
-    j["refine"] = Json{{"inliers_x", r.inliers_x}, {"inliers_y", r.inliers_y}, {"residual_rms", r.residual_rms},
-                       {"theta_coarse", r.theta_coarse}};
-    if (r.edge_offset_x > 0 || r.edge_offset_y > 0) {
-      j["refine"]["edge_offset_x"] = r.edge_offset_x;
-      j["refine"]["edge_offset_y"] = r.edge_offset_y;
-    }
-    if (std::isfinite(r.contrast_x) && std::isfinite(r.contrast_y)) {
-      j["refine"]["contrast_x"] = r.contrast_x;
-      j["refine"]["contrast_y"] = r.contrast_y;
-    }
-    if (std::isfinite(r.polarity_x) && std::isfinite(r.polarity_y)) {
-      j["refine"]["polarity_x"] = r.polarity_x;
-      j["refine"]["polarity_y"] = r.polarity_y;
-    }
-    put_uncertainty(j["refine"], r.uncertainty);
-  }
-  if (r.photometric) {
-    const PhotometricResult& p = *r.photometric;
-    Json ph = Json{{"ok", p.ok}};
-    if (r.photo_trigger) ph["trigger"] = r.photo_trigger;
-    if (!p.ok) ph["reason"] = p.reason;
-    ph["slices_x"] = p.slices_x;
-    ph["slices_y"] = p.slices_y;
-    if (p.ok) {
-      ph["shift"] = pose_json(p.shift);
-      ph["rounds"] = p.rounds;
-      ph["weight_used"] = p.weight_used;
-      ph["depth_x"] = p.depth_x;
-      ph["depth_y"] = p.depth_y;
-      put_uncertainty(ph, p.uncertainty);
-    }
-    j["photometric"] = ph;
-  }
-  if (std::isfinite(r.image_noise)) j["image_noise"] = r.image_noise;
-  j["flags"] = r.flags;
-  if (o.timing) {
-    j["time_ms"] = Json{{"hough", r.time.hough}, {"modspace", r.time.modspace}, {"refine", r.time.refine},
-                        {"total", r.time.total}};
-    if (r.photometric) j["time_ms"]["photometric"] = r.time.photometric;
-  }
-  return j;
 }
 
 }  // namespace tileloc

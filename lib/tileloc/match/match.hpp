@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "tileloc/match/confidence.hpp"
-#include "tileloc/cred/credibility.hpp"
+#include "tileloc/match/evidence.hpp"
 #include "tileloc/core/geometry.hpp"
 #include "tileloc/match/hough.hpp"
 #include "tileloc/match/modspace.hpp"
@@ -169,17 +169,6 @@ MatchResult match_frame(const PlanEdges& edges, const Pose2& prior, const MatchO
 void refine_match_photometric(MatchResult& m, const cv::Mat& gray, const FloorPixels& floor, const MatchOptions& opt,
                               PhotometricWorkspace* ws = nullptr, bool demosaiced = true);
 
-// The uncertainty tilecred weighs a match's pose with: the photometric refinement's when it
-// succeeded, else the edge fit's.
-const FitUncertainty& pose_uncertainty(const MatchResult& m);
-
-// The "match" record object (tileloc-records(5), tilematch(1) RECORD FORMAT).
-// The credibility of a match (assess_credibility with its confidence functions, grid-line
-// contrasts and fit sigmas, then the prior gate when the match carries a prior covariance);
-// every axis untrusted when it has no confidence functions.
-CredibilityResult assess_match_result(const MatchResult& m, const CredibilityParams& params);
-
-Json to_json(const MatchResult& r, const MatchOptions& opt);
 // A "no result" match object for a frame that could not be matched.
 MatchResult no_result(const Pose2& prior, const std::string& reason);
 

@@ -38,7 +38,7 @@
 #include <opencv2/core.hpp>
 
 #include "tileloc/calib/table.hpp"
-#include "tileloc/cred/credibility.hpp"
+#include "tileloc/match/evidence.hpp"
 #include "tileloc/core/geometry.hpp"
 
 namespace tileloc {

@@ -1,0 +1,28 @@
+#pragma once
+// How a tool reads its input records: where relative paths resolve, and whether a bad record ends
+// the run (the default) or is skipped with a counted warning (--skip-invalid).
+#include <exception>
+#include <string>
+
+namespace tileloc {
+
+struct RecordInputOptions {
+  bool skip_invalid = false;  // record-level errors (InputError) become counted warnings
+  std::string root;           // base directory for relative paths in records ("" = the input's)
+};
+
+// The skipped-record bookkeeping of one input. skip(e) rethrows e unless it is an InputError and
+// skipping is on; then it warns "<message> (skipped)" and counts it. report() warns the total.
+class InvalidRecords {
+ public:
+  explicit InvalidRecords(bool skip_invalid) : skip_(skip_invalid) {}
+  void skip(const std::exception_ptr& e);
+  long count() const { return count_; }
+  void report() const;  // "skipped N invalid record(s)", when N > 0
+
+ private:
+  bool skip_;
+  long count_ = 0;
+};
+
+}  // namespace tileloc
