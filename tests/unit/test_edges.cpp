@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "tileloc/plan/auto_threshold.hpp"
 #include "tileloc/plan/edges.hpp"
 #include "tileloc/core/errors.hpp"
 #include "tileloc/core/units.hpp"
@@ -127,7 +128,7 @@ TEST_CASE("edges: automatic thresholds follow the speckle level") {
   o.low = o.high = std::numeric_limits<double>::quiet_NaN();
   const EdgeThresholds tq = resolve_thresholds(quiet, o), tl = resolve_thresholds(loud, o);
   // Sobel of white noise: each derivative has sd sqrt(12) sigma; magnitude median ~ 1.18 * that
-  CHECK(tl.low == doctest::Approx(o.auto_low_factor * 1.1774 * std::sqrt(12.0) * 8).epsilon(0.1));
+  CHECK(tl.low == doctest::Approx(auto_factors(EdgeDetector::sobel).low * 1.1774 * std::sqrt(12.0) * 8).epsilon(0.1));
   CHECK(tl.low > 3 * tq.low);
   CHECK(tl.high > tl.low);
   // on the loud image the automatic low threshold keeps few pure-noise pixels

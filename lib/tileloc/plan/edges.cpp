@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <limits>
 
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "tileloc/core/errors.hpp"
+#include "tileloc/plan/auto_threshold.hpp"
 
 namespace tileloc {
 
@@ -149,8 +152,15 @@ EdgeThresholds auto_thresholds(const std::vector<long>& hist, const EdgeOptions&
     acc += hist[m];
   }
   median = std::max(median, 1.0);
-  t.low = o.auto_low_factor * median;
-  t.high = std::max(o.auto_high_factor * median, t.low + 1);
+  const EdgeThresholds f = auto_factors(o.detector);
+  t.low = (std::isnan(o.auto_low_factor) ? f.low : o.auto_low_factor) * median;
+  t.high = std::max((std::isnan(o.auto_high_factor) ? f.high : o.auto_high_factor) * median, t.low + 1);
+  const ResponseHistogram h{1.0, hist};
+  if (strong_edged_floor(h, o.strong_edge_ratio)) {
+    t.high = std::numeric_limits<double>::infinity();
+    t.low = std::max(t.low, h.quantile(strong_edge_low_quantile(o.detector)));
+    t.strong = true;
+  }
   return t;
 }
 
@@ -169,8 +179,26 @@ const cv::Mat& smooth_for_edges(const cv::Mat& gray, const EdgeOptions& o, cv::M
 
 EdgeThresholds resolve_thresholds_smoothed(const cv::Mat& g, const EdgeOptions& o) {
   EdgeThresholds t = default_thresholds(o.detector);
-  if (o.auto_threshold && (o.detector == EdgeDetector::sobel || o.detector == EdgeDetector::canny))
-    t = auto_thresholds(sampled_histogram(g, o.mask), o);
+  if (o.auto_threshold) {
+    if (o.detector == EdgeDetector::sobel) {
+      t = auto_thresholds(sampled_histogram(g, o.mask), o);
+    } else {
+      const ResponseHistogram h = response_histogram(g, o);
+      t = thresholds_from_histogram(h, o);
+      // Canny: no higher seed threshold than 1% of the frame's ridge samples reach, so that a
+      // frame always has seeds
+      if (o.detector == EdgeDetector::canny) t.high = std::max(t.low, std::min(t.high, h.quantile(kCannySeedQuantile)));
+      if (strong_edged_floor(ResponseHistogram{1.0, sampled_histogram(g, o.mask)}, o.strong_edge_ratio)) {
+        t.low = std::max(t.low, h.quantile(strong_edge_low_quantile(o.detector)));
+        // Canny's upper threshold seeds edges rather than dropping them: it keeps its ratio
+        const double ratio = auto_factors(o.detector).high / auto_factors(o.detector).low;
+        t.high = o.detector == EdgeDetector::canny
+                     ? std::max(t.low, std::min(t.low * ratio, h.quantile(kCannySeedQuantile)))
+                     : std::numeric_limits<double>::infinity();
+        t.strong = true;
+      }
+    }
+  }
   if (!std::isnan(o.low)) t.low = o.low;
   if (!std::isnan(o.high)) t.high = o.high;
   return t;

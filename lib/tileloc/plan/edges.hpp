@@ -33,7 +33,10 @@ std::string to_string(EdgeDetector d);
 EdgeDetector parse_edge_detector(const std::string& s);
 
 struct EdgeThresholds {
-  double low = 0, high = 0;
+  double low = 0, high = 0;  // high = +inf: no upper bound
+  // The automatic thresholds took the frame for a strong-edged floor (auto_threshold.hpp): no
+  // upper bound (sobel, laplace, wlv) and no strong-edge guard.
+  bool strong = false;
 };
 // The defaults, tuned on tilesim floors (thin low-contrast grout, strong speckle).
 EdgeThresholds default_thresholds(EdgeDetector d);
@@ -47,13 +50,18 @@ struct EdgeOptions {
   // Thresholds in the detector's strength units; NaN = the detector's default (or automatic).
   double low = std::numeric_limits<double>::quiet_NaN();
   double high = std::numeric_limits<double>::quiet_NaN();
-  // Automatic thresholds (sobel and canny) from the frame's histogram of the Sobel magnitude:
-  // low = auto_low_factor * median, high = auto_high_factor * median. The median is a robust
-  // estimate of the speckle/noise level, so the thresholds follow exposure and sensor noise.
-  // An explicit low/high overrides the automatic value of that bound.
+  // Automatic thresholds from the frame's histogram of the detector's own response
+  // (auto_threshold.hpp): low = auto_low_factor * median, high = auto_high_factor * median. The
+  // median is a robust estimate of the speckle/noise level, so the thresholds follow exposure
+  // and sensor noise. NaN factors: the detector's (auto_factors; sobel 2 and 5). An explicit
+  // low/high overrides the automatic value of that bound.
   bool auto_threshold = true;
-  double auto_low_factor = 2.0;
-  double auto_high_factor = 5.0;
+  double auto_low_factor = std::numeric_limits<double>::quiet_NaN();
+  double auto_high_factor = std::numeric_limits<double>::quiet_NaN();
+  // With automatic thresholds: a frame whose 0.8-quantile Sobel magnitude is above this times
+  // its median is a strong-edged floor (the grid lines are its strongest edges): no upper
+  // threshold and no guard. <= 0: never.
+  double strong_edge_ratio = 2.6;
   double wlv_sigma = 1.0;  // Gaussian sigma of the weighted local variance, pixels
   // Gradient-direction filter (applied where the image->floor mapping is known, i.e. by
   // plan_edges): keep an edge pixel only when its gradient, mapped to the floor, is within
@@ -95,9 +103,9 @@ const cv::Mat& smooth_for_edges(const cv::Mat& gray, const EdgeOptions& o, cv::M
 EdgeThresholds resolve_thresholds(const cv::Mat& gray, const EdgeOptions& o);
 // The same on an image already passed through smooth_for_edges().
 EdgeThresholds resolve_thresholds_smoothed(const cv::Mat& smoothed, const EdgeOptions& o);
-// Automatic thresholds for sobel/canny from a histogram of the Sobel magnitude (integer bins).
-// hist[m] = number of pixels with floor(magnitude) == m. (The frame histogram samples every
-// fourth pixel of every second row, outside the mask.)
+// Automatic thresholds for sobel from a histogram of the Sobel magnitude (integer bins),
+// strong-edge rule included. hist[m] = number of pixels with floor(magnitude) == m. (The frame
+// histogram samples every fourth pixel of every second row, outside the mask.)
 EdgeThresholds auto_thresholds(const std::vector<long>& hist, const EdgeOptions& o);
 
 // Runs the selected detector on an 8-bit gray image. Throws InputError when the image is not

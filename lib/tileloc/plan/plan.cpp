@@ -694,10 +694,9 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
   plan["detector"] = to_string(po.edges.detector);
   plan["low"] = st.thresholds.low;
   plan["high"] = st.thresholds.high;
-  const bool autothr = po.edges.auto_threshold &&
-                       (po.edges.detector == EdgeDetector::sobel || po.edges.detector == EdgeDetector::canny) &&
-                       (std::isnan(po.edges.low) || std::isnan(po.edges.high));
+  const bool autothr = po.edges.auto_threshold && (std::isnan(po.edges.low) || std::isnan(po.edges.high));
   plan["threshold"] = autothr ? "auto" : "fixed";
+  if (st.thresholds.strong) plan["strong_edges"] = true;  // high is then null: no upper bound
   plan["smooth"] = po.edges.smooth > 0 ? po.edges.smooth : 0.0;
   plan["image_edges"] = st.image_edges;
   plan["off_floor"] = st.off_floor;
