@@ -16,11 +16,11 @@ void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& p
   app.add_option("--low", o.low, prefix + "lower edge threshold, in the detector's strength units (see tileplan(1))")
       ->type_name("T")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--high", o.high, prefix + "upper edge threshold (sobel: drop stronger gradients; canny: hysteresis)")
+  app.add_option("--high", o.high, prefix + "upper edge threshold (canny: hysteresis seeds; the others drop stronger responses)")
       ->type_name("T")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--fixed-threshold", o.fixed_threshold,
-               prefix + "fixed thresholds instead of ones from each frame's gradient histogram (sobel, canny)");
+               prefix + "fixed thresholds instead of ones from each frame's response histogram");
   app.add_option("--guard", o.guard,
                  prefix + "sobel: no edge near a gradient above F times the upper threshold (default 1.5; 0 = off)")
       ->type_name("F")
