@@ -41,7 +41,9 @@ double strong_edge_low_quantile(EdgeDetector d) { return d == EdgeDetector::cann
 
 bool strong_edged_floor(const ResponseHistogram& sobel, double ratio) {
   if (!(ratio > 0) || sobel.total() == 0) return false;
-  const double median = std::max(sobel.quantile(0.5), sobel.bin);
+  // A median below 4, the magnitude of a one-gray-level step, is the 8-bit quantization of a
+  // flat image rather than its speckle: there the ratio says nothing.
+  const double median = std::max(sobel.quantile(0.5), 4.0);
   return sobel.quantile(kStrongEdgeQuantile) > ratio * median;
 }
 
