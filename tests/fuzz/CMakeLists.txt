@@ -5,7 +5,9 @@
 # (-fsanitize=fuzzer-no-link) so that libFuzzer is guided by the parsers' branches, not only by
 # the targets' own code; the tools and unit tests linked against it still work (the sanitizer
 # runtime provides the coverage callbacks), so one sanitizer build serves .ci/sanitize.sh too.
-target_compile_options(tileloc PRIVATE -fsanitize=fuzzer-no-link)
+foreach(t ${TILELOC_STAGE_TARGETS} tileloc_tool)
+  target_compile_options(${t} PRIVATE -fsanitize=fuzzer-no-link)
+endforeach()
 file(GLOB TILELOC_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
 foreach(src ${TILELOC_FUZZ_SOURCES})
   get_filename_component(name ${src} NAME_WE)
