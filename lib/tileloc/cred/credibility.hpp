@@ -134,20 +134,16 @@ struct CredibilityParams {
   // the other family's; 0 = off. Both families are the same grout, so on a pose that puts both on
   // their lines the two depths agree; an offset taken over by a distracter (a tape strip, the
   // foot of a wall) puts its family's profiles beside the grout, and what they find there is
-  // shallower. On the tilesim presets (seeds 1-5, --photometric always) the ratio was 0.79 or
-  // more on all of 518 frames the edge fit got right, and 0.34-0.68 on 11 of the 17 where it
-  // was more than 1/2 in off on one axis (the others were off on both, or by less than a tile's
-  // tenth). Not learned: `tilecred learn` keeps the value it is given.
+  // shallower. Not learned: `tilecred learn` keeps the value it is given. Why 0.7: doc/design.md.
   double depth_balance_min = 0.7;
   // The grout depth itself (gray levels times mm, as match.photometric.depth_x/y): x (y) is
   // untrusted when its family's dips are shallower than depth_min, theta when both families' are
   // (one family on its grout fixes the heading; 0 = off). A pose that clutter took over on both
   // axes at once (a wall over most of the view) keeps the two depths in balance, but what its
-  // profiles find is shallower than the grout's: on the tilesim distracter frame where that
-  // happened, 6.1 and 7.3, where every good frame measured at least 13. The depth scales with
-  // the floor's grout and the exposure, so it is learned per floor (`tilecred learn`:
-  // LearnOptions::depth_fraction of the good measurements' median depth); a match
-  // the refinement did not measure passes.
+  // profiles find is shallower than the grout's. The depth scales with the floor's grout and the
+  // exposure, so it is learned per floor (`tilecred learn`: LearnOptions::depth_fraction of the
+  // good measurements' median depth); a match the refinement did not measure passes. An
+  // absolute photometric bound: see doc/design.md for where it was chosen and what it costs.
   double depth_min = 0;
   // The floor's grout (the orientation of the edge polarities; "grout" in the file).
   GroutPolarity grout = GroutPolarity::automatic;

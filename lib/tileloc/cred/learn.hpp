@@ -102,12 +102,9 @@ struct LearnOptions {
   // a floor under the floor's usual grout, not a search against the bads: the other thresholds
   // are searched without it, so that they still hold on matches the refinement did not measure.
   // The median, not a low quantile: a good family with its lines half under a wall is as shallow
-  // as a wrong one, and the median does not follow a few of them. 0.65: on the tilesim presets
-  // (seeds 1, 4, 5, tilematch's automatic refinement) every frame right on all axes had both
-  // families at 0.74 of the median or deeper, and every frame with an axis wrong that the depth
-  // could tell had that axis's depth (theta: the deeper family's) at 0.58 or shallower; 0.65 is
-  // about the geometric middle of that gap. A floor whose grout depth varies more needs less
-  // (the report's good_below counts the good depths the bound cuts).
+  // as a wrong one, and the median does not follow a few of them. Why 0.65: doc/design.md. A
+  // floor whose grout depth varies more needs less (the report's good_below counts the good
+  // depths the bound cuts).
   double depth_fraction = 0.65;
   size_t min_depth_samples = 20;
   bool scaled_variance = true;  // learn variance_scale too (off, or a good trusted sample without

@@ -7,8 +7,7 @@
 // back as two parallel bands of edge points a few pixels to either side of it. Those bands are
 // long and straight, so they bias the heading and the offsets more than any speckle does. The
 // guard removes them: a pixel within `radius` pixels of a gradient stronger than factor * high
-// is never an edge. On the tilesim presets it cut the heading error RMS of the hallway loop from
-// 0.25 to 0.13 deg (see tileplan(1)).
+// is never an edge. What it was measured on: doc/design.md.
 #include <cstdint>
 
 #include <opencv2/core.hpp>

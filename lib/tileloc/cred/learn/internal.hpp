@@ -43,21 +43,12 @@ struct VarianceModel {
 // (e ~ N(0, var)): log var is linear in (1, log sigma, log contrast, photometric), the Gaussian
 // log-likelihood is concave in those coefficients, and Newton's method (step H^-1 g with
 // H = S (e^2 / var) x x^T, g = S x (e^2 / var - 1), the logs taken about their means) converges
-// in a few steps. (Fisher scoring, H's expectation S x x^T in its place, zigzagged for 100 steps
-// on the heavy-tailed heading errors of a benchmark fold and the fit was discarded.) Why exponents and not only a
-// scale of sigma^2: on the tilesim presets the errors grow faster than the fit's sigma between
-// floors (noise: squared errors 7-23 times sigma^2, blur 2-4 times), and a low grid-line contrast
-// (faint or hidden grout) means larger errors for the same sigma. Learned on seeds 2 and 3 and
-// scored on seeds 1, 4 and 5, the log-likelihood per frame (x, y, theta summed) rose by 0.21
-// nats over the scale alone, and 42 instead of 31 of the 63 per-run ratios of assigned variance
-// to squared error came within 2x. Why a factor for the photometric sigma: it comes from another
-// estimator (a least-squares fit of the grout lines' brightness profiles, not of edge points),
-// and relates to the errors by another scale. With fit_exponents off, or when sigma (the
-// contrast) does not vary over the measurements, its exponent is held at 2 (0); with both held
-// the scale is sum e^2 / sum sigma^2 (over the edge fits' measurements when there are both
-// kinds, the factor the same ratio's over the photometric ones), the assigned variances adding
-// up to the squared errors. The factor is fitted only when both kinds are present. A fit that
-// does not converge or leaves +-kMaxVarianceExponent holds both exponents.
+// in a few steps. With fit_exponents off, or when sigma (the contrast) does not vary over the
+// measurements, its exponent is held at 2 (0); with both held the scale is sum e^2 / sum sigma^2
+// (over the edge fits' measurements when there are both kinds, the factor the same ratio's over
+// the photometric ones). The factor is fitted only when both kinds are present. A fit that does
+// not converge or leaves +-kMaxVarianceExponent holds both exponents. Why exponents, why a
+// photometric factor, and why Newton rather than Fisher scoring: doc/design.md.
 VarianceModel fit_variance_model(const std::vector<double>& e, const std::vector<double>& sigma,
                                  const std::vector<double>& contrast, const std::vector<char>& photometric,
                                  bool fit_exponents);
