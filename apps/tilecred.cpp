@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 
 #include "tileloc/tool/cli.hpp"
+#include "tileloc/cred/apply.hpp"
 #include "tileloc/cred/learn.hpp"
 #include "tileloc/cred/credibility.hpp"
 #include "tileloc/core/errors.hpp"
@@ -84,28 +85,6 @@ CredibilityParams load_params(const std::string& path) {
   return CredibilityParams::load(file);
 }
 
-// Runs `body` on each record of each input; InputErrors become counted warnings with --skip-invalid.
-template <class F>
-long for_each_record(const std::vector<std::string>& inputs, const CommonOptions& common, F&& body) {
-  long skipped = 0;
-  for (const auto& in : inputs) {
-    auto reader = RecordReader::open(in, common.root);
-    Json rec;
-    while (true) {
-      try {
-        if (!reader->next(rec)) break;
-        body(rec, reader->where(), *reader);
-      } catch (const InputError& e) {
-        if (!common.skip_invalid) throw;
-        ++skipped;
-        log_warn(std::string(e.what()) + " (skipped)");
-      }
-    }
-  }
-  if (skipped) log_warn("skipped " + std::to_string(skipped) + " invalid record(s)");
-  return skipped;
-}
-
 void set_baseline(CredibilityParams& p, const std::string& b) {
   if (b.empty()) return;
   const CredibilityBaseline v = parse_baseline(b);
@@ -140,26 +119,11 @@ void run_apply(const ApplyOptions& o, const CommonOptions& common) {
     p.depth_balance_min = *o.depth_balance_min;
   }
   RecordOutput out(o.output);
-  std::vector<EstimatePoint> pts;
-  long n = 0, trusted[3] = {0, 0, 0}, no_result = 0, gated = 0, tracked = 0;
-  for_each_record({o.input}, common, [&](Json& rec, const Where& w, const RecordReader&) {
-    const MatchView m = read_match(rec, w);
-    const CredibilityResult r = assess_match(m, p);
-    rec["cred"] = to_json(r);
-    out.write(rec);
-    ++n;
-    if (!m.ok) ++no_result;
-    trusted[kAxisX] += r.x.trusted;
-    trusted[kAxisY] += r.y.trusted;
-    trusted[kAxisTheta] += r.theta.trusted;
-    gated += r.prior_gated;
-    const std::array<bool, 3> t = p.tracked_thresholds_apply(m.prior ? &m.prior->cov : nullptr);
-    tracked += t[0] || t[1] || t[2];
-    if (!o.plot_dir.empty() && m.ok)
-      pts.push_back({m.pose.x, m.pose.y, m.pose.theta, {r.x.trusted, r.y.trusted, r.theta.trusted}});
-  });
+  const CredApplyStats st = apply_credibility(o.input, out.writer(), p, {common.skip_invalid, common.root}, !o.plot_dir.empty());
   out.commit();
-  if (!o.plot_dir.empty()) write_estimate_plots(o.plot_dir, pts);
+  if (!o.plot_dir.empty()) write_estimate_plots(o.plot_dir, st.points);
+  const long n = st.records, no_result = st.no_result, gated = st.gated, tracked = st.tracked;
+  const std::array<long, 3>& trusted = st.trusted;
   log_info(std::to_string(n) + " records, trusted x " + std::to_string(trusted[kAxisX]) + ", y " +
            std::to_string(trusted[kAxisY]) + ", theta " + std::to_string(trusted[kAxisTheta]) + " (" +
            std::to_string(no_result) + " without a result" +
@@ -179,71 +143,6 @@ std::map<long long, Pose2> read_frame_truth(const std::string& path, const Commo
   std::map<long long, Pose2> t = read_truth(path, common.root).frames;
   if (t.empty()) throw InputError(path, 0, "", "no \"kind\":\"frame\" truth records");
   return t;
-}
-
-void print_summary(const LearnResult& r) {
-  log_info("learned on " + std::to_string(r.samples) + " measurements (" + std::to_string(r.not_ok) +
-           " without a result)");
-  log_info(
-      "axis   rms_max    mse_max      contrast_min rival_max  variance     var_scale  var_p  var_q  var_f  trusted good/bad  "
-      "untrusted good/bad");
-  for (int a = 0; a < 3; ++a) {
-    const AxisLearnStats& s = r.axes[a];
-    const AxisCredibilityParams& p = a == kAxisX ? r.params.x : a == kAxisY ? r.params.y : r.params.theta;
-    char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %-12.4g %-10.4g %-6.3g %-6.3g %-6.3g %6zu/%-6zu        %6zu/%-6zu",
-                  kCredAxisNames[a], p.rms_max, p.mse_max, p.contrast_min, p.rival_max, p.variance, p.variance_scale,
-                  p.variance_sigma_exponent, p.variance_contrast_exponent, p.variance_photometric_factor, s.trusted_good,
-                  s.trusted_bad, s.untrusted_good, s.untrusted_bad);
-    log_info(buf);
-    for (const auto& n : s.notes) {
-      if (n.rfind("good and bad overlap", 0) == 0 || n.rfind("no good", 0) == 0)
-        log_warn(std::string(kCredAxisNames[a]) + ": " + n);
-      else
-        log_info(std::string(kCredAxisNames[a]) + ": " + n);
-    }
-  }
-  {
-    const DepthLearnStats& d = r.depth;
-    char buf[256];
-    if (d.learned)
-      std::snprintf(buf, sizeof buf,
-                    "grout depth: depth_min %.3g from %zu good depths (median %.3g, shallowest %.3g; %zu below); %zu "
-                    "of %zu bad axes with a depth lie below it",
-                    r.params.depth_min, d.good_samples, d.good_median, d.good_min, d.good_below, d.bad_below,
-                    d.bad_samples);
-    else
-      std::snprintf(buf, sizeof buf, "grout depth: depth_min %.3g kept (%zu good depths)", r.params.depth_min,
-                    d.good_samples);
-    log_info(buf);
-    if (d.learned && 20 * d.good_below > d.good_samples)
-      log_warn("grout depth: " + std::to_string(d.good_below) + " of " + std::to_string(d.good_samples) +
-               " good depths lie below depth_min: the floor's grout depth varies more than --depth-fraction allows");
-  }
-  if (!r.tracked_learned) {
-    if (r.tracked_samples > 0)
-      log_info("tracked: " + std::to_string(r.tracked_samples) +
-               " tracked measurements, too few for thresholds of their own (--min-tracked)");
-    return;
-  }
-  char head[160];
-  std::snprintf(head, sizeof head, "tracked thresholds, learned on the %zu tracked measurements (prior gate %g, %zu gated%s):",
-                r.tracked_samples, r.params.prior_gate, r.gated,
-                r.tracked_loosened ? "; none tighter than the axis's own" : "");
-  log_info(head);
-  log_info("axis   rms_max    mse_max      contrast_min rival_max  left to the gate  trusted good/bad  untrusted good/bad");
-  for (int a = 0; a < 3; ++a) {
-    const AxisLearnStats& s = r.tracked_axes[a];
-    const AxisThresholds& t = (*r.params.tracked)[static_cast<size_t>(a)];
-    char buf[256];
-    std::snprintf(buf, sizeof buf, "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %6zu            %6zu/%-6zu        %6zu/%-6zu",
-                  kCredAxisNames[a], t.rms_max, t.mse_max, t.contrast_min, t.rival_max,
-                  r.left_to_gate[static_cast<size_t>(a)], s.trusted_good, s.trusted_bad, s.untrusted_good,
-                  s.untrusted_bad);
-    log_info(buf);
-    for (const auto& n : s.notes) log_info(std::string(kCredAxisNames[a]) + ": " + n);
-  }
 }
 
 void run_learn(LearnCli& c, const CommonOptions& common) {
@@ -266,20 +165,8 @@ void run_learn(LearnCli& c, const CommonOptions& common) {
     truth = read_frame_truth(c.truth, common);
   else
     fixed = parse_pose(c.static_pose);
-  std::vector<CredSample> samples;
-  for_each_record(c.inputs, common, [&](Json& rec, const Where& w, const RecordReader&) {
-    Pose2 t;
-    if (fixed) {
-      t = *fixed;
-    } else {
-      const long long f = require_int(rec, "frame", w);
-      auto it = truth.find(f);
-      if (it == truth.end())
-        throw_field_error(w, "frame", "frame " + std::to_string(f) + " is not in the truth file " + c.truth);
-      t = it->second;
-    }
-    samples.push_back(make_sample(rec, w, t, c.opt.label, c.opt.base));
-  });
+  const std::vector<CredSample> samples = read_labelled_samples(
+      c.inputs, {common.skip_invalid, common.root}, truth, fixed, c.truth, c.opt.label, c.opt.base);
   if (samples.empty()) throw InputError("learn: no measurements to learn from");
   const LearnResult r = learn_credibility(samples, c.opt);
   write_json_file(c.output, learned_params_json(r, c.opt));
@@ -290,7 +177,7 @@ void run_learn(LearnCli& c, const CommonOptions& common) {
   } else {
     write_stdout(report.dump(2) + '\n');
   }
-  print_summary(r);
+  log_learn_summary(r);
 }
 
 }  // namespace

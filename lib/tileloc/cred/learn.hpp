@@ -212,6 +212,9 @@ ThresholdChoice choose_thresholds(const std::vector<double>& rms, const std::vec
 LearnResult learn_credibility(const std::vector<CredSample>& samples, const LearnOptions& opt);
 
 // The report: {"version":1,"samples":..,"not_ok":..,"params":{...},"axes":{"x":{confusion,...}}}.
+// The learned thresholds, per-axis confusion and findings as log lines on stderr (tilecred
+// learn's summary).
+void log_learn_summary(const LearnResult& r);
 Json learn_report(const LearnResult& r, const LearnOptions& opt);
 // The params file content with provenance ("learned": summary).
 Json learned_params_json(const LearnResult& r, const LearnOptions& opt);

@@ -19,4 +19,23 @@ void InvalidRecords::report() const {
   if (count_) log_warn("skipped " + std::to_string(count_) + " invalid record(s)");
 }
 
+long for_each_record(const std::vector<std::string>& inputs, const RecordInputOptions& in,
+                     const std::function<void(Json& rec, const Where& w)>& body) {
+  InvalidRecords invalid(in.skip_invalid);
+  for (const auto& input : inputs) {
+    auto reader = RecordReader::open(input, in.root);
+    Json rec;
+    for (;;) {
+      try {
+        if (!reader->next(rec)) break;
+        body(rec, reader->where());
+      } catch (const InputError&) {
+        invalid.skip(std::current_exception());
+      }
+    }
+  }
+  invalid.report();
+  return invalid.count();
+}
+
 }  // namespace tileloc

@@ -2,7 +2,11 @@
 // How a tool reads its input records: where relative paths resolve, and whether a bad record ends
 // the run (the default) or is skipped with a counted warning (--skip-invalid).
 #include <exception>
+#include <functional>
 #include <string>
+#include <vector>
+
+#include "tileloc/io/records.hpp"
 
 namespace tileloc {
 
@@ -24,5 +28,11 @@ class InvalidRecords {
   bool skip_;
   long count_ = 0;
 };
+
+// Runs body on every record of every input in turn ("-" = stdin), paths resolving against
+// in.root; an InputError from reading or from body ends the run, or with in.skip_invalid is a
+// counted warning. Returns the number skipped (and warns it once at the end).
+long for_each_record(const std::vector<std::string>& inputs, const RecordInputOptions& in,
+                     const std::function<void(Json& rec, const Where& w)>& body);
 
 }  // namespace tileloc

@@ -1,5 +1,9 @@
 #include "tileloc/cred/learn/internal.hpp"
 
+#include <cstdio>
+
+#include "tileloc/core/log.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -166,6 +170,71 @@ Json learned_params_json(const LearnResult& r, const LearnOptions& opt) {
   }
   j["learned"] = l;
   return j;
+}
+
+void log_learn_summary(const LearnResult& r) {
+  log_info("learned on " + std::to_string(r.samples) + " measurements (" + std::to_string(r.not_ok) +
+           " without a result)");
+  log_info(
+      "axis   rms_max    mse_max      contrast_min rival_max  variance     var_scale  var_p  var_q  var_f  trusted good/bad  "
+      "untrusted good/bad");
+  for (int a = 0; a < 3; ++a) {
+    const AxisLearnStats& s = r.axes[a];
+    const AxisCredibilityParams& p = a == kAxisX ? r.params.x : a == kAxisY ? r.params.y : r.params.theta;
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %-12.4g %-10.4g %-6.3g %-6.3g %-6.3g %6zu/%-6zu        %6zu/%-6zu",
+                  kCredAxisNames[a], p.rms_max, p.mse_max, p.contrast_min, p.rival_max, p.variance, p.variance_scale,
+                  p.variance_sigma_exponent, p.variance_contrast_exponent, p.variance_photometric_factor, s.trusted_good,
+                  s.trusted_bad, s.untrusted_good, s.untrusted_bad);
+    log_info(buf);
+    for (const auto& n : s.notes) {
+      if (n.rfind("good and bad overlap", 0) == 0 || n.rfind("no good", 0) == 0)
+        log_warn(std::string(kCredAxisNames[a]) + ": " + n);
+      else
+        log_info(std::string(kCredAxisNames[a]) + ": " + n);
+    }
+  }
+  {
+    const DepthLearnStats& d = r.depth;
+    char buf[256];
+    if (d.learned)
+      std::snprintf(buf, sizeof buf,
+                    "grout depth: depth_min %.3g from %zu good depths (median %.3g, shallowest %.3g; %zu below); %zu "
+                    "of %zu bad axes with a depth lie below it",
+                    r.params.depth_min, d.good_samples, d.good_median, d.good_min, d.good_below, d.bad_below,
+                    d.bad_samples);
+    else
+      std::snprintf(buf, sizeof buf, "grout depth: depth_min %.3g kept (%zu good depths)", r.params.depth_min,
+                    d.good_samples);
+    log_info(buf);
+    if (d.learned && 20 * d.good_below > d.good_samples)
+      log_warn("grout depth: " + std::to_string(d.good_below) + " of " + std::to_string(d.good_samples) +
+               " good depths lie below depth_min: the floor's grout depth varies more than --depth-fraction allows");
+  }
+  if (!r.tracked_learned) {
+    if (r.tracked_samples > 0)
+      log_info("tracked: " + std::to_string(r.tracked_samples) +
+               " tracked measurements, too few for thresholds of their own (--min-tracked)");
+    return;
+  }
+  char head[160];
+  std::snprintf(head, sizeof head, "tracked thresholds, learned on the %zu tracked measurements (prior gate %g, %zu gated%s):",
+                r.tracked_samples, r.params.prior_gate, r.gated,
+                r.tracked_loosened ? "; none tighter than the axis's own" : "");
+  log_info(head);
+  log_info("axis   rms_max    mse_max      contrast_min rival_max  left to the gate  trusted good/bad  untrusted good/bad");
+  for (int a = 0; a < 3; ++a) {
+    const AxisLearnStats& s = r.tracked_axes[a];
+    const AxisThresholds& t = (*r.params.tracked)[static_cast<size_t>(a)];
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%-6s %-10.4g %-12.4g %-12.4g %-10.4g %6zu            %6zu/%-6zu        %6zu/%-6zu",
+                  kCredAxisNames[a], t.rms_max, t.mse_max, t.contrast_min, t.rival_max,
+                  r.left_to_gate[static_cast<size_t>(a)], s.trusted_good, s.trusted_bad, s.untrusted_good,
+                  s.untrusted_bad);
+    log_info(buf);
+    for (const auto& n : s.notes) log_info(std::string(kCredAxisNames[a]) + ": " + n);
+  }
 }
 
 }  // namespace tileloc
