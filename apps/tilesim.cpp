@@ -6,6 +6,7 @@
 #include "tileloc/tool/cli.hpp"
 #include "tileloc/core/errors.hpp"
 #include "tileloc/io/records.hpp"
+#include "tileloc/sim/families.hpp"
 #include "tileloc/sim/run.hpp"
 
 int main(int argc, char** argv) {
@@ -17,10 +18,19 @@ int main(int argc, char** argv) {
   bool print_scene = false;
   bool list = false, gray = false, no_calib = false, no_noise = false, exact_odom = false;
   tileloc::TileGrid grid;
-  app.add_option("--preset", opt.preset, "Preset: loop, straight, static, noise, distracters, blur, calib, metric")
+  bool list_floors = false;
+  app.add_option("--preset", opt.preset, "Preset: loop, straight, static, noise, distracters, blur, calib, metric, poses")
       ->type_name("NAME");
   app.add_option("-o,--out", out, "Run directory to write (created if missing)")->type_name("DIR");
   app.add_flag("--list-presets", list, "List the presets and exit");
+  app.add_option("--floor", opt.floor,
+                 "Floor family (see --list-floors): its floor, walls, clutter and camera, drawn from its ranges "
+                 "with --seed; random: every parameter drawn")
+      ->type_name("NAME");
+  app.add_option("--camera-mount", opt.camera_mount,
+                 "Camera mount and lens (see --list-floors), replacing the family's or the preset's camera")
+      ->type_name("NAME");
+  app.add_flag("--list-floors", list_floors, "List the floor families and camera mounts and exit");
   app.add_flag("--print-scene", print_scene, "Print the preset's scene description (JSON) on stdout and exit");
   app.add_option("--frames", opt.frames, "Number of frames (default: the preset's)")->type_name("N");
   app.add_option("--seed", opt.seed, "Seed of the scene clutter, poses and noise (default 1)")->type_name("N");
@@ -60,11 +70,25 @@ int main(int argc, char** argv) {
       tileloc::write_stdout(text);
       return;
     }
+    if (list_floors) {
+      std::string text;
+      for (const auto& [name, desc] : tileloc::sim_floor_families()) text += "floor\t" + name + "\t" + desc + "\n";
+      for (const auto& [name, desc] : tileloc::sim_camera_mounts()) text += "mount\t" + name + "\t" + desc + "\n";
+      tileloc::write_stdout(text);
+      return;
+    }
     if (print_scene) {
       tileloc::SimScene sc = tileloc::sim_preset_scene(opt.preset, opt.seed);
       if (app.count("--tile") || app.count("--tile-x") || app.count("--tile-y") || app.count("--grid-origin"))
         sc.grid = grid;
       if (opt.leds > 0) sc.leds.count = opt.leds;
+      if (!opt.floor.empty()) {
+        tileloc::SimFloorDraw d = tileloc::sim_draw_floor(opt.floor, opt.seed);
+        if (!opt.camera_mount.empty()) d.camera = tileloc::sim_mount_camera(opt.camera_mount, opt.seed);
+        tileloc::sim_apply_floor(sc, d, app.count("--tile") || app.count("--tile-x") || app.count("--tile-y"));
+      } else if (!opt.camera_mount.empty()) {
+        sc.camera = tileloc::sim_mount_camera(opt.camera_mount, opt.seed);
+      }
       tileloc::write_stdout(sc.to_json().dump(2) + "\n");
       return;
     }

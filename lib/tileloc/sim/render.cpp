@@ -7,47 +7,17 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "tileloc/sim/shading.hpp"
+
 namespace tileloc {
+
+using namespace sim_shading;
 
 namespace {
 
 constexpr double kClutterRange = 15.0;  // m: floor farther than this shows only tiles
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
-
-// floor() without a libm call (the baseline x86-64 target has no SSE4.1 round instruction).
-inline double ffloor(double x) {
-  const double t = static_cast<double>(static_cast<long long>(x));
-  return t > x ? t - 1.0 : t;
-}
-inline float u01(std::uint64_t h) { return static_cast<float>(h >> 40) * (1.0f / 16777216.0f); }
-inline std::uint64_t key2(std::int64_t i, std::int64_t j, std::uint64_t seed) {
-  return sim_hash(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ULL ^
-                  static_cast<std::uint64_t>(j) * 0xC2B2AE3D27D4EB4FULL ^ seed);
-}
-inline float clamp01(float x) { return x < 0 ? 0 : (x > 1 ? 1 : x); }
-// Overlap of the footprint [d - h, d + h] with the band [-hw, hw], as a fraction of 2h.
-inline float box_cov(float d, float hw, float h) {
-  const float lo = std::max(d - h, -hw), hi = std::min(d + h, hw);
-  return hi > lo ? (hi - lo) / (2 * h) : 0.0f;
-}
-// Overlap of [d - h, d + h] with [a, b] as a fraction of 2h.
-inline float interval_cov(float d, float a, float b, float h) {
-  const float lo = std::max(d - h, a), hi = std::min(d + h, b);
-  return hi > lo ? (hi - lo) / (2 * h) : 0.0f;
-}
-// Smooth value noise in lattice units, in [-1, 1].
-inline float value_noise(double x, double y, std::uint64_t seed) {
-  const double fx = ffloor(x), fy = ffloor(y);
-  const auto i = static_cast<std::int64_t>(fx), j = static_cast<std::int64_t>(fy);
-  float tx = static_cast<float>(x - fx), ty = static_cast<float>(y - fy);
-  tx = tx * tx * (3 - 2 * tx);
-  ty = ty * ty * (3 - 2 * ty);
-  const float a = u01(key2(i, j, seed)), b = u01(key2(i + 1, j, seed));
-  const float c = u01(key2(i, j + 1, seed)), d = u01(key2(i + 1, j + 1, seed));
-  const float v = (a + (b - a) * tx) * (1 - ty) + (c + (d - c) * tx) * ty;
-  return 2 * v - 1;
-}
 
 struct Box {
   double x0, y0, x1, y1;
@@ -56,7 +26,7 @@ struct Box {
 
 struct StripP {
   const SimStrip* s;
-  bool wood;
+  bool wood, metal;
   double ux, uy, len, hw;
   Box box;
 };
@@ -95,7 +65,7 @@ struct FrameScene {
   double bx0 = 0, by0 = 0, bcell = 0.5;
   int bnx = 0, bny = 0;
   std::vector<std::vector<std::uint32_t>> bins;
-  mutable double* hits = nullptr;  // per ItemKind (+ walls at kLed + 1, wood at + 2): samples covered
+  mutable double* hits = nullptr;  // per ItemKind (+ walls at kLed + 1, wood at + 2, metal + 3): samples covered
 
   void bin(std::uint32_t code, const Box& b) {
     const int i0 = std::max(0, static_cast<int>(std::floor((b.x0 - bx0) / bcell)));
@@ -142,7 +112,8 @@ float floor_texture(const SimFloor& fl, double x, double y, float fp) {
   return r;
 }
 
-float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, bool near, float texture) {
+float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, bool near, float texture,
+                  float grout_gain) {
   const SimScene& sc = *fs.sc;
   const SimFloor& fl = sc.floor;
   const TileGrid& g = sc.grid;
@@ -153,10 +124,18 @@ float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, 
   const float dx = std::min(rx, static_cast<float>(g.period_x) - rx);
   const float dy = std::min(ry, static_cast<float>(g.period_y) - ry);
   const float hw = static_cast<float>(0.5 * fl.grout_width);
-  const float cx = box_cov(dx, hw, hx), cy = box_cov(dy, hw, hy);
-  const float cg = cx + cy - cx * cy;
-  const float tv = u01(key2(static_cast<std::int64_t>(fi), static_cast<std::int64_t>(fj), fl.seed ^ 0x51u));
+  float cx = box_cov(dx, hw, hx), cy = box_cov(dy, hw, hy);
+  const auto ti = static_cast<std::int64_t>(fi), tj = static_cast<std::int64_t>(fj);
+  if (fl.grout_varies() && (cx > 0 || cy > 0)) {
+    float ax, ay;
+    grout_depth(fl, ti, tj, rx <= dx, ry <= dy, ax, ay);
+    cx *= ax;
+    cy *= ay;
+  }
+  const float cg = (cx + cy - cx * cy) * grout_gain;
+  const float tv = u01(key2(ti, tj, fl.seed ^ 0x51u));
   float r = static_cast<float>(fl.tile_brightness * (1 + fl.tile_variation * (2 * tv - 1))) + texture;
+  if (fl.checker_contrast != 0 && ((ti + tj) & 1)) r *= static_cast<float>(1 - fl.checker_contrast);
   r += (static_cast<float>(fl.grout_brightness) + 0.5f * texture - r) * cg;
   if (!near) return r;
   const std::vector<std::uint32_t>* items = fs.items_at(x, y);
@@ -211,9 +190,13 @@ float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, 
           const float grain = std::sin(static_cast<float>(2 * kPi * n / 0.0045) +
                                        2.5f * value_noise(t / 0.15, n / 0.01, 0xB00Du));
           b *= 1 + 0.12f * a * grain + 0.05f * value_noise(t / 0.05, n / 0.02, 0xB00Eu);
+        } else if (s.metal) {
+          // Brushed along its length, with a bright bevel 2 mm wide at each edge.
+          const float edge = box_cov(static_cast<float>(s.hw - std::abs(n)), 0.002f, hn);
+          b *= 1 + 0.06f * value_noise(t / 0.2, n / 0.0015, 0x3E7Au) + 0.3f * edge;
         }
         r += (b - r) * cov;
-        fs.hits[s.wood ? kLed + 2 : kStrip] += cov;
+        fs.hits[s.wood ? kLed + 2 : (s.metal ? kLed + 3 : kStrip)] += cov;
         break;
       }
       case kTarp: {
@@ -257,7 +240,7 @@ float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, 
   return r;
 }
 
-float shade_wall(const SimWall& w, double along, double z, float foot) {
+float shade_wall_plain(const SimWall& w, double along, double z, float foot) {
   if (z < w.base_height) {
     const float n = value_noise(along / 0.05, z / 0.05, 0xBA5Eu);
     return static_cast<float>(w.base_brightness) * (1 + 0.15f * n);
@@ -269,7 +252,7 @@ float shade_wall(const SimWall& w, double along, double z, float foot) {
   const double block = ffloor(aa / w.joint_w);
   const float dz = static_cast<float>(std::min(zz - course * w.joint_h, (course + 1) * w.joint_h - zz));
   const float da = static_cast<float>(std::min(aa - block * w.joint_w, (block + 1) * w.joint_w - aa));
-  const float jw = 0.005f, h = std::max(foot * 0.5f, 1e-4f);
+  const float jw = static_cast<float>(w.joint_width), h = std::max(foot * 0.5f, 1e-4f);
   const float cj = std::max(box_cov(dz, jw, h), box_cov(da, jw, h));
   const float tb = u01(key2(static_cast<std::int64_t>(block), static_cast<std::int64_t>(course), 0xB10Cu));
   const float tex = static_cast<float>(w.texture);
@@ -277,6 +260,11 @@ float shade_wall(const SimWall& w, double along, double z, float foot) {
   const float a = std::min(1.0f, 0.01f / foot);
   r *= 1 + 0.3f * tex * a * value_noise(along / 0.01, z / 0.01, 0x7E47u);
   return r * (1 - tex * 1.6f * cj);
+}
+
+float shade_wall(const SimWall& w, double along, double z, float foot) {
+  const float r = shade_wall_plain(w, along, z, foot);
+  return w.door_spacing > 0 ? wall_doors(w, along, z, std::max(foot * 0.5f, 1e-4f), r) : r;
 }
 
 }  // namespace
@@ -423,7 +411,7 @@ Vec2 sim_led_world(const SimScene& scene, const Pose2& pose, int i) {
 
 cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& poses_in, double capture_time,
                               SimRenderStats* stats) const {
-  double hits[kLed + 3] = {0, 0, 0, 0, 0, 0, 0, 0};
+  double hits[kLed + 4] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   std::vector<Pose2> poses = poses_in;
   if (poses.empty()) poses.push_back(Pose2{});
   const int S = ss_ * ss_;
@@ -494,6 +482,7 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
       StripP p;
       p.s = &st;
       p.wood = st.kind == "wood";
+      p.metal = st.kind == "metal";
       p.len = std::sqrt((st.x1 - st.x0) * (st.x1 - st.x0) + (st.y1 - st.y0) * (st.y1 - st.y0));
       if (p.len < 1e-9) continue;
       p.ux = (st.x1 - st.x0) / p.len;
@@ -587,6 +576,9 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
       }
     }
     const float fov_foot = static_cast<float>(1.0 / (cam_.intrinsics().fx * ss_));
+    const bool pattern = sc.floor.has_pattern();
+    const Vec2 cam_world = P.apply({o[0], o[1]});
+    const FloorView floor_view{cam_world.x, cam_world.y, o[2]};
     const Pose2 &Pf = poses.front(), &Pb = poses.back();
     const double cf = std::cos(Pf.theta), sf0 = std::sin(Pf.theta), cb = std::cos(Pb.theta), sb = std::sin(Pb.theta);
 
@@ -617,7 +609,7 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
         }
         // The fine floor texture once per pixel, at the mean of its floor samples, low-passed over
         // the pixel's footprint and the motion during the exposure.
-        float texture = 0;
+        float texture = 0, grout_gain = 1.0f;
         if (cnt > 0) {
           float tex_fp = 2 * ss_ * std::max(hx, hy);
           if (moving) {
@@ -630,6 +622,11 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
             }
           }
           texture = floor_texture(sc.floor, mx / cnt, my / cnt, tex_fp);
+          if (pattern) {
+            const FloorPixel fpx = floor_pattern(sc.floor, sc.grid, floor_view, mx / cnt, my / cnt, tex_fp);
+            texture += fpx.add;
+            grout_gain = fpx.grout_gain;
+          }
         }
         float acc = 0;
         for (int q = 0; q < S; ++q) {
@@ -674,7 +671,7 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
             acc += shade_wall(*hit->w, along, zhit, sbest * fov_foot);
             hits[kLed + 1] += 1;
           } else if (std::isfinite(sf)) {
-            acc += shade_floor(fs, wxs[q], wys[q], hx, hy, sf < kClutterRange, texture);
+            acc += shade_floor(fs, wxs[q], wys[q], hx, hy, sf < kClutterRange, texture, grout_gain);
           } else {
             acc += static_cast<float>(sc.background);
           }
@@ -693,6 +690,7 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
     stats->marks = hits[kMark] / total;
     stats->leds = hits[kLed] / total;
     stats->walls = hits[kLed + 1] / total;
+    stats->metal = hits[kLed + 3] / total;
   }
   return out;
 }
@@ -701,7 +699,7 @@ Json SimRenderStats::to_json() const {
   Json j = Json::object();
   const std::pair<const char*, double> kinds[] = {{"stains", stains}, {"streaks", streaks}, {"tape", tape},
                                                   {"wood", wood},     {"tarp", tarp},       {"walls", walls},
-                                                  {"marks", marks},   {"leds", leds}};
+                                                  {"marks", marks},   {"leds", leds},       {"metal", metal}};
   for (const auto& [name, f] : kinds)
     if (f > 0) j[name] = std::round(f * 1e5) / 1e5;
   return j;

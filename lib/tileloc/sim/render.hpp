@@ -25,7 +25,7 @@ struct SimRenderOptions {
 
 // Fraction of the image's samples covered by each kind of clutter (coverage-weighted).
 struct SimRenderStats {
-  double stains = 0, streaks = 0, tape = 0, wood = 0, tarp = 0, walls = 0, marks = 0, leds = 0;
+  double stains = 0, streaks = 0, tape = 0, wood = 0, tarp = 0, walls = 0, marks = 0, leds = 0, metal = 0;
   Json to_json() const;  // the kinds seen, {"walls": 0.23, ...}
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,7 +16,9 @@
 #include "tileloc/core/errors.hpp"
 #include "tileloc/io/image_io.hpp"
 #include "tileloc/io/records.hpp"
+#include "tileloc/sim/families.hpp"
 #include "tileloc/sim/render.hpp"
+#include "tileloc/sim/rng.hpp"
 
 namespace fs = std::filesystem;
 
@@ -23,19 +26,7 @@ namespace tileloc {
 
 namespace {
 
-// A small portable generator (the same numbers on every platform).
-struct Rng {
-  std::uint64_t s;
-  explicit Rng(std::uint64_t seed) : s(sim_hash(seed)) {}
-  std::uint64_t next() { return sim_hash(s += 0x632BE59BD9B4E019ULL); }
-  double uni() { return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0); }
-  double uni(double a, double b) { return a + (b - a) * uni(); }
-  double normal() {
-    const double u1 = std::max(uni(), 1e-300), u2 = uni();
-    return std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
-  }
-  bool chance(double p) { return uni() < p; }
-};
+using Rng = SimRng;
 
 std::uint64_t name_hash(const std::string& s) {
   std::uint64_t h = 1469598103934665603ULL;
@@ -43,9 +34,13 @@ std::uint64_t name_hash(const std::string& s) {
   return h;
 }
 
-double line_near(double v, double origin, double period) {
+}  // namespace
+
+double sim_line_near(double v, double origin, double period) {
   return origin + std::round((v - origin) / period) * period;
 }
+
+namespace {
 
 struct FramePlan {
   double t = 0;  // true capture time (centre of the exposure)
@@ -66,9 +61,11 @@ struct Plan {
   double rate = 1;
 };
 
+}  // namespace
+
 // ---------------------------------------------------------------- clutter helpers
 
-void add_dirt(SimScene& sc, Rng& rng, const std::vector<Pose2>& along, int stains, int streaks, double spread) {
+void sim_add_dirt(SimScene& sc, SimRng& rng, const std::vector<Pose2>& along, int stains, int streaks, double spread) {
   if (along.empty()) return;
   for (int i = 0; i < stains; ++i) {
     const Pose2& p = along[static_cast<size_t>(rng.uni() * along.size()) % along.size()];
@@ -94,7 +91,7 @@ void add_dirt(SimScene& sc, Rng& rng, const std::vector<Pose2>& along, int stain
 }
 
 // A tape strip along a grid line near robot-frame point (fx, fy): on the line or offset by 0.5 in.
-SimStrip tape_strip(const SimScene& sc, const Pose2& pose, Rng& rng, bool offset) {
+SimStrip sim_tape_strip(const SimScene& sc, const Pose2& pose, SimRng& rng, bool offset) {
   const Vec2 c = pose.apply({rng.uni(1.2, 2.6), rng.uni(-0.6, 0.6)});
   SimStrip s;
   s.kind = "tape";
@@ -102,14 +99,16 @@ SimStrip tape_strip(const SimScene& sc, const Pose2& pose, Rng& rng, bool offset
   s.brightness = rng.chance(0.5) ? rng.uni(0.8, 0.95) : rng.uni(0.1, 0.2);
   const double len = rng.uni(1.5, 3.0), off = offset ? (rng.chance(0.5) ? 0.5 : -0.5) * kInch : 0.0;
   if (rng.chance(0.5)) {  // along world x (on a line y = const)
-    const double y = line_near(c.y, sc.grid.origin_y, sc.grid.period_y) + off;
+    const double y = sim_line_near(c.y, sc.grid.origin_y, sc.grid.period_y) + off;
     s.x0 = c.x - 0.5 * len; s.x1 = c.x + 0.5 * len; s.y0 = s.y1 = y;
   } else {
-    const double x = line_near(c.x, sc.grid.origin_x, sc.grid.period_x) + off;
+    const double x = sim_line_near(c.x, sc.grid.origin_x, sc.grid.period_x) + off;
     s.y0 = c.y - 0.5 * len; s.y1 = c.y + 0.5 * len; s.x0 = s.x1 = x;
   }
   return s;
 }
+
+namespace {
 
 // Wooden strips parallel to a grid axis, offset from the lines by a fraction of the period.
 void add_wood(SimScene& sc, const Pose2& pose, Rng& rng, bool along_x, int count) {
@@ -121,10 +120,10 @@ void add_wood(SimScene& sc, const Pose2& pose, Rng& rng, bool along_x, int count
     s.brightness = rng.uni(0.38, 0.5);
     const double len = rng.uni(2.4, 3.2), frac = rng.uni(0.25, 0.75);
     if (along_x) {
-      const double y = line_near(c.y, sc.grid.origin_y, sc.grid.period_y) + (k - count / 2 + frac) * sc.grid.period_y * 1.5;
+      const double y = sim_line_near(c.y, sc.grid.origin_y, sc.grid.period_y) + (k - count / 2 + frac) * sc.grid.period_y * 1.5;
       s.x0 = c.x - 0.5 * len; s.x1 = c.x + 0.5 * len; s.y0 = s.y1 = y;
     } else {
-      const double x = line_near(c.x, sc.grid.origin_x, sc.grid.period_x) + (k - count / 2 + frac) * sc.grid.period_x * 1.5;
+      const double x = sim_line_near(c.x, sc.grid.origin_x, sc.grid.period_x) + (k - count / 2 + frac) * sc.grid.period_x * 1.5;
       s.y0 = c.y - 0.5 * len; s.y1 = c.y + 0.5 * len; s.x0 = s.x1 = x;
     }
     sc.strips.push_back(s);
@@ -179,6 +178,7 @@ const std::vector<std::pair<std::string, std::string>> kPresets = {
     {"blur", "random poses with priors, driving 0.2-2 m/s during the exposure"},
     {"calib", "calibration snapshots at a nominal pose with 1 cm tape squares on the corners, plus picks"},
     {"metric", "random poses with priors on 30 cm metric tiles"},
+    {"poses", "random poses with priors, the scene's floor and sensor unchanged (for --floor)"},
 };
 
 bool is_preset(const std::string& p) {
@@ -253,12 +253,12 @@ SimScene sim_preset_scene(const std::string& preset, std::uint64_t seed) {
     const SimTrajectory tr = make_path_trajectory(kLoopStart, loop_path(), 0.5, 0.5);
     std::vector<Pose2> along;
     for (size_t i = 0; i < tr.size(); i += 50) along.push_back(tr.poses()[i]);
-    add_dirt(sc, rng, along, 70, 35, 1.0);
+    sim_add_dirt(sc, rng, along, 70, 35, 1.0);
     add_loop_walls(sc, tr, rng);
   } else if (preset == "straight") {
     std::vector<Pose2> along;
     for (int i = 0; i < 60; ++i) along.push_back({0.5 + 0.1 * i, 0.7, 0.0});
-    add_dirt(sc, rng, along, 8, 3, 1.0);
+    sim_add_dirt(sc, rng, along, 8, 3, 1.0);
   } else if (preset == "calib") {
     sc.floor.speckle_amplitude *= 0.8;
   }
@@ -346,7 +346,7 @@ Plan make_plan(const SimOptions& opt, const SimScene& base) {
     pl.stationary_odom = stations == 1;
     return pl;
   }
-  if (pr == "noise" || pr == "metric" || pr == "blur" || pr == "distracters") {
+  if (pr == "noise" || pr == "metric" || pr == "blur" || pr == "distracters" || pr == "poses") {
     const int n = nframes(pr == "blur" ? 10 : (pr == "distracters" ? 24 : 20));
     for (int i = 0; i < n; ++i) {
       FramePlan f;
@@ -370,12 +370,12 @@ Plan make_plan(const SimOptions& opt, const SimScene& base) {
         Rng r(sim_hash(opt.seed, 0xD157u + static_cast<std::uint64_t>(i)));
         bool any = false;
         while (!any) {
-          if (r.chance(0.4)) { s.strips.push_back(tape_strip(s, f.truth, r, false)); any = true; }
-          if (r.chance(0.4)) { s.strips.push_back(tape_strip(s, f.truth, r, true)); any = true; }
+          if (r.chance(0.4)) { s.strips.push_back(sim_tape_strip(s, f.truth, r, false)); any = true; }
+          if (r.chance(0.4)) { s.strips.push_back(sim_tape_strip(s, f.truth, r, true)); any = true; }
           if (r.chance(0.35)) { add_wood(s, f.truth, r, r.chance(0.5), 1 + static_cast<int>(r.uni() * 2)); any = true; }
           if (r.chance(0.25)) { s.tarps.push_back(tarp_near(f.truth, r, r.uni(1.5, 2.8), r.uni(-0.8, 0.8), r.uni(0.6, 1.4), r.uni(0.5, 1.2), 0.03)); any = true; }
-          if (r.chance(0.4)) { add_dirt(s, r, {f.truth}, 6, 0, 1.0); any = true; }
-          if (r.chance(0.4)) { add_dirt(s, r, {f.truth}, 0, 3, 1.0); any = true; }
+          if (r.chance(0.4)) { sim_add_dirt(s, r, {f.truth}, 6, 0, 1.0); any = true; }
+          if (r.chance(0.4)) { sim_add_dirt(s, r, {f.truth}, 0, 3, 1.0); any = true; }
           if (r.chance(0.3)) { s.walls.push_back(wall_beside(f.truth, r)); any = true; }
         }
         pl.scenes.push_back(s);
@@ -411,6 +411,42 @@ Plan make_plan(const SimOptions& opt, const SimScene& base) {
   throw UsageError("unknown preset '" + pr + "'");
 }
 
+// The floor family's clutter: along the path once (a moving robot sees the same floor again), or
+// around each random pose, seeded by the pose (frames at one pose see the same clutter). Hallway
+// families turn a random pose's heading towards a grid axis, keeping its prior's error.
+void add_floor_clutter(Plan& pl, const SimFloorDraw& d, const SimOptions& opt) {
+  if (pl.calib) return;
+  if (pl.traj) {
+    SimFloorDraw along = d;
+    along.clutter.hallway = d.clutter.hallway && pl.scenes[0].walls.empty();
+    SimRng r(sim_hash(opt.seed, 0xC1A7u));
+    double last = -1e9;
+    // Every 3 m of the path.
+    double dist = 0;
+    Pose2 prev = pl.traj->poses().front();
+    for (size_t i = 0; i < pl.traj->size(); ++i) {
+      const Pose2& p = pl.traj->poses()[i];
+      dist += std::hypot(p.x - prev.x, p.y - prev.y);
+      prev = p;
+      if (i > 0 && dist - last < 3.0) continue;
+      last = dist;
+      sim_add_floor_clutter(pl.scenes[0], along, p, r);
+      along.clutter.hallway = false;  // one pair of walls along a straight path
+    }
+    return;
+  }
+  for (FramePlan& f : pl.frames) {
+    SimRng r(sim_hash(opt.seed, sim_hash(std::bit_cast<std::uint64_t>(f.truth.x), std::bit_cast<std::uint64_t>(f.truth.y))));
+    const Pose2 turned = sim_floor_pose(d, f.truth, r);
+    if (f.prior) f.prior = turned.compose(f.truth.inverse().compose(*f.prior));
+    f.truth = turned;
+    SimScene s = pl.scenes[static_cast<size_t>(f.scene)];
+    sim_add_floor_clutter(s, d, f.truth, r);
+    pl.scenes.push_back(std::move(s));
+    f.scene = static_cast<int>(pl.scenes.size()) - 1;
+  }
+}
+
 Json pose_json(const Pose2& p) { return Json{{"x", p.x}, {"y", p.y}, {"theta", p.theta}}; }
 
 // CPU time of the calling thread (the machine may be shared: wall time says little).
@@ -443,8 +479,20 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
   if (opt.grid) base.grid = *opt.grid;
   if (opt.preset == "metric" && !opt.grid && opt.scene_file.empty()) base.grid.period_x = base.grid.period_y = 0.30;
   if (opt.leds > 0) base.leds.count = opt.leds;
+  std::optional<SimFloorDraw> floor;
+  if (!opt.floor.empty()) {
+    floor = sim_draw_floor(opt.floor, opt.seed);
+    if (!opt.camera_mount.empty()) {
+      floor->camera = sim_mount_camera(opt.camera_mount, opt.seed);
+      floor->mount = opt.camera_mount;
+    }
+    sim_apply_floor(base, *floor, opt.grid.has_value());
+  } else if (!opt.camera_mount.empty()) {
+    base.camera = sim_mount_camera(opt.camera_mount, opt.seed);
+  }
 
   Plan pl = make_plan(opt, base);
+  if (floor) add_floor_clutter(pl, *floor, opt);
   const int n = static_cast<int>(pl.frames.size());
 
   std::error_code ec;
@@ -541,6 +589,7 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
       if (f.prior) r["prior"] = pose_json(*f.prior);
       Json sim;
       sim["preset"] = opt.preset;
+      if (floor) sim["floor"] = floor->family;
       sim["noise"] = {{"read", opt.noise ? sc.sensor.read_noise : 0.0}, {"shot", opt.noise ? sc.sensor.shot_noise : 0.0}};
       sim["clutter"] = sc.clutter();
       sim["visible"] = stats[i].to_json();
@@ -684,6 +733,8 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
   if (pl.calib)
     run["calib"] = {{"nominal", pose_json(pl.nominal)}, {"pick_noise", opt.pick_noise}, {"park_error", opt.park_error},
                     {"park_angle_error", opt.park_angle_error}, {"picks", sum.picks}};
+  if (floor) run["floor"] = floor->to_json();
+  else if (!opt.camera_mount.empty()) run["camera_mount"] = opt.camera_mount;
   write_json_file(out_dir / "run.json", run);
 
   sum.render_ms_per_frame = n > 0 ? 1e3 * render_s / n : 0;

@@ -34,6 +34,8 @@ struct SimOptions {
   double park_error = 0.008;     // calib: parking error, m (std dev per axis)
   double park_angle_error = 0.25 * kPi / 180;  // calib: parking heading error, rad (std dev)
   SimOdometryParams odometry;
+  std::string floor;             // floor family (sim_floor_families()); empty: the preset's floor
+  std::string camera_mount;      // camera mount (sim_camera_mounts()); empty: the family's or the preset's
 };
 
 struct SimSummary {

@@ -96,6 +96,18 @@ Json SimScene::to_json() const {
                 {"speckle_amplitude", f.speckle_amplitude}, {"speckle_scale", f.speckle_scale},
                 {"fleck_density", f.fleck_density}, {"fleck_cell", f.fleck_cell},
                 {"fleck_radius", f.fleck_radius}, {"fleck_contrast", f.fleck_contrast}, {"seed", f.seed}};
+  // The floor families' fields only when one is in use (scene files of before stay as they were).
+  if (f.has_pattern() || f.grout_varies() || f.checker_contrast != 0) {
+    const std::pair<const char*, double> extra[] = {
+        {"grout_line_variation", f.grout_line_variation}, {"grout_segment_variation", f.grout_segment_variation},
+        {"grout_gap", f.grout_gap}, {"checker_contrast", f.checker_contrast},
+        {"marble_amplitude", f.marble_amplitude}, {"marble_scale", f.marble_scale},
+        {"plank_grain", f.plank_grain}, {"wear_amplitude", f.wear_amplitude}, {"wear_scale", f.wear_scale},
+        {"gloss", f.gloss}, {"ceiling_height", f.ceiling_height}, {"light_spacing_x", f.light_spacing_x},
+        {"light_spacing_y", f.light_spacing_y}, {"light_size_x", f.light_size_x},
+        {"light_size_y", f.light_size_y}, {"gloss_blur", f.gloss_blur}};
+    for (const auto& [k, v] : extra) j["floor"][k] = v;
+  }
   j["stains"] = Json::array();
   for (const auto& s : stains)
     j["stains"].push_back({{"x", s.x}, {"y", s.y}, {"radius", s.radius}, {"darkness", s.darkness}});
@@ -122,6 +134,17 @@ Json SimScene::to_json() const {
                           {"base_height", w.base_height}, {"base_brightness", w.base_brightness},
                           {"brightness", w.brightness}, {"texture", w.texture}, {"joint_h", w.joint_h},
                           {"joint_w", w.joint_w}});
+  for (size_t i = 0; i < walls.size(); ++i) {
+    const SimWall& w = walls[i];
+    if (w.joint_width != SimWall{}.joint_width) j["walls"][i]["joint_width"] = w.joint_width;
+    if (w.door_spacing > 0) {
+      const std::pair<const char*, double> door[] = {
+          {"door_spacing", w.door_spacing}, {"door_offset", w.door_offset}, {"door_width", w.door_width},
+          {"door_height", w.door_height}, {"frame_width", w.frame_width}, {"door_brightness", w.door_brightness},
+          {"frame_brightness", w.frame_brightness}};
+      for (const auto& [k, v] : door) j["walls"][i][k] = v;
+    }
+  }
   j["leds"] = {{"count", leds.count}, {"x", leds.x}, {"y", leds.y}, {"spacing", leds.spacing},
                {"radius", leds.radius}, {"on_brightness", leds.on_brightness},
                {"off_brightness", leds.off_brightness}, {"period", leds.period}};
@@ -164,6 +187,23 @@ SimScene SimScene::from_json(const Json& j, const std::string& where) {
     h.num(*o, "fleck_radius", f.fleck_radius);
     h.num(*o, "fleck_contrast", f.fleck_contrast);
     h.u64(*o, "seed", f.seed);
+    h.num(*o, "grout_line_variation", f.grout_line_variation);
+    h.num(*o, "grout_segment_variation", f.grout_segment_variation);
+    h.num(*o, "grout_gap", f.grout_gap);
+    h.num(*o, "checker_contrast", f.checker_contrast);
+    h.num(*o, "marble_amplitude", f.marble_amplitude);
+    h.pos(*o, "marble_scale", f.marble_scale);
+    h.num(*o, "plank_grain", f.plank_grain);
+    h.num(*o, "wear_amplitude", f.wear_amplitude);
+    h.pos(*o, "wear_scale", f.wear_scale);
+    h.num(*o, "gloss", f.gloss);
+    h.pos(*o, "ceiling_height", f.ceiling_height);
+    h.pos(*o, "light_spacing_x", f.light_spacing_x);
+    h.pos(*o, "light_spacing_y", f.light_spacing_y);
+    h.pos(*o, "light_size_x", f.light_size_x);
+    h.pos(*o, "light_size_y", f.light_size_y);
+    h.pos(*o, "gloss_blur", f.gloss_blur);
+    if (f.grout_gap < 0 || f.grout_gap > 1) h.bad("grout_gap", "expected 0..1");
   }
   read_list(g, j, "stains", sc.stains, [](const Getter& h, const Json& e, SimStain& s) {
     h.num(e, "x", s.x); h.num(e, "y", s.y); h.pos(e, "radius", s.radius); h.num(e, "darkness", s.darkness);
@@ -174,7 +214,8 @@ SimScene SimScene::from_json(const Json& j, const std::string& where) {
   });
   read_list(g, j, "strips", sc.strips, [](const Getter& h, const Json& e, SimStrip& s) {
     h.str(e, "kind", s.kind);
-    if (s.kind != "tape" && s.kind != "wood") h.bad("kind", "expected \"tape\" or \"wood\"");
+    if (s.kind != "tape" && s.kind != "wood" && s.kind != "metal")
+      h.bad("kind", "expected \"tape\", \"wood\" or \"metal\"");
     h.num(e, "x0", s.x0); h.num(e, "y0", s.y0); h.num(e, "x1", s.x1); h.num(e, "y1", s.y1);
     h.pos(e, "width", s.width); h.num(e, "brightness", s.brightness);
   });
@@ -196,6 +237,10 @@ SimScene SimScene::from_json(const Json& j, const std::string& where) {
     h.pos(e, "height", w.height); h.num(e, "base_height", w.base_height);
     h.num(e, "base_brightness", w.base_brightness); h.num(e, "brightness", w.brightness);
     h.num(e, "texture", w.texture); h.pos(e, "joint_h", w.joint_h); h.pos(e, "joint_w", w.joint_w);
+    h.pos(e, "joint_width", w.joint_width); h.num(e, "door_spacing", w.door_spacing);
+    h.num(e, "door_offset", w.door_offset); h.pos(e, "door_width", w.door_width);
+    h.pos(e, "door_height", w.door_height); h.pos(e, "frame_width", w.frame_width);
+    h.num(e, "door_brightness", w.door_brightness); h.num(e, "frame_brightness", w.frame_brightness);
     if (std::hypot(w.x1 - w.x0, w.y1 - w.y0) < 1e-6) h.bad("x1", "wall has zero length");
   });
   if (const Json* o = g.obj(j, "leds")) {
@@ -238,10 +283,11 @@ std::vector<std::string> SimScene::clutter() const {
   std::vector<std::string> c;
   if (!stains.empty()) c.push_back("stains");
   if (!streaks.empty()) c.push_back("streaks");
-  bool tape = false, wood = false;
-  for (const auto& s : strips) (s.kind == "wood" ? wood : tape) = true;
+  bool tape = false, wood = false, metal = false;
+  for (const auto& s : strips) (s.kind == "wood" ? wood : (s.kind == "metal" ? metal : tape)) = true;
   if (tape) c.push_back("tape");
   if (wood) c.push_back("wood");
+  if (metal) c.push_back("metal");
   if (!tarps.empty()) c.push_back("tarp");
   if (!walls.empty()) c.push_back("walls");
   if (!marks.empty()) c.push_back("marks");

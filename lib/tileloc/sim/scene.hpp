@@ -26,6 +26,29 @@ struct SimFloor {
   double fleck_radius = 0.0035;     // m, largest chip radius
   double fleck_contrast = 0.10;     // +- reflectance of a chip (as strong as the joints)
   std::uint64_t seed = 1;           // texture seed (the floor is the same in every frame)
+  // Floor families (tilesim --floor); every one is off at its default, so that a scene without
+  // them renders as before. Grout depth varies per grid line and per segment between crossings;
+  // a segment is invisible with probability grout_gap.
+  double grout_line_variation = 0;     // +- relative depth per line
+  double grout_segment_variation = 0;  // +- relative depth per segment
+  double grout_gap = 0;                // fraction of segments without visible grout
+  double checker_contrast = 0;         // relative darkening of every other tile (checkerboard)
+  double marble_amplitude = 0;         // reflectance of the veins (negative: light veins)
+  double marble_scale = 0.25;          // m, the veins' wavelength
+  double plank_grain = 0;              // +- reflectance of a wood grain along each tile's long side
+  double wear_amplitude = 0;           // reflectance added on worn patches (grout fades there too)
+  double wear_scale = 0.6;             // m, size of the worn patches
+  // Polished floor: mirror images of the ceiling's light fixtures (a grid of rectangles, aligned
+  // with the tiles), which move over the floor as the camera moves.
+  double gloss = 0;                    // reflectance added at a fixture's image
+  double ceiling_height = 2.7;         // m
+  double light_spacing_x = 2.4, light_spacing_y = 1.8;  // m, fixture grid
+  double light_size_x = 1.2, light_size_y = 0.3;        // m, fixture size
+  double gloss_blur = 0.05;            // m (ceiling units), soft edge of a fixture's image
+  bool has_pattern() const {
+    return marble_amplitude != 0 || plank_grain != 0 || wear_amplitude != 0 || gloss != 0;
+  }
+  bool grout_varies() const { return grout_line_variation != 0 || grout_segment_variation != 0 || grout_gap != 0; }
 };
 
 // A soft dark blot (multiplies the floor by 1 - darkness at its centre).
@@ -38,7 +61,8 @@ struct SimStreak {
   double cx = 0, cy = 0, radius = 2.0, a0 = 0, a1 = 0.5, width = 0.03, darkness = 0.35;
 };
 
-// A straight strip on the floor: kind "tape" (uniform) or "wood" (grain texture), from (x0, y0)
+// A straight strip on the floor: kind "tape" (uniform), "wood" (grain texture) or "metal" (brushed,
+// with a bright edge), from (x0, y0)
 // to (x1, y1) along its centre line, `width` across.
 struct SimStrip {
   std::string kind = "tape";
@@ -63,6 +87,11 @@ struct SimWall {
   double x0 = 0, y0 = 0, x1 = 1, y1 = 0;
   double height = 2.5, base_height = 0.10, base_brightness = 0.12;
   double brightness = 0.62, texture = 0.25, joint_h = 0.20, joint_w = 0.40;
+  double joint_width = 0.005;  // m, half width of a joint
+  // Doors (door_spacing 0: none): a frame of frame_width around a door of door_width x door_height,
+  // one every door_spacing along the wall starting at door_offset.
+  double door_spacing = 0, door_offset = 1.0, door_width = 0.9, door_height = 2.05;
+  double frame_width = 0.06, door_brightness = 0.35, frame_brightness = 0.85;
 };
 
 // A row of LEDs on the floor, fixed to the ROBOT frame: `count` LEDs from (x, y) towards -y
