@@ -21,12 +21,22 @@ void no_texture(SimFloor& f) {
   f.fleck_density = 0;
 }
 void square(TileGrid& g, double s) { g.period_x = g.period_y = s; }
+// A polished floor's ceiling: fixtures 1.2 x 0.3 m every 2.4-3.6 m by 1.8-3 m, blurred by the polish.
+void polish(SimFloor& f, Rng& r, double lo, double hi) {
+  f.gloss = r.uni(lo, hi);
+  f.light_spacing_x = r.uni(2.4, 3.6);
+  f.light_spacing_y = r.uni(1.8, 3.0);
+  f.gloss_blur = r.uni(0.05, 0.3);
+  f.ceiling_height = r.uni(2.4, 3.2);
+}
 
 CameraModel make_camera(double focal, double height, double pitch_deg, double k1) {
   CameraIntrinsics in;
   in.fx = in.fy = focal;
   in.k1 = k1;
-  in.k2 = 0.25 * k1 * k1;  // a barrel lens's usual second term, keeping the model monotonic
+  // The second term keeps r (1 + k1 r^2 + k2 r^4) increasing at every radius (k2 > 0.45 k1^2):
+  // a wide lens's corners must not fold back into the image.
+  in.k2 = 0.6 * k1 * k1;
   CameraMount m;
   m.z = height;
   m.roll = deg2rad(0.3);
@@ -132,7 +142,7 @@ void terrazzo(SimFloorDraw& d, Rng& r) {
   f.fleck_contrast = r.uni(0.12, 0.2);
   f.speckle_amplitude = 0.04;
   set_grout(f, r.uni(0.001, 0.002), r.sign() * r.uni(0.05, 0.2));
-  f.gloss = r.uni(0.1, 0.3);
+  polish(f, r, 0.1, 0.3);
   d.mount = "high-narrow";
 }
 void marble(SimFloorDraw& d, Rng& r) {
@@ -145,7 +155,7 @@ void marble(SimFloorDraw& d, Rng& r) {
   f.marble_amplitude = r.uni(0.08, 0.2);
   f.marble_scale = r.uni(0.15, 0.4);
   set_grout(f, r.uni(0.001, 0.002), r.sign() * r.uni(0.02, 0.15));
-  f.gloss = r.uni(0.3, 0.6);
+  polish(f, r, 0.3, 0.6);
   d.mount = "thesis";
 }
 void wood_planks(SimFloorDraw& d, Rng& r) {
@@ -199,7 +209,7 @@ void glossy_hallway(SimFloorDraw& d, Rng& r) {
   set_grout(f, r.uni(0.002, 0.003), r.uni(0.05, 0.25));
   f.grout_segment_variation = 0.4;
   f.grout_gap = 0.05;
-  f.gloss = r.uni(0.3, 0.7);
+  polish(f, r, 0.3, 0.7);
   d.exposure_time = 0.006;
   d.clutter.hallway = true;
   d.clutter.hall_width = r.uni(1.2, 3.0);
@@ -257,7 +267,7 @@ void random_floor(SimFloorDraw& d, Rng& r) {
   if (r.chance(0.2)) f.checker_contrast = r.uni(0.3, 0.7);
   if (r.chance(0.25)) { f.marble_amplitude = r.uni(0.05, 0.2); f.marble_scale = r.uni(0.15, 0.4); }
   if (r.chance(0.2)) f.plank_grain = r.uni(0.03, 0.08);
-  if (r.chance(0.4)) f.gloss = r.uni(0.1, 0.7);
+  if (r.chance(0.4)) polish(f, r, 0.1, 0.7);
   if (r.chance(0.4)) { f.wear_amplitude = r.uni(0.02, 0.1); f.wear_scale = r.uni(0.4, 0.9); }
   d.exposure_time = r.uni(0.004, 0.01);
   SimFloorClutter& c = d.clutter;
