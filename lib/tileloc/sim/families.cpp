@@ -334,7 +334,9 @@ SimFloorDraw sim_draw_floor(const std::string& family, std::uint64_t seed) {
     SimFloorDraw d;
     d.family = family;
     d.floor.seed = sim_hash(seed, 0xF100Bu);
-    Rng r(sim_hash(seed, 0xFA3117u));
+    std::uint64_t name = 1469598103934665603ULL;  // FNV-1a: each family its own draws for a seed
+    for (const unsigned char ch : family) name = (name ^ ch) * 1099511628211ULL;
+    Rng r(sim_hash(seed, name));
     fam.fill(d, r);
     d.camera = sim_mount_camera(d.mount, seed);
     return d;

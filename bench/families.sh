@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# bench/families.sh [--frames N] [--seed N] [--out DIR] [FAMILY...]: the suite on each tilesim
+# floor family as a user would run it. Per family: a calibration run (tilesim --preset calib
+# --floor F: tape squares and picks), its table built with `tilecalib build` from the picks, a run
+# of N random poses with priors (tilesim --preset poses --floor F, Bayer frames), then
+# `tileplan --calib | tilematch | tilecred` with the shipped defaults and the run's tile periods.
+# Prints a markdown table per family (development and judging families from
+# share/tileloc/families.json): right = position within 1/2 in and heading within 0.5 deg of the
+# truth; trusted = all three axes trusted; a false trust = a trusted axis beyond its bound.
+# Needs tilesim tilecalib tileplan tilematch tilecred on PATH (or build/bin), jq and python3.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+src=$(dirname "$here")
+[[ -d $src/build/bin ]] && PATH=$src/build/bin:$PATH
+frames=60 seed=1 out=${TMPDIR:-/tmp}/tileloc-families
+fams=()
+while (($#)); do
+  case $1 in
+    --frames) frames=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    -h|--help) sed -n 2,10p "$0"; exit 0 ;;
+    *) fams+=("$1"); shift ;;
+  esac
+done
+split=$src/share/tileloc/families.json
+if ((${#fams[@]} == 0)); then
+  mapfile -t fams < <(jq -r '.development[], .judging[]' "$split")
+fi
+mkdir -p "$out"
+for f in "${fams[@]}"; do
+  d=$out/$f
+  rm -rf "$d" && mkdir -p "$d"
+  role=$(jq -r --arg f "$f" 'if (.development | index($f)) then "development" elif (.judging | index($f)) then "judging" else "-" end' "$split")
+  tilesim -q --preset calib --floor "$f" --seed "$seed" --out "$d/calib"
+  tilecalib build -q --picks "$d/calib/picks.jsonl" --out "$d/calib.json" --truth "$d/calib/camera.json" \
+    --report "$d/calib-report.json"
+  tilesim -q --preset poses --floor "$f" --seed "$seed" --frames "$frames" --bayer --out "$d/run"
+  # shellcheck disable=SC2046
+  (cd "$d/run" && tileplan -q --calib "$d/calib.json" --save-plan "$d/plan" --no-timing frames.jsonl |
+    tilematch -q $(jq -r '.grid | "--tile-x=\(.period_x)m --tile-y=\(.period_y)m"' run.json) --no-timing |
+    tilecred -q >"$d/cred.jsonl")
+  python3 "$here/families_score.py" "$f" "$role" "$d/run/truth.jsonl" "$d/cred.jsonl" "$d/calib-report.json" \
+    "$d/run/run.json" >"$d/score.json"
+done
+python3 "$here/families_score.py" --table "$out" "${fams[@]}"
