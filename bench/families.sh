@@ -6,7 +6,8 @@
 # `tileplan --calib | tilematch | tilecred` with the shipped defaults and the run's tile periods.
 # Prints a markdown table per family (development and judging families from
 # share/tileloc/families.json): right = position within 1/2 in and heading within 0.5 deg of the
-# truth; trusted = all three axes trusted; a false trust = a trusted axis beyond its bound.
+# truth; trusted = all three axes trusted; a false trust = a trusted axis beyond its bound;
+# skipped = match records tilecred refused (run with --skip-invalid), counted as wrong.
 # Needs tilesim tilecalib tileplan tilematch tilecred on PATH (or build/bin), jq and python3.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -39,7 +40,7 @@ for f in "${fams[@]}"; do
   # shellcheck disable=SC2046
   (cd "$d/run" && tileplan -q --calib "$d/calib.json" --save-plan "$d/plan" --no-timing frames.jsonl |
     tilematch -q $(jq -r '.grid | "--tile-x=\(.period_x)m --tile-y=\(.period_y)m"' run.json) --no-timing |
-    tilecred -q >"$d/cred.jsonl")
+    tilecred -q --skip-invalid >"$d/cred.jsonl" 2>"$d/cred.log")
   python3 "$here/families_score.py" "$f" "$role" "$d/run/truth.jsonl" "$d/cred.jsonl" "$d/calib-report.json" \
     "$d/run/run.json" >"$d/score.json"
 done

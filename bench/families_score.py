@@ -20,13 +20,15 @@ def records(path):
 
 def score(family, role, truth_path, cred_path, report_path, run_path):
     truth = {r["frame"]: r for r in records(truth_path) if r.get("kind") == "frame"}
-    n = right = trusted = right_trusted = false_trusts = 0
+    creds = {r.get("frame"): r for r in records(cred_path)}
+    # A frame tilecred skipped (an invalid match record) counts as neither right nor trusted.
+    n, skipped = len(truth), len(set(truth) - set(creds))
+    right = trusted = right_trusted = false_trusts = 0
     sq_pos, sq_head = [], []
-    for r in records(cred_path):
-        t = truth.get(r.get("frame"))
-        if t is None:
+    for frame, t in sorted(truth.items()):
+        r = creds.get(frame)
+        if r is None:
             continue
-        n += 1
         m = r.get("match") or {}
         cred = r.get("cred") or {}
         if not m.get("ok") or "pose" not in m:
@@ -51,7 +53,7 @@ def score(family, role, truth_path, cred_path, report_path, run_path):
     rms = lambda v: math.sqrt(sum(v) / len(v)) if v else None
     return {
         "family": family, "role": role, "frames": n, "right": right, "trusted": trusted,
-        "right_trusted": right_trusted, "false_trusts": false_trusts,
+        "right_trusted": right_trusted, "false_trusts": false_trusts, "skipped": skipped,
         "trusted_pos_rms_mm": None if not sq_pos else 1e3 * rms(sq_pos),
         "trusted_head_rms_deg": None if not sq_head else math.degrees(rms(sq_head)),
         "calib_px_rms": px.get("rms") if isinstance(px, dict) else None,
@@ -66,8 +68,8 @@ def fmt(v, digits):
 def table(out_dir, families):
     rows = [json.load(open(f"{out_dir}/{f}/score.json")) for f in families]
     print("| family | role | camera (f px / h m / pitch deg / k1) | tile (m) | calib px RMS | right | "
-          "trusted of right | false trusts | trusted pos RMS (mm) | trusted heading RMS (deg) |")
-    print("|---|---|---|---|---:|---:|---:|---:|---:|---:|")
+          "trusted of right | false trusts | trusted pos RMS (mm) | trusted heading RMS (deg) | skipped |")
+    print("|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for role in ("development", "judging", "-"):
         for s in (r for r in rows if r["role"] == role):
             fl = s["floor"] or {}
@@ -78,7 +80,7 @@ def table(out_dir, families):
             share = "-" if not s["right"] else f"{100 * s['right_trusted'] / s['right']:.0f}%"
             print(f"| {s['family']} | {role} | {cam} | {tile} | {fmt(s['calib_px_rms'], 2)} | "
                   f"{100 * s['right'] / n:.0f}% ({s['right']}/{s['frames']}) | {share} | {s['false_trusts']} | "
-                  f"{fmt(s['trusted_pos_rms_mm'], 2)} | {fmt(s['trusted_head_rms_deg'], 3)} |")
+                  f"{fmt(s['trusted_pos_rms_mm'], 2)} | {fmt(s['trusted_head_rms_deg'], 3)} | {s['skipped']} |")
 
 
 if __name__ == "__main__":
