@@ -8,6 +8,7 @@
 # share/tileloc/families.json): right = position within 1/2 in and heading within 0.5 deg of the
 # truth; trusted = all three axes trusted; a false trust = a trusted axis beyond its bound;
 # skipped = match records tilecred refused (run with --skip-invalid), counted as wrong.
+# random is rendered as RANDOM_DRAWS (6) runs of seeds seed, seed+1, ..., each its own draw.
 # Needs tilesim tilecalib tileplan tilematch tilecred on PATH (or build/bin), jq and python3.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -29,19 +30,30 @@ if ((${#fams[@]} == 0)); then
   mapfile -t fams < <(jq -r '.development[], .judging[]' "$split")
 fi
 mkdir -p "$out"
-for f in "${fams[@]}"; do
-  d=$out/$f
+# run_one FAMILY SEED FRAMES DIR: calibration from its picks, the run, and the records scored.
+run_one() {
+  local f=$1 sd=$2 n=$3 d=$4
   rm -rf "$d" && mkdir -p "$d"
-  role=$(jq -r --arg f "$f" 'if (.development | index($f)) then "development" elif (.judging | index($f)) then "judging" else "-" end' "$split")
-  tilesim -q --preset calib --floor "$f" --seed "$seed" --out "$d/calib"
+  tilesim -q --preset calib --floor "$f" --seed "$sd" --out "$d/calib"
   tilecalib build -q --picks "$d/calib/picks.jsonl" --out "$d/calib.json" --truth "$d/calib/camera.json" \
     --report "$d/calib-report.json"
-  tilesim -q --preset poses --floor "$f" --seed "$seed" --frames "$frames" --bayer --out "$d/run"
+  tilesim -q --preset poses --floor "$f" --seed "$sd" --frames "$n" --bayer --out "$d/run"
   # shellcheck disable=SC2046
   (cd "$d/run" && tileplan -q --calib "$d/calib.json" --save-plan "$d/plan" --no-timing frames.jsonl |
     tilematch -q $(jq -r '.grid | "--tile-x=\(.period_x)m --tile-y=\(.period_y)m"' run.json) --no-timing |
     tilecred -q --skip-invalid >"$d/cred.jsonl" 2>"$d/cred.log")
-  python3 "$here/families_score.py" "$f" "$role" "$d/run/truth.jsonl" "$d/cred.jsonl" "$d/calib-report.json" \
-    "$d/run/run.json" >"$d/score.json"
+}
+for f in "${fams[@]}"; do
+  role=$(jq -r --arg f "$f" 'if (.development | index($f)) then "development" elif (.judging | index($f)) then "judging" else "-" end' "$split")
+  # random: one draw per run, so its frames come from $draws draws (seeds seed..seed+draws-1).
+  draws=1
+  [[ $f == random ]] && draws=${RANDOM_DRAWS:-6}
+  dirs=()
+  for ((k = 0; k < draws; k++)); do
+    d=$out/$f/draw$k
+    run_one "$f" $((seed + k)) $(((frames + draws - 1) / draws)) "$d"
+    dirs+=("$d")
+  done
+  python3 "$here/families_score.py" "$f" "$role" "${dirs[@]}" >"$out/$f/score.json"
 done
 python3 "$here/families_score.py" --table "$out" "${fams[@]}"

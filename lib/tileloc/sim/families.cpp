@@ -141,7 +141,9 @@ void terrazzo(SimFloorDraw& d, Rng& r) {
   f.fleck_density = 0.9;
   f.fleck_contrast = r.uni(0.12, 0.2);
   f.speckle_amplitude = 0.04;
-  set_grout(f, r.uni(0.001, 0.002), r.sign() * r.uni(0.05, 0.2));
+  // Joints (or divider strips) 2-4 mm: with 1-2 mm the first baseline's frames showed no grid at
+  // all by eye under the high mount (a 1 mm joint is 0.2 px there), which tests nothing.
+  set_grout(f, r.uni(0.002, 0.004), r.sign() * r.uni(0.1, 0.3));
   polish(f, r, 0.1, 0.3);
   d.mount = "high-narrow";
 }
@@ -288,7 +290,8 @@ const FamilyDef kFamilies[] = {
     {"speckle-fine", "fine speckle and small chips, grout 1.5-3 mm 8-20% darker (tilesim's default kind)", speckle_fine},
     {"vinyl-chip", "12 in vinyl chip tiles: chips as strong as the grout, grout 2-3 mm 2-27% darker, faint and "
                    "invisible segments", vinyl_chip},
-    {"terrazzo", "terrazzo slabs 0.4-0.6 m, dense chips, grout 1-2 mm darker or lighter, light polish", terrazzo},
+    {"terrazzo", "terrazzo slabs 0.4-0.6 m, dense chips, joints 2-4 mm 10-30% darker or lighter, light polish",
+     terrazzo},
     {"marble", "polished marble 0.3-0.6 m with veins and ceiling-light reflections, grout 1-2 mm", marble},
     {"wood-planks", "wood-look planks 0.15-0.2 x 0.5-0.6 m with grain and strong plank-to-plank colour", wood_planks},
     {"checkerboard", "alternate dark and light tiles 0.25-0.35 m, thin grout", checkerboard},
