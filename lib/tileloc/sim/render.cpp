@@ -54,6 +54,7 @@ struct StreakP {
 };
 struct FrameScene {
   const SimScene* sc;
+  bool grout_varies = false, checker = false;  // the floor families' per-sample terms, once per frame
   std::vector<const SimStain*> stains;
   std::vector<StreakP> streaks;
   std::vector<StripP> strips;
@@ -126,7 +127,7 @@ float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, 
   const float hw = static_cast<float>(0.5 * fl.grout_width);
   float cx = box_cov(dx, hw, hx), cy = box_cov(dy, hw, hy);
   const auto ti = static_cast<std::int64_t>(fi), tj = static_cast<std::int64_t>(fj);
-  if (fl.grout_varies() && (cx > 0 || cy > 0)) {
+  if (fs.grout_varies && (cx > 0 || cy > 0)) {
     float ax, ay;
     grout_depth(fl, ti, tj, rx <= dx, ry <= dy, ax, ay);
     cx *= ax;
@@ -135,7 +136,7 @@ float shade_floor(const FrameScene& fs, double x, double y, float hx, float hy, 
   const float cg = (cx + cy - cx * cy) * grout_gain;
   const float tv = u01(key2(ti, tj, fl.seed ^ 0x51u));
   float r = static_cast<float>(fl.tile_brightness * (1 + fl.tile_variation * (2 * tv - 1))) + texture;
-  if (fl.checker_contrast != 0 && ((ti + tj) & 1)) r *= static_cast<float>(1 - fl.checker_contrast);
+  if (fs.checker && ((ti + tj) & 1)) r *= static_cast<float>(1 - fl.checker_contrast);
   r += (static_cast<float>(fl.grout_brightness) + 0.5f * texture - r) * cg;
   if (!near) return r;
   const std::vector<std::uint32_t>* items = fs.items_at(x, y);
@@ -445,6 +446,8 @@ cv::Mat SimRenderer::radiance(const SimScene& sc, const std::vector<Pose2>& pose
       }
     FrameScene fs;
     fs.sc = &sc;
+    fs.grout_varies = sc.floor.grout_varies();
+    fs.checker = sc.floor.checker_contrast != 0;
     fs.hits = hits;
     fs.bx0 = view.x0;
     fs.by0 = view.y0;

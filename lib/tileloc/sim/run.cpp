@@ -34,14 +34,6 @@ std::uint64_t name_hash(const std::string& s) {
   return h;
 }
 
-}  // namespace
-
-double sim_line_near(double v, double origin, double period) {
-  return origin + std::round((v - origin) / period) * period;
-}
-
-namespace {
-
 struct FramePlan {
   double t = 0;  // true capture time (centre of the exposure)
   Pose2 truth;
@@ -61,54 +53,7 @@ struct Plan {
   double rate = 1;
 };
 
-}  // namespace
-
 // ---------------------------------------------------------------- clutter helpers
-
-void sim_add_dirt(SimScene& sc, SimRng& rng, const std::vector<Pose2>& along, int stains, int streaks, double spread) {
-  if (along.empty()) return;
-  for (int i = 0; i < stains; ++i) {
-    const Pose2& p = along[static_cast<size_t>(rng.uni() * along.size()) % along.size()];
-    const Vec2 c = p.apply({rng.uni(-0.5, 2.5), rng.uni(-spread, spread)});
-    sc.stains.push_back({c.x, c.y, rng.uni(0.03, 0.16), rng.uni(0.08, 0.28)});
-  }
-  for (int i = 0; i < streaks; ++i) {
-    const Pose2& p = along[static_cast<size_t>(rng.uni() * along.size()) % along.size()];
-    const Vec2 q = p.apply({rng.uni(0.0, 3.0), rng.uni(-spread, spread)});
-    SimStreak s;
-    s.radius = rng.uni(1.5, 8.0);
-    const double dir = p.theta + (rng.chance(0.5) ? 0.5 : -0.5) * kPi + rng.uni(-0.4, 0.4);
-    s.cx = q.x + s.radius * std::cos(dir);
-    s.cy = q.y + s.radius * std::sin(dir);
-    const double mid = std::atan2(q.y - s.cy, q.x - s.cx);
-    const double span = rng.uni(0.6, 2.5) / s.radius;
-    s.a0 = mid - 0.5 * span;
-    s.a1 = mid + 0.5 * span;
-    s.width = rng.uni(0.015, 0.04);
-    s.darkness = rng.uni(0.12, 0.32);
-    sc.streaks.push_back(s);
-  }
-}
-
-// A tape strip along a grid line near robot-frame point (fx, fy): on the line or offset by 0.5 in.
-SimStrip sim_tape_strip(const SimScene& sc, const Pose2& pose, SimRng& rng, bool offset) {
-  const Vec2 c = pose.apply({rng.uni(1.2, 2.6), rng.uni(-0.6, 0.6)});
-  SimStrip s;
-  s.kind = "tape";
-  s.width = 2 * kInch;
-  s.brightness = rng.chance(0.5) ? rng.uni(0.8, 0.95) : rng.uni(0.1, 0.2);
-  const double len = rng.uni(1.5, 3.0), off = offset ? (rng.chance(0.5) ? 0.5 : -0.5) * kInch : 0.0;
-  if (rng.chance(0.5)) {  // along world x (on a line y = const)
-    const double y = sim_line_near(c.y, sc.grid.origin_y, sc.grid.period_y) + off;
-    s.x0 = c.x - 0.5 * len; s.x1 = c.x + 0.5 * len; s.y0 = s.y1 = y;
-  } else {
-    const double x = sim_line_near(c.x, sc.grid.origin_x, sc.grid.period_x) + off;
-    s.y0 = c.y - 0.5 * len; s.y1 = c.y + 0.5 * len; s.x0 = s.x1 = x;
-  }
-  return s;
-}
-
-namespace {
 
 // Wooden strips parallel to a grid axis, offset from the lines by a fraction of the period.
 void add_wood(SimScene& sc, const Pose2& pose, Rng& rng, bool along_x, int count) {
