@@ -97,7 +97,7 @@ def table(out_dir, families):
 
     for s in rows:
         if len(s["floors"]) > 1:
-            print(f"\n{s['family']}: the draws (mount focal/height/pitch/k1, tile, grout width mm and contrast, hall width m):")
+            print(f"\n{s['family']}: the draws (focal px/height m/pitch deg/k1, tile m, grout width and contrast: + darker, - lighter, hall width m):")
             for fl in s["floors"]:
                 c, g, gr = fl["camera"], fl["grid"], fl["grout"]
                 hall = f", hallway {fl['hall_width']:.2f}" if "hall_width" in fl else ""
