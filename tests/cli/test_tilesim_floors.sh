@@ -43,6 +43,14 @@ expect_exit 0 tilesim --preset poses --floor glossy-hallway --frames 3 --threads
 jq_py hall/frames.jsonl 'all(r["sim"]["visible"].get("walls", 0) > 0.05 for r in recs)' | grep -q True \
   || fail "hallway walls not in view"
 
+# Paths: straight gets the hallway's pair of walls along it, loop keeps its walls in the family's style.
+expect_exit 0 tilesim --preset straight --floor block-hallway --frames 2 --no-calib-exact -q -o str
+[ "$(jdoc str/scene.json 'len(d["walls"])')" = 2 ] || fail "straight on a hallway family: expected 2 walls"
+[ "$(jdoc str/scene.json 'all(w.get("door_spacing", 0) > 0 for w in d["walls"])')" = True ] || fail "block-hallway walls without doors"
+expect_exit 0 tilesim --preset loop --floor glossy-hallway --frames 2 --no-calib-exact -q -o lp
+[ "$(jdoc lp/scene.json 'len(d["walls"])')" = 8 ] || fail "loop: expected its 8 walls"
+[ "$(jdoc lp/scene.json 'd["floor"]["gloss"] > 0')" = True ] || fail "loop on glossy-hallway without gloss"
+
 # --tile keeps the user's grid over the family's; --camera-mount replaces the family's camera.
 expect_exit 0 tilesim --preset poses --floor marble --tile 0.5m --camera-mount high-narrow --frames 1 --no-calib-exact -q -o mt
 [ "$(jdoc mt/run.json 'd["grid"]["period_x"]')" = 0.5 ] || fail "--tile not kept"

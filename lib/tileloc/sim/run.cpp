@@ -587,7 +587,9 @@ SimSummary simulate_run(const SimOptions& opt, const fs::path& out_dir) {
     while (k < odom.size()) write_odom(odom[k++]);
     out.commit();
   }
-  write_json_file(out_dir / "scene.json", base.to_json());
+  // A family's clutter along a path is in the scene every frame renders (the base stays the
+  // preset's scene otherwise, as before).
+  write_json_file(out_dir / "scene.json", (floor && pl.traj ? pl.scenes[0] : base).to_json());
   if (pl.scenes.size() > 1) {
     RecordOutput out((out_dir / "scenes.jsonl").string());
     for (int i = 0; i < n; ++i) {
