@@ -28,7 +28,6 @@ cmp -s r5/scene.json r6/scene.json && fail "random floor: seeds 5 and 6 drew the
 [ "$(jdoc r5/run.json 'd["floor"]["family"]')" = random ] || fail "run.json does not name the family"
 [ "$(jq_py r5/frames.jsonl 'recs[0]["sim"]["floor"]')" = random ] || fail "frame records do not name the family"
 # The drawn camera lies in the ranges of the issue.
-jdoc r5/run.json 'd["floor"]["camera"]' >cam.txt
 python3 - r5/run.json r6/run.json <<'PY' || fail "random camera out of range"
 import json, sys
 for p in sys.argv[1:]:
