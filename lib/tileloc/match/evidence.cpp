@@ -22,6 +22,14 @@ std::array<double, 3> LineEvidence::axis_depths() const {
   return {x, y, theta};
 }
 
+void FitUncertainty::drop_degenerate_correlations() {
+  for (double r : {xy, xtheta, ytheta})
+    if (!(std::abs(r) < 1)) {
+      xy = xtheta = ytheta = std::numeric_limits<double>::quiet_NaN();
+      return;
+    }
+}
+
 std::array<double, 2> LineEvidence::depth_balance() const {
   const std::array<double, 3> d = axis_depths();  // NaN where a depth is not usable
   return {d[0] / d[1], d[1] / d[0]};

@@ -51,6 +51,11 @@ struct FitUncertainty {
   // from the photometric refinement (photometric.hpp) rather than the edge fit: the variance
   // model scales it by its own factor
   bool photometric = false;
+  // A fit whose errors are perfectly correlated (|r| >= 1, e.g. one line family with a single
+  // line: its offset and the heading are one unknown) has no usable correlations: all three
+  // become NaN, as for a fit that has none (rounding otherwise leaves 1 + 2e-16, which no
+  // reader accepts as a correlation).
+  void drop_degenerate_correlations();
 };
 
 // Which way the floor's grout lines differ from the tiles in brightness, for the edge polarity:

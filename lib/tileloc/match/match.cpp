@@ -611,6 +611,7 @@ void fit_sigmas(const std::vector<float>& X, const std::vector<float>& Y, const 
     u.xy = C(1, 2) / (u.x * u.y);
     u.xtheta = -C(0, 1) / (u.x * u.theta);
     u.ytheta = -C(0, 2) / (u.y * u.theta);
+    u.drop_degenerate_correlations();
   }
 }
 

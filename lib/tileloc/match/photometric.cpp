@@ -488,6 +488,7 @@ PhotometricResult refine_photometric(const cv::Mat& gray_in, const FloorPixels& 
     res.uncertainty.xy = C(0, 1) / (res.uncertainty.x * res.uncertainty.y);
     res.uncertainty.xtheta = C(0, 2) / (res.uncertainty.x * res.uncertainty.theta);
     res.uncertainty.ytheta = C(1, 2) / (res.uncertainty.y * res.uncertainty.theta);
+    res.uncertainty.drop_degenerate_correlations();
     // Another round re-bins the pixels around the moved lines, worth it only when they moved a
     // sizeable part of the window somewhere in view (the dips were fitted where they are; what
     // a round changes is which pixels each profile holds).
