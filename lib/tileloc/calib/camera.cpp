@@ -19,23 +19,21 @@ void CameraModel::update() {
   R_robot_cam_ = Rz * Ry * R0 * Rroll;
 }
 
-cv::Point2d CameraModel::distort(cv::Point2d p) const {
+cv::Point2d LensDistortion::distort(cv::Point2d p) const {
   const double x = p.x, y = p.y, r2 = x * x + y * y;
-  const double radial = 1 + in_.k1 * r2 + in_.k2 * r2 * r2 + in_.k3 * r2 * r2 * r2;
-  return {x * radial + 2 * in_.p1 * x * y + in_.p2 * (r2 + 2 * x * x),
-          y * radial + in_.p1 * (r2 + 2 * y * y) + 2 * in_.p2 * x * y};
+  const double radial = 1 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2;
+  return {x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x), y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y};
 }
 
-cv::Point2d CameraModel::undistort(cv::Point2d xd) const {
-  // Newton iterations on distort(x) = xd with a numeric Jacobian: converges in a few steps for
-  // the mild-to-strong barrel models we use, where the fixed-point iteration can stall.
-  cv::Point2d x = xd;
-  for (int it = 0; it < 20; ++it) {
-    const cv::Point2d f = distort(x) - xd;
-    if (f.x * f.x + f.y * f.y < 1e-24) break;
+cv::Point2d LensDistortion::undistort(cv::Point2d xd, cv::Point2d x) const {
+  // Numeric Jacobian; the tolerance is far below a thousandth of a pixel at any focal length.
+  for (int it = 0; it < 30; ++it) {
+    const cv::Point2d d0 = distort(x);
+    const cv::Point2d f = d0 - xd;
+    if (f.x * f.x + f.y * f.y < 1e-26) break;
     const double h = 1e-7;
-    const cv::Point2d fx = (distort({x.x + h, x.y}) - distort(x)) * (1.0 / h);
-    const cv::Point2d fy = (distort({x.x, x.y + h}) - distort(x)) * (1.0 / h);
+    const cv::Point2d fx = (distort({x.x + h, x.y}) - d0) * (1.0 / h);
+    const cv::Point2d fy = (distort({x.x, x.y + h}) - d0) * (1.0 / h);
     const double det = fx.x * fy.y - fy.x * fx.y;
     if (std::abs(det) < 1e-15) break;
     x.x -= (fy.y * f.x - fy.x * f.y) / det;
@@ -44,6 +42,9 @@ cv::Point2d CameraModel::undistort(cv::Point2d xd) const {
   return x;
 }
 
+cv::Point2d CameraModel::distort(cv::Point2d p) const { return in_.lens().distort(p); }
+cv::Point2d CameraModel::undistort(cv::Point2d xd) const { return in_.lens().undistort(xd); }
+
 bool CameraModel::project(const cv::Vec3d& p_robot, cv::Point2d& uv, double margin) const {
   const cv::Vec3d pc = R_robot_cam_.t() * (p_robot - origin());
   if (pc[2] <= 1e-9) return false;
@@ -51,8 +52,7 @@ bool CameraModel::project(const cv::Vec3d& p_robot, cv::Point2d& uv, double marg
   // Past the lens's usable field the polynomial folds back; refuse those points.
   const double r2 = xn.x * xn.x + xn.y * xn.y;
   if (r2 > 2.0) return false;
-  const double dr = 1 + 3 * in_.k1 * r2 + 5 * in_.k2 * r2 * r2 + 7 * in_.k3 * r2 * r2 * r2;
-  if (dr <= 0) return false;
+  if (in_.lens().radial_slope(r2) <= 0) return false;
   const cv::Point2d xd = distort(xn);
   uv = {in_.fx * xd.x + in_.cx, in_.fy * xd.y + in_.cy};
   return uv.x >= -0.5 - margin && uv.y >= -0.5 - margin && uv.x <= in_.width - 0.5 + margin &&

@@ -9,6 +9,21 @@
 
 namespace tileloc {
 
+// OpenCV's radial/tangential lens distortion (k1, k2, p1, p2, k3) in normalized coordinates: the
+// one implementation, used by the pinhole camera and by a calibration's floor-plane model.
+struct LensDistortion {
+  double k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
+  cv::Point2d distort(cv::Point2d x) const;
+  // The numeric inverse: Newton iterations on distort(x) = xd, from `start` (by default xd;
+  // a neighbouring pixel's answer makes it faster). Converges in a few steps for mild to strong
+  // barrel, where the fixed-point iteration can stall.
+  cv::Point2d undistort(cv::Point2d xd) const { return undistort(xd, xd); }
+  cv::Point2d undistort(cv::Point2d xd, cv::Point2d start) const;
+  // Slope d(r_distorted)/d(r) of the radial part at squared radius r2; <= 0 past the radius where
+  // the polynomial folds back (no longer one-to-one).
+  double radial_slope(double r2) const { return 1 + 3 * k1 * r2 + 5 * k2 * r2 * r2 + 7 * k3 * r2 * r2 * r2; }
+};
+
 struct CameraIntrinsics {
   int width = 640, height = 480;
   // The thesis camera: 2.5 mm lens on 6 um pixels -> f = 416.7 px.
@@ -16,6 +31,7 @@ struct CameraIntrinsics {
   double cx = 319.5, cy = 239.5;  // pixel-centre convention: integer (u, v) = pixel centre
   // OpenCV distortion (k1, k2, p1, p2, k3): strong barrel of a wide lens by default.
   double k1 = -0.28, k2 = 0.07, p1 = 0.0, p2 = 0.0, k3 = 0.0;
+  LensDistortion lens() const { return {k1, k2, k3, p1, p2}; }
 };
 
 // Pose of the camera on the robot. Position in the robot frame (metres, z = height above the

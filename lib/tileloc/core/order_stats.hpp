@@ -3,7 +3,7 @@
 // middle values of an even count), for statistics that are reported or compared across runs;
 // and the upper median (the element at size / 2), for robust scales inside an iteration, where
 // one nth_element is all that is needed. Quantiles other than the median keep their own
-// conventions where they are taken (latency.cpp, calib.cpp's p95).
+// conventions where they are taken (latency.cpp, io/error_stats.cpp's p95).
 #include <vector>
 
 namespace tileloc {

@@ -25,9 +25,10 @@ std::string deg(double r) {
   o << rad2deg(r) << " deg";
   return o.str();
 }
-std::string stats_line(const std::string& what, const ErrorStats& s) {
-  return what + ": RMS " + mm(s.rms) + ", max " + mm(s.max) + ", final " + mm(s.final) + "; heading RMS " +
-         deg(s.theta_rms) + ", final " + deg(s.final_theta) + " (" + std::to_string(s.n) + " poses)";
+std::string stats_line(const std::string& what, const TrajectoryErrors& s) {
+  return what + ": RMS " + mm(s.position.rms) + ", max " + mm(s.position.max) + ", final " + mm(s.position.last) +
+         "; heading RMS " + deg(s.heading.rms) + ", final " + deg(s.heading.last) + " (" +
+         std::to_string(s.position.n) + " poses)";
 }
 std::vector<TimedPose> timed(const std::vector<FusedState>& v) {
   std::vector<TimedPose> o;
@@ -81,9 +82,9 @@ Json fuse_report(const FuseRun& run, const std::optional<OdometryTrack>& truth, 
     if (truth) {
       const auto eo = trajectory_errors(odo_world, *truth);
       const auto ef = trajectory_errors(fused, *truth);
-      d.inset_half_width = std::clamp(4 * std::max(ef.final, ef.rms), 0.02, 0.15);
-      d.subtitle = "final error: odometry alone " + mm(eo.final) + ", fused " + mm(ef.final) + "; fused RMS " +
-                   mm(ef.rms);
+      d.inset_half_width = std::clamp(4 * std::max(ef.position.last, ef.position.rms), 0.02, 0.15);
+      d.subtitle = "final error: odometry alone " + mm(eo.position.last) + ", fused " + mm(ef.position.last) + "; fused RMS " +
+                   mm(ef.position.rms);
     }
     write_trajectory_plot(plot_path, d);
   }

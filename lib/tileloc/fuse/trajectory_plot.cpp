@@ -9,38 +9,26 @@
 
 namespace tileloc {
 
-ErrorStats trajectory_errors(const std::vector<TimedPose>& traj, const OdometryTrack& truth) {
-  ErrorStats s;
-  double se = 0, st = 0;
+TrajectoryErrors trajectory_errors(const std::vector<TimedPose>& traj, const OdometryTrack& truth) {
+  std::vector<double> e, et;
   for (const auto& p : traj) {
     const auto q = truth.interpolate(p.t);
     if (!q) continue;
-    const double e = std::hypot(p.pose.x - q->x, p.pose.y - q->y);
-    const double et = std::abs(angle_diff(p.pose.theta, q->theta));
-    ++s.n;
-    se += e * e;
-    st += et * et;
-    s.max = std::max(s.max, e);
-    s.theta_max = std::max(s.theta_max, et);
-    s.final = e;
-    s.final_theta = et;
+    e.push_back(std::hypot(p.pose.x - q->x, p.pose.y - q->y));
+    et.push_back(std::abs(angle_diff(p.pose.theta, q->theta)));
   }
-  if (s.n) {
-    s.rms = std::sqrt(se / static_cast<double>(s.n));
-    s.theta_rms = std::sqrt(st / static_cast<double>(s.n));
-  }
-  return s;
+  return {error_stats(std::move(e)), error_stats(std::move(et))};
 }
 
-Json error_stats_json(const ErrorStats& s) {
+Json error_stats_json(const TrajectoryErrors& s) {
   Json j;
-  j["n"] = s.n;
-  j["rms"] = s.rms;
-  j["max"] = s.max;
-  j["final"] = s.final;
-  j["theta_rms"] = s.theta_rms;
-  j["theta_max"] = s.theta_max;
-  j["final_theta"] = s.final_theta;
+  j["n"] = s.position.n;
+  j["rms"] = s.position.rms;
+  j["max"] = s.position.max;
+  j["final"] = s.position.last;
+  j["theta_rms"] = s.heading.rms;
+  j["theta_max"] = s.heading.max;
+  j["final_theta"] = s.heading.last;
   return j;
 }
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "tileloc/core/geometry.hpp"
+#include "tileloc/io/error_stats.hpp"
 #include "tileloc/io/odometry.hpp"
 #include "tileloc/io/records.hpp"
 
@@ -18,17 +19,15 @@ struct TimedPose {
 };
 
 
-struct ErrorStats {
-  long n = 0;              // poses compared (inside the truth's time span)
-  double rms = 0;          // position error, m
-  double max = 0;
-  double final = 0;        // at the last compared pose
-  double theta_rms = 0;    // heading error, rad
-  double theta_max = 0;
-  double final_theta = 0;
+// Errors of the poses compared with the truth (those inside its time span), in time order: `last`
+// is the final pose's error.
+struct TrajectoryErrors {
+  ErrorStats position;  // m
+  ErrorStats heading;   // rad, absolute
 };
-ErrorStats trajectory_errors(const std::vector<TimedPose>& traj, const OdometryTrack& truth);
-Json error_stats_json(const ErrorStats& s);
+TrajectoryErrors trajectory_errors(const std::vector<TimedPose>& traj, const OdometryTrack& truth);
+// {n, rms, max, final, theta_rms, theta_max, final_theta}: the tilefuse report's form.
+Json error_stats_json(const TrajectoryErrors& s);
 // The largest position step between consecutive poses (m).
 double max_step(const std::vector<TimedPose>& traj);
 // The largest jump of a trajectory against its odometry: for consecutive poses p_i, p_i+1 the
