@@ -100,9 +100,9 @@ int main(int argc, char** argv) {
   detect->add_option("--frames", dopt.frames, "Frame records whose images are the snapshots")->type_name("FILE");
   detect->add_option("--points", dopt.points, "Nominal floor points: the (x, y) of a picks file (default: tile corners)")
       ->type_name("FILE");
-  detect->add_option("--camera", dopt.camera, "Nominal camera (JSON) to predict the points (default: the thesis camera)")
+  detect->add_option("--camera", dopt.camera, "Rough camera (JSON; height and pitch within 20%) to seed the labels (default: the thesis camera)")
       ->type_name("FILE");
-  detect->add_option("--init", dopt.init, "A few hand picks (4 or more points) to predict the others from")
+  detect->add_option("--init", dopt.init, "Hand picks (4 or more corners near the camera) to seed the labels")
       ->type_name("FILE");
   detect->add_option("--output", dopt.out, "Picks to write (default - = stdout)")->type_name("FILE");
   detect->add_option("--truth", dopt.truth, "Exact picks (tilesim picks-truth.jsonl): report the detection error")
@@ -120,6 +120,11 @@ int main(int argc, char** argv) {
   detect->add_option("--max-residual", dopt.detect.max_residual,
                      "Drop points farther than PX from the model fitted to all (default 1.5)")
       ->type_name("PX");
+  detect->add_option("--max-rms", dopt.detect.max_rms,
+                     "Refuse (exit 7) a snapshot whose points fit one camera worse than PX RMS (default 0.8)")
+      ->type_name("PX");
+  detect->add_option("--min-points", dopt.detect.min_points, "Refuse (exit 7) a snapshot with fewer points (default 12)")
+      ->type_name("N");
   tileloc::add_tile_options(*detect, dopt.grid);
 
   // ---- latency

@@ -133,6 +133,37 @@ cv::Mat render_plan_view(const CalibTable& t, const cv::Mat& image) {
   return out;
 }
 
+namespace {
+void slide_test(const CalibTable& t, const std::vector<Pick>& picks, const TileGrid& g, CheckSummary& sum) {
+  const std::pair<double, double> moves[4] = {{g.period_x, 0}, {-g.period_x, 0}, {0, g.period_y}, {0, -g.period_y}};
+  for (const auto& [dx, dy] : moves) {
+    double ss = 0, ss0 = 0;
+    long n = 0;
+    for (const Pick& p : picks) {
+      cv::Point2d a, b;
+      if (!table_floor_to_pixel(t, {p.x, p.y}, a) || !table_floor_to_pixel(t, {p.x + dx, p.y + dy}, b)) continue;
+      ss += (b.x - p.u) * (b.x - p.u) + (b.y - p.v) * (b.y - p.v);
+      ss0 += (a.x - p.u) * (a.x - p.u) + (a.y - p.v) * (a.y - p.v);
+      ++n;
+    }
+    // Compared over the picks covered both ways, against the residual over the same picks.
+    if (n < 3) continue;
+    const double rms = std::sqrt(ss / n), rms0 = std::sqrt(ss0 / n);
+    if (!std::isfinite(sum.slide_rms_px) || rms / std::max(rms0, 1e-9) < sum.slide_rms_px / std::max(sum.slide_base_rms_px, 1e-9)) {
+      sum.slide_rms_px = rms;
+      sum.slide_base_rms_px = rms0;
+      sum.slide_dx = dx;
+      sum.slide_dy = dy;
+      sum.slide_picks = n;
+    }
+  }
+  if (sum.slide_picks > 0)
+    log_info("tile-slide test: labels moved by (" + f2(sum.slide_dx, "%.4f") + ", " + f2(sum.slide_dy, "%.4f") +
+             ") m fit " + f2(sum.slide_rms_px, "%.3f") + " px RMS (as labelled " + f2(sum.slide_base_rms_px, "%.3f") +
+             " px)");
+}
+}  // namespace
+
 CheckSummary run_calib_check(const CalibCheckOptions& opt) {
   if (opt.calib.empty()) throw UsageError("--calib is required");
   if (opt.picks.empty() && opt.snapshot.empty()) throw UsageError("give --picks and/or --snapshot");
@@ -166,6 +197,7 @@ CheckSummary run_calib_check(const CalibCheckOptions& opt) {
     }
     out.commit();
     sum.residual_px = error_stats(res);
+    slide_test(t, picks, opt.grid, sum);
     log_info(std::to_string(sum.picks) + " picks: residual rms " + f2(sum.residual_px.rms, "%.3f") + " px, p95 " +
              f2(sum.residual_px.p95, "%.3f") + ", max " + f2(sum.residual_px.max, "%.3f") + " px" +
              (sum.outside ? "; " + std::to_string(sum.outside) + " outside the table" : ""));
@@ -190,6 +222,11 @@ CheckSummary run_calib_check(const CalibCheckOptions& opt) {
     }
     write_image(opt.plan_image, pv);
   }
+  if (sum.slide_picks > 0 && sum.slide_rms_px < sum.slide_base_rms_px)
+    throw RefusedError(opt.calib + ": the table is off by a tile: the picks fit it " + f2(sum.slide_rms_px, "%.2f") +
+                       " px RMS with their labels moved by (" + f2(sum.slide_dx, "%.4f") + ", " + f2(sum.slide_dy, "%.4f") +
+                       ") m against " + f2(sum.slide_base_rms_px, "%.2f") +
+                       " px as labelled: rebuild it from picks with the right floor coordinates (tilecalib detect --init)");
   if (opt.max_residual > 0 && sum.residual_px.n > 0 && sum.residual_px.rms > opt.max_residual)
     throw InputError(opt.picks + ": residual rms " + f2(sum.residual_px.rms, "%.3f") + " px exceeds --max-residual " +
                      f2(opt.max_residual, "%.3f") + " px");

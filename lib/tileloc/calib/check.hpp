@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include "tileloc/calib/calibration.hpp"
+#include "tileloc/core/geometry.hpp"
 
 namespace tileloc {
 
@@ -43,13 +44,19 @@ struct CalibCheckOptions {
   std::string snapshot;     // image to render through the table (optional)
   std::string plan_image;   // where to write the rendering
   bool grid_overlay = false;
-  TileGrid grid;            // overlay lines (robot frame)
+  TileGrid grid;            // overlay lines (robot frame); the tile of the tile-slide test
   double max_residual = 0;  // > 0: exit 3 when the RMS residual exceeds it [px]
   ReadPicksOptions read;
 };
 struct CheckSummary {
   long picks = 0, outside = 0;
   ErrorStats residual_px;
+  // The tile-slide test: the picks' RMS residual with their floor labels moved by one tile
+  // (the best of +-x, +-y; over the picks covered both ways). A table whose labels slid by a
+  // tile fits the moved labels better than the given ones.
+  double slide_rms_px = NAN, slide_base_rms_px = NAN;  // moved; as labelled, same picks
+  double slide_dx = 0, slide_dy = 0;  // the best move [m]
+  long slide_picks = 0;
 };
 CheckSummary run_calib_check(const CalibCheckOptions& opt);
 

@@ -13,6 +13,7 @@ enum class ExitCode : int {
   io = 4,           // cannot read or write a file or stream
   unavailable = 5,  // a resource is missing or busy: no camera, no FireWire access, bandwidth
   internal = 6,     // a bug: an invariant failed
+  refused = 7,      // the data do not agree with one model (e.g. calibration points): no output
 };
 
 // Base of all tileloc errors; what() is the complete one-line message.
@@ -53,6 +54,13 @@ class IoError : public Error {
 class UnavailableError : public Error {
  public:
   explicit UnavailableError(const std::string& msg) : Error(ExitCode::unavailable, msg) {}
+};
+
+// The data are readable but do not agree with one model, so any result would be wrong (tilecalib
+// detect's points against one camera); the message says what to do.
+class RefusedError : public Error {
+ public:
+  explicit RefusedError(const std::string& msg) : Error(ExitCode::refused, msg) {}
 };
 
 // Formats "file:line: field: what" (parts that are empty are left out).
