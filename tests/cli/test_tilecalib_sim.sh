@@ -10,8 +10,9 @@ expect_exit 0 tilecalib detect --frames run/frames.jsonl --truth run/picks-truth
 found=$(jdoc det.json 'd["found"]')
 rms=$(jdoc det.json 'd["truth_px"]["rms"]')
 echo "detect: $found found, $rms px rms from the truth"
-[ "$found" -ge 35 ] || fail "detect found only $found points"
-below "$rms" 0.3 || fail "detect error $rms px"
+[ "$found" -ge 80 ] || fail "detect found only $found points"
+# The faint far squares (found since the growth from a seed) are noisier than the near ones.
+below "$rms" 0.4 || fail "detect error $rms px"
 expect_exit 0 tilecalib build --picks auto.jsonl --out calib.json --truth run/camera.json --report rep.json
 err=$(jdoc rep.json 'd["truth"]["plan_to_image_px"]["rms"]')
 echo "table from detections: $err px rms"

@@ -70,7 +70,8 @@ TEST_CASE("calib detect: finds the tape squares on a rendered snapshot to a smal
   Predictor pred;
   pred.camera = CameraModel();  // the nominal (thesis) camera: several px off the true one
   DetectOptions opt;
-  const auto pts = detect_points(img, nominal, pred, grid, opt);
+  // Grown from the corners nearest the camera.
+  const auto pts = detect_points(img, nominal, DetectSeed{pred, {{0.9144, 0.0}, {0.9144, 0.3048}, {1.2192, 0.0}}}, grid, opt).points;
   int found = 0, visible = 0;
   double ss = 0, worst = 0;
   for (const DetectedPoint& d : pts) {
@@ -107,7 +108,9 @@ TEST_CASE("calib detect: a predictor from four hand picks, and no false detectio
     init.push_back({"s.pgm", std::round(uv.x), std::round(uv.y), f.x, f.y, {}});  // whole-pixel hand picks
   }
   const Predictor pred = predictor_from_picks(init, 640, 480);
-  const auto pts = detect_points(img, nominal, pred, grid, DetectOptions{});
+  std::vector<Vec2> anchors;
+  for (const Pick& p : init) anchors.push_back({p.x, p.y});
+  const auto pts = detect_points(img, nominal, DetectSeed{pred, anchors}, grid, DetectOptions{}).points;
   int good = 0, bad = 0;
   for (const DetectedPoint& d : pts) {
     if (!d.found) continue;
@@ -117,12 +120,12 @@ TEST_CASE("calib detect: a predictor from four hand picks, and no false detectio
     good += e < 0.5;
     bad += e >= 1.0;
   }
-  // A homography from four whole-pixel picks ignores the lens: most points are found, a couple
-  // latch onto a neighbouring feature (known limitation; a person checks the picks).
+  // A homography from four whole-pixel picks ignores the lens, but the points grow outward from
+  // them with the model refitted as they come: none latches onto a neighbouring feature.
   CHECK(good >= 30);
-  CHECK(bad <= 3);
+  CHECK(bad == 0);
   cv::Mat blank(480, 640, CV_8U, cv::Scalar(128));
   cv::randn(blank, 128, 3);
-  const auto none = detect_points(blank, nominal, pred, grid, DetectOptions{});
+  const auto none = detect_points(blank, nominal, DetectSeed{pred, anchors}, grid, DetectOptions{}).points;
   for (const DetectedPoint& d : none) CHECK_FALSE(d.found);
 }
