@@ -40,6 +40,7 @@ tileloc_require(PkgConfig pkg-config)
 pkg_check_modules(DC1394 QUIET IMPORTED_TARGET libdc1394-2>=2.2)
 tileloc_require(DC1394 libdc1394-dev)
 find_package(Threads REQUIRED)
+include(${CMAKE_SOURCE_DIR}/cmake/TilelocRosbag.cmake)
 
 include(GNUInstallDirs)
 add_subdirectory(lib)

@@ -1,6 +1,7 @@
 // tilecap: the first stage of every pipe. Frames from an IEEE-1394 camera (libdc1394), a V4L2
 // camera, a test pattern or a recorded run -> frame records (tileloc-records(5)) + image files.
 
+#include "tileloc/capture/bag_replay.hpp"
 #include "tileloc/capture/capture.hpp"
 #include "tileloc/capture/dc1394.hpp"
 #include "tileloc/capture/v4l2.hpp"
@@ -54,7 +55,7 @@ int main(int argc, char** argv) {
   int width = -1, height = -1;
   double fps = -1;
 
-  app.add_flag("--list", list, "List the IEEE-1394 and V4L2 cameras and exit");
+  app.add_flag("--list", list, "List the IEEE-1394 and V4L2 cameras (with --replay RUN.bag: its topics) and exit");
   app.add_option("--source", source, "Frame source: auto (default), dc1394, v4l2, replay or test")
       ->type_name("KIND");
   // libdc1394
@@ -87,6 +88,13 @@ int main(int argc, char** argv) {
   app.add_option("--replay", so.replay.path,
                  "Replay a directory or glob of images, a video file, or frame records (.jsonl, - = stdin)")
       ->type_name("PATH");
+  std::string odom_topic, odom_out;
+  app.add_option("--image-topic", so.replay.image_topic, "ROS bag: the image topic (default: the bag's only one)")
+      ->type_name("TOPIC");
+  app.add_option("--odom-out", odom_out, "ROS bag: write its odometry as odometry records to FILE (- = stdout)")
+      ->type_name("FILE");
+  app.add_option("--odom-topic", odom_topic, "ROS bag with --odom-out: the nav_msgs/Odometry topic (default: the only one)")
+      ->type_name("TOPIC");
   app.add_flag("--loop", so.replay.loop, "replay: start again at the end (frame and t keep increasing)");
   app.add_flag("--realtime", co.realtime, "replay: deliver frames at the recorded rate (by t)");
   app.add_option("--speed", co.speed, "replay with --realtime: speed factor (default 1)")->type_name("X");
@@ -101,6 +109,15 @@ int main(int argc, char** argv) {
   return tileloc::run_tool(app, argc, argv, common, [&] {
     tileloc::StopSignals signals;
     tileloc::ignore_sigpipe();
+    const bool bag = tileloc::is_bag_path(so.replay.path);
+    if (!bag && (!odom_out.empty() || !odom_topic.empty() || !so.replay.image_topic.empty()))
+      throw tileloc::UsageError("--image-topic, --odom-topic and --odom-out need --replay RUN.bag");
+    if (list && bag) return tileloc::write_stdout(tileloc::bag_listing(so.replay.path));
+    if (!odom_topic.empty() && odom_out.empty()) throw tileloc::UsageError("--odom-topic needs --odom-out FILE");
+    if (!odom_out.empty()) {
+      tileloc::extract_bag_odometry(so.replay.path, odom_topic, odom_out);
+      if (co.frames == 0) return;  // --frames 0: the odometry only
+    }
     if (list) {
       list_cameras();
       return;

@@ -6,6 +6,7 @@
 #include "tileloc/tool/cli.hpp"
 #include "tileloc/core/errors.hpp"
 #include "tileloc/fuse/fuse_report.hpp"
+#include "tileloc/fuse/fused_bag.hpp"
 #include "tileloc/fuse/fusion.hpp"
 #include "tileloc/io/records.hpp"
 #include "tileloc/io/truth.hpp"
@@ -58,6 +59,13 @@ int main(int argc, char** argv) {
   app.add_option("--plot", plot, "Write a trajectory plot (SVG) of odometry, vision, fused and truth")
       ->type_name("FILE.svg");
   app.add_option("--truth", truth, "Truth records (tilesim truth.jsonl): print error statistics")->type_name("FILE");
+  FusedBagOptions bag_opt;
+  app.add_option("--bag-out", bag_opt.path, "Also write the fused poses as nav_msgs/Odometry into a ROS bag FILE")
+      ->type_name("FILE.bag");
+  app.add_option("--bag-topic", bag_opt.topic, "With --bag-out: the topic (default /tileloc/pose)")->type_name("TOPIC");
+  app.add_option("--bag-frame-id", bag_opt.frame_id, "With --bag-out: header.frame_id (default map)")->type_name("ID");
+  app.add_option("--bag-child-frame-id", bag_opt.child_frame_id, "With --bag-out: child_frame_id (default base_link)")
+      ->type_name("ID");
   app.add_option("--report", report, "Write the counts and error statistics as JSON to FILE")->type_name("FILE");
 
   return run_tool(app, argc, argv, common, [&] {
@@ -93,9 +101,12 @@ int main(int argc, char** argv) {
     std::optional<OdometryTrack> truth_track;
     if (!truth.empty()) truth_track = read_truth(truth, common.root).track;  // fail early on a bad truth file
 
+    std::optional<FusedBagOutput> bag;
+    if (!bag_opt.path.empty()) opt.also = [&, b = &bag.emplace(bag_opt)](const FusedState& s) { b->write(s); };
     RecordOutput out(output);
     const FuseRun run = fuse_streams(odom_path, meas_path, out.writer(), opt);
     out.commit();
+    if (bag) bag->commit();
 
     const Json rep = fuse_report(run, truth_track, plot);
     if (!report.empty()) write_json_file(report, rep);

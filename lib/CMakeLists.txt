@@ -40,6 +40,12 @@ target_link_libraries(tileloc_core PUBLIC ${OpenCV_LIBS} Eigen3::Eigen nlohmann_
 target_compile_definitions(tileloc_core PUBLIC TILELOC_SHARE_DIR="${CMAKE_INSTALL_FULL_DATADIR}/tileloc"
   TILELOC_SOURCE_SHARE_DIR="${CMAKE_SOURCE_DIR}/share/tileloc")
 target_link_libraries(tileloc_capture PUBLIC PkgConfig::DC1394)
+# ROS bag support (cmake/TilelocRosbag.cmake): the *_ros.cpp units of io (the bag writer) and
+# capture (the bag reader) are the ones that see ROS's headers and link its libraries.
+foreach(stage io capture)
+  file(GLOB ros_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tileloc/${stage}/*_ros.cpp)
+  tileloc_rosbag_sources(tileloc_${stage} ${ros_sources})
+endforeach()
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/tileloc/core/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/tileloc/core/version.hpp @ONLY)
 
 add_library(tileloc INTERFACE)

@@ -126,13 +126,14 @@ struct V4l2Options {
   double fps = 30;
 };
 
-// Recorded runs: a directory or glob of images, a video file, or a frame-record file.
+// Recorded runs: a directory or glob of images, a video file, a frame-record file or a ROS bag.
 struct ReplayOptions {
   std::string path;
   double fps = 30;    // frame rate for image lists (t = i / fps) and videos without timestamps
   bool loop = false;  // start again at the end (frame numbers and t keep increasing)
   std::string root;   // frame records: resolve their image paths against this (--root)
   bool skip_invalid = false;  // frame records: drop bad records with a counted warning
+  std::string image_topic;    // ROS bags: the image topic (empty: the bag's only one)
 };
 
 enum class SourceKind { automatic, dc1394, v4l2, replay, test };

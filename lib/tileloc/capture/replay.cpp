@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "tileloc/capture/bag_replay.hpp"
 #include "tileloc/core/log.hpp"
 #include "tileloc/core/errors.hpp"
 #include "tileloc/core/signals.hpp"
@@ -248,6 +249,7 @@ bool VideoFileSource::next(Frame& f) {
 std::string VideoFileSource::describe() const { return "video file " + o_.path; }
 
 std::unique_ptr<FrameSource> make_replay_source(const ReplayOptions& o, SensorKind sensor) {
+  if (is_bag_path(o.path)) return std::make_unique<BagReplaySource>(o, sensor);
   std::error_code ec;
   if (o.path != "-" && !has_glob_chars(o.path) && !fs::exists(o.path, ec))
     throw IoError(o.path + ": no such file or directory");

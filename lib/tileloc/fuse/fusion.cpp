@@ -317,6 +317,7 @@ FuseRun fuse_streams(const std::string& odom_path, const std::string& meas_path,
     out.write(fused_record(s));
     ++run.written;
     if (opt.keep) run.fused.push_back(s);
+    if (opt.also) opt.also(s);
   });
   if (opt.start) {
     const Eigen::Vector3d v = opt.start_std.cwiseProduct(opt.start_std);

@@ -165,6 +165,7 @@ struct FuseStreamsOptions {
   bool skip_invalid = false;
   std::string root;
   bool keep = false;                    // keep the inputs and outputs in the result (plots, truth)
+  Fusion::Sink also;                    // called with each fused state after its record (--bag-out)
 };
 
 struct FuseRun {
