@@ -2,6 +2,9 @@
 #include "tileloc/capture/bag_reader.hpp"
 
 #include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <optional>
 #include <filesystem>
 #include <map>
 #include <system_error>
@@ -28,6 +31,32 @@ const char* const kCompressed = "sensor_msgs/CompressedImage";
 const char* const kOdometry = "nav_msgs/Odometry";
 
 double seconds(const ros::Time& t) { return from_ros_stamp(t.sec, t.nsec); }
+
+// The bag header's index_pos (where the index starts), read directly so that a bag cut short
+// (whose index is gone) gets its own message; nullopt when the header is not readable.
+std::optional<std::uint64_t> index_position(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[13];
+  if (!in.read(magic, 13) || std::string(magic, 13) != "#ROSBAG V2.0\n") return std::nullopt;
+  std::uint32_t header_len = 0;
+  if (!in.read(reinterpret_cast<char*>(&header_len), 4) || header_len > 4096) return std::nullopt;
+  std::string h(header_len, '\0');
+  if (!in.read(h.data(), header_len)) return std::nullopt;
+  for (std::size_t pos = 0; pos + 4 <= h.size();) {  // fields: uint32 length, "name=value"
+    std::uint32_t n = 0;
+    std::memcpy(&n, h.data() + pos, 4);
+    pos += 4;
+    if (n > h.size() - pos) return std::nullopt;
+    const std::string field = h.substr(pos, n);
+    pos += n;
+    if (field.rfind("index_pos=", 0) == 0 && field.size() == 10 + 8) {
+      std::uint64_t v = 0;
+      std::memcpy(&v, field.data() + 10, 8);
+      return v;
+    }
+  }
+  return std::nullopt;
+}
 }  // namespace
 
 struct BagReader::Impl {
@@ -47,6 +76,12 @@ BagReader::BagReader(const std::string& path) : path_(path), impl_(std::make_uni
     std::fclose(f);
   else
     throw IoError(path + ": cannot open for reading");
+  const auto index_pos = index_position(path);
+  const auto size = fs::file_size(path, ec);
+  if (index_pos && !ec && *index_pos >= size)
+    throw InputError(path + ": truncated: its index should start at byte " + std::to_string(*index_pos) +
+                     " of a " + std::to_string(size) + "-byte file ('rosbag reindex " + path +
+                     "' recovers the complete chunks)");
   try {
     impl_->bag.open(path, rosbag::bagmode::Read);
   } catch (const rosbag::BagUnindexedException&) {
