@@ -6,7 +6,9 @@ set(TILELOC_ROSBAG AUTO CACHE STRING "ROS bag support: AUTO (when the packages a
 set_property(CACHE TILELOC_ROSBAG PROPERTY STRINGS AUTO ON OFF)
 set(TILELOC_ROSBAG_PACKAGES "librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev")
 set(TILELOC_HAVE_ROSBAG OFF)
-if(NOT TILELOC_ROSBAG STREQUAL "OFF")
+if(TILELOC_ROSBAG STREQUAL "OFF")
+  message(STATUS "tileloc: ROS bag support off (TILELOC_ROSBAG=OFF)")
+else()
   # rosbag/bag.h includes pluginlib's and class_loader's headers, which Debian installs one level
   # down (ROS 2 layout); no usable pkg-config or CMake package ships (rosbag_storage.pc requires a
   # pluginlib.pc that does not exist), so the pieces are found one by one (rcutils, rcpputils and
@@ -58,8 +60,16 @@ function(tileloc_rosbag_sources target)
   set_source_files_properties(${ARGN} TARGET_DIRECTORY ${target} PROPERTIES
     COMPILE_DEFINITIONS "TILELOC_HAVE_ROSBAG=$<BOOL:${TILELOC_HAVE_ROSBAG}>")
   if(TILELOC_HAVE_ROSBAG)
-    set_source_files_properties(${ARGN} TARGET_DIRECTORY ${target} PROPERTIES COMPILE_OPTIONS "-std=c++17")
-    target_include_directories(${target} SYSTEM PRIVATE ${TILELOC_ROSBAG_INCLUDE_DIRS})
+    # include paths on these files only, so that no other unit can include a ROS header
+    # (the compiler's own directories, /usr/include among them, must not be repeated)
+    set(dirs ${TILELOC_ROSBAG_INCLUDE_DIRS})
+    list(REMOVE_DUPLICATES dirs)
+    list(REMOVE_ITEM dirs ${CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES})
+    set(isystem "")
+    foreach(d ${dirs})
+      list(APPEND isystem "-isystem" "${d}")
+    endforeach()
+    set_source_files_properties(${ARGN} TARGET_DIRECTORY ${target} PROPERTIES COMPILE_OPTIONS "-std=c++17;${isystem}")
     target_link_libraries(${target} PRIVATE ${TILELOC_ROSBAG_LIBRARIES})
   endif()
 endfunction()
