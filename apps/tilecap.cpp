@@ -93,7 +93,8 @@ int main(int argc, char** argv) {
       ->type_name("TOPIC");
   app.add_option("--odom-out", odom_out, "ROS bag: write its odometry as odometry records to FILE (- = stdout)")
       ->type_name("FILE");
-  app.add_option("--odom-topic", odom_topic, "ROS bag with --odom-out: the nav_msgs/Odometry topic (default: the only one)")
+  app.add_option("--odom-topic", odom_topic,
+                 "ROS bag with --odom-out: the nav_msgs/Odometry topic (default: the only one)")
       ->type_name("TOPIC");
   app.add_flag("--loop", so.replay.loop, "replay: start again at the end (frame and t keep increasing)");
   app.add_flag("--realtime", co.realtime, "replay: deliver frames at the recorded rate (by t)");
@@ -114,6 +115,9 @@ int main(int argc, char** argv) {
       throw tileloc::UsageError("--image-topic, --odom-topic and --odom-out need --replay RUN.bag");
     if (list && bag) return tileloc::write_stdout(tileloc::bag_listing(so.replay.path));
     if (!odom_topic.empty() && odom_out.empty()) throw tileloc::UsageError("--odom-topic needs --odom-out FILE");
+    if (odom_out == "-" && co.output == "-" && co.frames != 0)
+      throw tileloc::UsageError(
+          "--odom-out - and the frame records would both go to standard output: give -o FILE or --frames 0");
     if (!odom_out.empty()) {
       tileloc::extract_bag_odometry(so.replay.path, odom_topic, odom_out);
       if (co.frames == 0) return;  // --frames 0: the odometry only

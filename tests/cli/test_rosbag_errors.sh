@@ -67,6 +67,10 @@ PY
 err 2 '^tilecap: two.bag has several image topics .*choose one with --image-topic' --replay two.bag
 err 2 '^tilecap: --loop does not apply to bags' --replay good.bag --loop
 err 2 '^tilecap: --image-topic, --odom-topic and --odom-out need --replay RUN.bag' --replay run/frames.jsonl --odom-out o.jsonl
+expect_exit 2 tilecap --replay good.bag --odom-out - --out-dir img
+expect_err 'both go to standard output'
+tilecap --replay good.bag --odom-out - --frames 0 > o.jsonl
+[ "$(grep -c . o.jsonl)" -eq "$(grep -c . run/odom.jsonl)" ] || fail "--odom-out - --frames 0"
 expect_exit 0 tilecap --replay two.bag --image-topic /camera2/image_raw --out-dir img2 -o two.jsonl
 [ "$(grep -c . two.jsonl)" -eq 1 ] || fail "--image-topic picks the second topic"
 # tilefuse --bag-out: a bag that cannot be created

@@ -103,8 +103,8 @@ TEST_CASE("bag topics: the only one of a type, or the one named") {
   CHECK_THROWS_AS(choose_bag_topic("b.bag", t, img, "/odom", "--image-topic"), UsageError);
   CHECK_THROWS_AS(choose_bag_topic("b.bag", t, img, "/none", "--image-topic"), UsageError);
   CHECK_THROWS_AS(choose_bag_topic("b.bag", {t[1]}, img, "", "--image-topic"), InputError);
-  CHECK_THROWS_AS(choose_bag_topic("b.bag", {t[0], {"/cam2", "sensor_msgs/CompressedImage", 1}}, img, "", "--image-topic"),
-                  UsageError);
+  const std::vector<BagTopic> two = {t[0], {"/cam2", "sensor_msgs/CompressedImage", 1}};
+  CHECK_THROWS_AS(choose_bag_topic("b.bag", two, img, "", "--image-topic"), UsageError);
   CHECK(is_bag_path("run.BAG"));
   CHECK(!is_bag_path("run.jsonl"));
 }

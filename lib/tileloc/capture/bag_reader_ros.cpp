@@ -156,7 +156,7 @@ bool BagReader::next_image(BagImage& m) {
     m.receive = seconds(mi.getTime());
     if (impl_->type == kImage) {
       auto p = mi.instantiate<sensor_msgs::Image>();
-      if (!p) throw std::runtime_error("message definition differs from sensor_msgs/Image (md5 " + mi.getMD5Sum() + ")");
+      if (!p) throw std::runtime_error("message definition differs from sensor_msgs/Image");
       m.stamp = seconds(p->header.stamp);
       m.encoding = p->encoding;
       m.height = p->height;
