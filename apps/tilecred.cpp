@@ -34,32 +34,32 @@ void add_axis_overrides(CLI::App& app, const std::string& axis, AxisOverride& o,
                         bool offset_axis) {
   app.add_option("--" + axis + "-rms-max", o.rms_max, "Trust " + axis + " only when its RMS credibility is <= this")
       ->type_name("R")
-      ->check(CLI::NonNegativeNumber);
+      ->check(in_range({0, kUnbounded}));
   app.add_option("--" + axis + "-mse-max", o.mse_max,
                  "Trust " + axis + " only when its MSE credibility is <= this (" + unit2 + ")")
       ->type_name("M")
-      ->check(CLI::NonNegativeNumber);
+      ->check(in_range({0, kUnbounded}));
   app.add_option("--" + axis + "-contrast-min", o.contrast_min,
                  "Trust " + axis + " only when its grid-line contrast is >= this (0 = not tested)")
       ->type_name("C")
-      ->check(CLI::NonNegativeNumber);
+      ->check(in_range({0, kUnbounded}));
   if (offset_axis)
     app.add_option("--" + axis + "-rival-max", o.rival_max,
                    "Trust " + axis + " only when its rival peak is <= this (1 = not tested)")
         ->type_name("Q")
-        ->check(CLI::Range(0.0, 1.0));
+        ->check(in_range({0.0, 1.0}));
   app.add_option("--" + axis + "-polarity-min", o.polarity_min,
                  "Trust " + axis + " only when its edge polarity is >= this (-1 = not tested)")
       ->type_name("S")
-      ->check(CLI::Range(-1.0, 1.0));
+      ->check(in_range({-1.0, 1.0}));
   app.add_option("--" + axis + "-variance", o.variance, "Variance of a trusted " + axis + " (" + unit2 + ")")
       ->type_name("VAR")
-      ->check(CLI::PositiveNumber);
+      ->check(in_range({0, kUnbounded, "", true}));
   app.add_option("--" + axis + "-variance-scale", o.variance_scale,
                  "Variance of a trusted " + axis + ": this times the square of the match's fit sigma (0 = the constant "
                  "variance)")
       ->type_name("K")
-      ->check(CLI::NonNegativeNumber);
+      ->check(in_range({0, kUnbounded}));
 }
 
 // An explicit threshold option holds for every match: the tracked thresholds too.
@@ -298,7 +298,7 @@ int main(int argc, char** argv) {
   learn->add_option("--min-tracked", lc.opt.min_tracked_samples,
                     "Learn tracked thresholds only from at least N tracked measurements (default 30)")
       ->type_name("N")
-      ->check(CLI::PositiveNumber);
+      ->check(in_range({0, kUnbounded, "", true}));
   learn->add_option("--bins", lc.bins, "Histogram bins (default 40)")->type_name("N");
   learn->add_option("--min-variance-samples", lc.opt.min_variance_samples,
                     "Estimate a variance only from at least N good trusted measurements (default 5)")

@@ -40,11 +40,12 @@ int main(int argc, char** argv) {
                       "How long states are kept for late measurements (default 2s)");
   app.add_option("--gate", opt.filter.gate,
                  "Reject a measurement whose Mahalanobis distance exceeds D (default 5; 0 = no gate)")
-      ->type_name("D");
+      ->type_name("D")
+      ->check(in_range({0, 1e6}));
   app.add_option("--gate-reset", opt.filter.gate_reset,
                  "After N consecutive gated measurements apply the next one ungated (default 5; 0 = never)")
       ->type_name("N")
-      ->check(CLI::NonNegativeNumber);
+      ->check(in_range({0, kUnbounded}));
   ProcessNoiseOptions noise;
   add_process_noise_options(app, noise, "Process noise");
   std::string learn_noise;
@@ -54,7 +55,8 @@ int main(int argc, char** argv) {
       ->type_name("FILE");
   add_duration_option(app, "--segment", segment,
                       "With --learn-noise: length of the compared stretches, about the interval between "
-                      "measurements (default 1s)");
+                      "measurements (default 1s)",
+                      Range{0.01, 3600, "s"});
   app.add_option("--plot", plot, "Write a trajectory plot (SVG) of odometry, vision, fused and truth")
       ->type_name("FILE.svg");
   app.add_option("--truth", truth, "Truth records (tilesim truth.jsonl): print error statistics")->type_name("FILE");

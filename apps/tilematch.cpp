@@ -57,21 +57,27 @@ int main(int argc, char** argv) {
                  "Tracking mode: after N measurements in a row gated by their prior, widen the prior by the start "
                  "covariance (default 3; 0 = never)")
       ->type_name("N")
-      ->check(CLI::NonNegativeNumber);
+      ->check(in_range({0, kUnbounded}));
   double gate_reset_time = 2.0;
   add_duration_option(app, "--gate-reset-time", gate_reset_time,
-                      "Tracking mode: and only when the gated measurements span at least this (default 2s)");
-  add_angle_option(app, "--window", opt.window, "Half-width of the heading window around the prior (default 2deg)");
-  add_angle_option(app, "--theta-step", opt.theta_step, "Heading bin (default 0.1deg)");
-  add_length_option(app, "--rho-step", opt.rho_step, "Hough rho bin (default: the plan cell)");
+                      "Tracking mode: and only when the gated measurements span at least this (default 2s)",
+                      Range{0, 86400, "s"});
+  add_angle_option(app, "--window", opt.window, "Half-width of the heading window around the prior (default 2deg)",
+                   Range{deg2rad(0.01), deg2rad(45), "deg"});
+  add_angle_option(app, "--theta-step", opt.theta_step, "Heading bin (default 0.1deg)", Range{deg2rad(0.001), deg2rad(5), "deg"});
+  add_length_option(app, "--rho-step", opt.rho_step, "Hough rho bin (default: the plan cell)", Range{1e-4, 0.1, "m"});
   app.add_option("--alpha", opt.alpha, "Band normalization weight in [0, 1] (default 0.5)")->type_name("A");
-  add_length_option(app, "--smooth", opt.smooth, "Cyclic smoothing half-width of the mod-space rows and offset functions (default 18mm)");
+  add_length_option(app, "--smooth", opt.smooth, "Cyclic smoothing half-width of the mod-space rows and offset functions (default 18mm)",
+                    Range{0, 1, "m"});
   app.add_flag("--weighted", opt.weighted, "Vote with the points' weights (a plan-view image's edge strength) instead of 1; with --calib, --weight implies it");
   app.add_option("--hough-stride", opt.hough_stride, "Heading search on every N-th edge point (default 1)")
       ->type_name("N");
   app.add_flag("--no-refine", no_refine, "Skip the least-squares refinement (Hough peaks only)");
-  add_length_option(app, "--inlier-band", opt.inlier_band, "Refinement: Tukey band, points this close to a grid line (default 25mm)");
-  app.add_option("--refine-iterations", opt.refine_iterations, "Most refinement steps per pass (default 10)")->type_name("N");
+  add_length_option(app, "--inlier-band", opt.inlier_band, "Refinement: Tukey band, points this close to a grid line (default 25mm)",
+                    Range{1e-4, 1, "m"});
+  app.add_option("--refine-iterations", opt.refine_iterations, "Most refinement steps per pass (default 10)")
+      ->type_name("N")
+      ->check(in_range({1, 1000}));
   app.add_option("--refine-passes", opt.refine_passes,
                  "Refinement passes, each selecting the inliers around the previous one's grid (default 2)")
       ->type_name("N");
@@ -80,13 +86,14 @@ int main(int argc, char** argv) {
                  "Refinement: a grout line's points as two edges at a fitted distance (pair, default) or one line (single)")
       ->type_name("NAME")
       ->check(CLI::IsMember({"pair", "single"}));
-  add_length_option(app, "--pair-band", opt.pair_band, "Refinement, pair model: Tukey band around each edge (default 15mm)");
+  add_length_option(app, "--pair-band", opt.pair_band, "Refinement, pair model: Tukey band around each edge (default 15mm)",
+                    Range{1e-4, 1, "m"});
   bool no_side_balance = false;
   app.add_flag("--no-side-balance", no_side_balance,
                "Refinement, single model: offsets from all points, without weighing the two edges of the lines alike");
   app.add_option("--threads", threads, "Worker threads when priors come from the records (default 1)")
       ->type_name("N")
-      ->check(CLI::Range(1, 64));
+      ->check(in_range({1, 64}));
   app.add_option("--overlay", overlay, "Write match-FRAME.png and modspace-FRAME.png pictures into DIR")->type_name("DIR");
   app.add_flag("--no-polarity", no_polarity,
                "Do not measure the edge polarity: with --calib keep no point gradients (about 0.1 ms per frame), "
@@ -110,11 +117,13 @@ int main(int argc, char** argv) {
                  "below P (default 0.4; -1: not for the polarity)")
       ->type_name("P");
   add_length_option(app, "--grout-width", opt.photo.grout_width,
-                    "Photometric refinement: nominal grout width (default 3mm)");
+                    "Photometric refinement: nominal grout width (default 3mm)", Range{1e-4, 0.1, "m"});
   add_length_option(app, "--photo-window", opt.photo.window,
-                    "Photometric refinement: half-width of each grout line's brightness profile (default 15mm)");
+                    "Photometric refinement: half-width of each grout line's brightness profile (default 15mm)",
+                    Range{1e-3, 0.5, "m"});
   add_length_option(app, "--photo-slice", opt.photo.slice,
-                    "Photometric refinement: length of the stretches of line fitted one by one (default 15cm)");
+                    "Photometric refinement: length of the stretches of line fitted one by one (default 15cm)",
+                    Range{1e-2, 10, "m"});
   app.add_option("--photo-sample", opt.photo.sample,
                  "Photometric refinement: every floor pixel (1) or every other one, a checkerboard (2, default)")
       ->type_name("N")

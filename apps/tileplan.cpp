@@ -49,6 +49,9 @@ int main(int argc, char** argv) {
     // the points' gradients only go somewhere through the saved images
     ro.plan.gradients = !save_plan.empty() && !no_polarity;
     ro.preview_dir = preview;
+    // records on stdout are read against the working directory (or --root), a file against its own
+    ro.output_base = output == "-" ? (common.root.empty() ? std::filesystem::current_path() : std::filesystem::path(common.root))
+                                   : std::filesystem::absolute(output).parent_path();
     ro.timing = !no_timing;
     ro.calib_name = calib_path;
     const cv::Mat& mask = ro.plan.edges.mask;
@@ -60,10 +63,13 @@ int main(int argc, char** argv) {
     auto reader = RecordReader::open(input, common.root);
     RecordOutput out(output);
     long index = 0, skipped = 0, edges = 0;
+    FrameNumbers frames;
     Json rec;
     while (true) {
       try {
         if (!reader->next(rec)) break;
+        const long long frame = require_frame_id(rec, reader->where()).frame;
+        if (!save_plan.empty() || !preview.empty()) frames.check(frame, reader->where());  // files named by frame
         const long i = index++;
         edges += static_cast<long>(runner.process(rec, reader->where(), reader->base_dir(), i).points.size());
         out.write(rec);

@@ -32,9 +32,13 @@ int main(int argc, char** argv) {
       ->type_name("NAME");
   app.add_flag("--list-floors", list_floors, "List the floor families and camera mounts and exit");
   app.add_flag("--print-scene", print_scene, "Print the preset's scene description (JSON) on stdout and exit");
-  app.add_option("--frames", opt.frames, "Number of frames (default: the preset's)")->type_name("N");
+  app.add_option("--frames", opt.frames, "Number of frames (default: the preset's)")
+      ->type_name("N")
+      ->check(tileloc::in_range({0, 1e6}));
   app.add_option("--seed", opt.seed, "Seed of the scene clutter, poses and noise (default 1)")->type_name("N");
-  app.add_option("--rate", opt.rate, "Frames per second (default: the preset's)")->type_name("HZ");
+  app.add_option("--rate", opt.rate, "Frames per second (default: the preset's)")
+      ->type_name("HZ")
+      ->check(tileloc::in_range({0.01, 1000}));
   auto* bayer = app.add_flag("--bayer", opt.bayer, "Write raw Bayer RGGB8 frames (pixel (0,0) is red)");
   app.add_flag("--gray", gray, "Write gray8 frames (the default)")->excludes(bayer);
   tileloc::add_duration_option(app, "--latency", opt.latency,
@@ -44,15 +48,20 @@ int main(int argc, char** argv) {
   app.add_option("--scene", opt.scene_file, "Scene description (JSON) replacing the preset's scene")->type_name("FILE");
   app.add_option("--trajectory", opt.trajectory_file, "Trajectory records (t, x, y, theta) to drive instead of the preset's")
       ->type_name("FILE");
-  app.add_option("--threads", opt.threads, "Rendering threads (default: all cores)")->type_name("N");
+  app.add_option("--threads", opt.threads, "Rendering threads (default: all cores)")
+      ->type_name("N")
+      ->check(tileloc::in_range({0, 256}));
   tileloc::add_tile_options(app, grid);
   app.add_option("--speed", opt.speed, "Driving speed of the loop/straight presets in m/s (default 0.5)")
-      ->type_name("M/S");
+      ->type_name("M/S")
+      ->check(tileloc::in_range({0.001, 10}));
   app.add_option("--stations", opt.stations,
                  "static: stand at N poses in turn, the preset's and N-1 random ones, each through the four "
                  "variants (default 1)")
       ->type_name("N");
-  app.add_option("--snapshots", opt.snapshots, "calib: number of snapshots (default 10)")->type_name("N");
+  app.add_option("--snapshots", opt.snapshots, "calib: number of snapshots (default 10)")
+      ->type_name("N")
+      ->check(tileloc::in_range({1, 1000}));
   app.add_option("--pick-noise", opt.pick_noise, "calib: pick noise in pixels, std dev per axis (default 0.3)")
       ->type_name("PX");
   tileloc::add_length_option(app, "--park-error", opt.park_error,

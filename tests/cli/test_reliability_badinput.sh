@@ -138,7 +138,7 @@ frame_bad=(
   'pixel|{"version":1,"frame":7,"t":0.5,"image":"frames/000000.pgm","pixel":"rgb48"}'
   'pixel|{"version":1,"frame":7,"t":0.5,"image":"frames/000000.pgm","pixel":3}'
   'not found|{"version":1,"frame":7,"t":0.5,"image":"frames/missing.pgm","pixel":"gray8"}'
-  'not found|{"version":1,"frame":7,"t":0.5,"image":"bad/adir","pixel":"gray8"}'
+  'not an image file \(a directory\)|{"version":1,"frame":7,"t":0.5,"image":"bad/adir","pixel":"gray8"}'
   'not found|{"version":1,"frame":7,"t":0.5,"image":"bad/dangling.pgm","pixel":"gray8"}'
   'corrupt|{"version":1,"frame":7,"t":0.5,"image":"bad/empty.pgm","pixel":"gray8"}'
   'corrupt|{"version":1,"frame":7,"t":0.5,"image":"bad/text.pgm","pixel":"gray8"}'

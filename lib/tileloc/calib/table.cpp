@@ -8,12 +8,27 @@
 
 #include "tileloc/calib/camera.hpp"
 #include "tileloc/core/errors.hpp"
+#include "tileloc/core/log.hpp"
 
 namespace tileloc {
 namespace fs = std::filesystem;
 namespace {
 constexpr char kMagic[8] = {'T', 'L', 'C', 'A', 'L', 'I', 'B', '1'};
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr float kMaxTablePixel = 1e6f;  // px: far outside any image
+constexpr float kMaxTableFloor = 1e4f;  // m: far outside any plan view
+
+// Sets every entry of a CV_32FC2 table that is infinite or beyond `bound` to NaN; returns how many.
+long mark_unusable(cv::Mat& m, float bound) {
+  long n = 0;
+  for (int r = 0; r < m.rows; ++r)
+    for (cv::Vec2f& e : cv::Mat_<cv::Vec2f>(m.row(r)))
+      if (!std::isnan(e[0]) && !std::isnan(e[1]) && !(std::abs(e[0]) <= bound && std::abs(e[1]) <= bound)) {
+        e = cv::Vec2f(kNaN, kNaN);
+        ++n;
+      }
+  return n;
+}
 
 struct SidecarHeader {
   char magic[8];
@@ -114,6 +129,10 @@ CalibTable CalibTable::load(const fs::path& json_path) {
   if (!(t.plan.cell > 0) || !(t.plan.x_max > t.plan.x_min) || !(t.plan.y_max > t.plan.y_min) ||
       t.plan.cols() > 20000 || t.plan.rows() > 20000 || t.plan.cols() < 1 || t.plan.rows() < 1)
     throw InputError(w.file, 0, "plan", "plan-view geometry out of range");
+  // cols and rows, when given, are what x_min..x_max and y_min..y_max in cells make
+  for (const auto& [field, n] : {std::pair{"plan.cols", t.plan.cols()}, std::pair{"plan.rows", t.plan.rows()}})
+    if (has_field(doc, field) && require_int(doc, field, w) != n)
+      throw InputError(w.file, 0, field, "does not match the plan area and cell (" + std::to_string(n) + ")");
   if (doc.contains("meta")) t.meta = doc["meta"];
   const fs::path bin = json_path.parent_path() / require_string(doc, "table", w);
   std::ifstream in(bin, std::ios::binary);
@@ -141,6 +160,10 @@ CalibTable CalibTable::load(const fs::path& json_path) {
     in.read(reinterpret_cast<char*>(m->data), static_cast<std::streamsize>(m->total() * m->elemSize()));
     if (!in) throw InputError(bin.string() + ": truncated calibration table");
   }
+  // Entries no camera produces (inf, 1e30) are cells and pixels that see no floor, as NaN says.
+  const long odd = mark_unusable(t.plan_to_image, kMaxTablePixel) + mark_unusable(t.image_to_floor, kMaxTableFloor);
+  if (odd > 0)
+    log_warn(bin.string() + ": " + std::to_string(odd) + " table entries not finite or out of bounds, taken as off-floor");
   return t;
 }
 

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <system_error>
 #include <thread>
+#include <vector>
 
 #include "tileloc/capture/dc1394.hpp"
 #include "tileloc/capture/replay.hpp"
@@ -167,14 +168,22 @@ std::string record_path(const fs::path& img, const fs::path& record_base) {
   return rel.string();
 }
 
-void copy_file_atomic(const fs::path& from, const fs::path& to) {
+// Copies an image file chunk by chunk; false (and no file) when a stop signal arrives meanwhile.
+bool copy_file_atomic(const fs::path& from, const fs::path& to) {
+  std::error_code ec;
+  if (!fs::is_regular_file(from, ec)) throw InputError(from.string() + ": not a regular file");
   std::ifstream in(from, std::ios::binary);
   if (!in) throw IoError(from.string() + ": cannot open for reading");
   AtomicFile out(to, std::ios::binary);
-  // (<< of an empty streambuf sets failbit: an empty source must not look like a full disk)
-  if (in.peek() != std::ifstream::traits_type::eof()) out.stream() << in.rdbuf();
+  std::vector<char> chunk(1 << 20);
+  while (in) {
+    if (stop_requested()) return false;
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    out.stream().write(chunk.data(), in.gcount());
+  }
   if (in.bad()) throw IoError(from.string() + ": read error");
   out.commit();
+  return true;
 }
 
 class ProgressLine {
@@ -222,17 +231,21 @@ struct CloseGuard {
 }  // namespace
 
 namespace {
+// A DIR option's directory is made with its parents; an output FILE's directory must exist
+// (tileloc(7), OUTPUT FILES).
+void make_image_dir(const CaptureOptions& opt) {
+  if (opt.out_dir.empty()) return;
+  std::error_code ec;
+  fs::create_directories(opt.out_dir, ec);
+  if (ec || !fs::is_directory(opt.out_dir))
+    throw IoError(opt.out_dir + ": cannot create the image directory" + (ec ? ": " + ec.message() : ""));
+}
+
 void capture_loop(FrameSource& src, const CaptureOptions& opt, RecordWriter& out, const fs::path& record_base,
                   CaptureStats& st) {
   if (opt.out_dir.empty() && !src.frames_are_files())
     throw UsageError("this source delivers frames in memory: give --out-dir DIR for the images");
   if (!(opt.speed > 0)) throw UsageError("--speed must be positive");
-  if (!opt.out_dir.empty()) {
-    std::error_code ec;
-    fs::create_directories(opt.out_dir, ec);
-    if (ec || !fs::is_directory(opt.out_dir))
-      throw IoError(opt.out_dir + ": cannot create the image directory" + (ec ? ": " + ec.message() : ""));
-  }
   const double wall0 = monotonic_now();
   std::optional<double> t_first;
   double pace0 = 0;
@@ -270,7 +283,10 @@ void capture_loop(FrameSource& src, const CaptureOptions& opt, RecordWriter& out
           // Named by frame number (unique also across --loop passes), keeping the extension.
           fs::path dst = fs::path(opt.out_dir) / frame_file_name(n);
           dst.replace_extension(f.file.extension());
-          copy_file_atomic(f.file, dst);
+          if (!copy_file_atomic(f.file, dst)) {
+            st.stopped = true;
+            break;
+          }
           img = dst;
         }
         const std::string orig = rec.value("image", std::string());
@@ -287,7 +303,10 @@ void capture_loop(FrameSource& src, const CaptureOptions& opt, RecordWriter& out
           img = f.file;
         } else {
           img = fs::path(opt.out_dir) / frame_file_name(n);
-          copy_file_atomic(f.file, img);
+          if (!copy_file_atomic(f.file, img)) {
+            st.stopped = true;
+            break;
+          }
         }
       } else {
         if (opt.out_dir.empty())
@@ -327,6 +346,7 @@ void capture_loop(FrameSource& src, const CaptureOptions& opt, RecordWriter& out
 CaptureStats run_capture(FrameSource& src, const CaptureOptions& opt, RecordWriter& out,
                          const fs::path& record_base) {
   CaptureStats st;
+  make_image_dir(opt);
   capture_loop(src, opt, out, record_base, st);
   return st;
 }
@@ -335,16 +355,14 @@ CaptureStats run_capture(FrameSource& src, const CaptureOptions& opt) {
   const bool to_stdout = opt.output.empty() || opt.output == "-";
   const fs::path base = to_stdout ? (opt.root.empty() ? fs::current_path() : fs::path(opt.root))
                                   : normal_abs(opt.output).parent_path();
-  if (!to_stdout && base.has_parent_path()) {
-    std::error_code ec;
-    fs::create_directories(base, ec);  // a recorder makes its run directory
-  }
+  make_image_dir(opt);
   RecordOutput out(opt.output);
   CaptureStats st;
   try {
     capture_loop(src, opt, out.writer(), base, st);
-  } catch (...) {
-    // A live camera that fails mid-run: keep the complete records written so far.
+  } catch (const UnavailableError&) {
+    // A live camera that fails mid-run: keep the complete records written so far. (Bad input
+    // keeps the old file, as in every tool.)
     if (st.frames > 0) {
       try {
         out.commit();

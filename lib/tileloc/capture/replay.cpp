@@ -78,6 +78,7 @@ RecordReplaySource::~RecordReplaySource() = default;
 void RecordReplaySource::open() {
   reader_ = RecordReader::open(o_.path, o_.root);
   seen_.clear();
+  frames_ = FrameNumbers{};
   pos_ = 0;
   pass_ = 0;
   first_pass_done_ = false;
@@ -94,8 +95,9 @@ std::string RecordReplaySource::describe() const { return "frame records " + o_.
 
 bool RecordReplaySource::emit(const Json& in, const Where& w, Frame& f) {
   Json rec = in;
-  long long frame = require_int(rec, "frame", w);
-  double t = require_number(rec, "t", w);
+  const FrameId id = require_frame_id(rec, w);
+  long long frame = id.frame;
+  double t = id.t;
   const std::string image = require_string(rec, "image", w);
   PixelFormat pix = PixelFormat::gray8;
   if (has_field(rec, "pixel")) {
@@ -114,6 +116,12 @@ bool RecordReplaySource::emit(const Json& in, const Where& w, Frame& f) {
   f.t = t;
   f.number = frame;
   f.file = reader_->resolve(image);
+  // Only regular files are images: /dev/zero would be copied forever, a FIFO block the replay.
+  std::error_code ec;
+  const auto st = fs::status(f.file, ec);
+  if (!ec && fs::exists(st) && !fs::is_regular_file(st))
+    throw_field_error(w, "image", f.file.string() + ": not an image file (not a regular file)");
+  if (pass_ == 0) frames_.check(frame, w);  // (later --loop passes are numbered past the first)
   f.record = std::move(rec);
   return true;
 }

@@ -46,6 +46,7 @@ class RecordReplaySource : public FrameSource {
   ReplayOptions o_;
   std::unique_ptr<RecordReader> reader_;
   std::vector<Json> seen_;  // kept only with --loop (records of the first pass)
+  FrameNumbers frames_;  // --out-dir names the copies by frame: no number twice
   size_t pos_ = 0;
   long pass_ = 0;
   bool first_pass_done_ = false;

@@ -55,6 +55,10 @@ class UnavailableError : public Error {
   explicit UnavailableError(const std::string& msg) : Error(ExitCode::unavailable, msg) {}
 };
 
+// A message as it may go to a terminal: valid UTF-8 kept, control characters and invalid bytes
+// (a record's raw path, say) written as \xNN. Every message the tools print passes through it.
+std::string printable(const std::string& msg);
+
 // Formats "file:line: field: what" (parts that are empty are left out).
 std::string format_position(const std::string& file, long line, const std::string& field,
                             const std::string& what);

@@ -28,7 +28,7 @@ void log_info(const std::string& msg) {
   if (g_level >= LogLevel::normal) std::cerr << g_tool << ": " << msg << '\n';
 }
 void log_warn(const std::string& msg) {
-  if (g_level >= LogLevel::normal) std::cerr << g_tool << ": warning: " << msg << '\n';
+  if (g_level >= LogLevel::normal) std::cerr << g_tool << ": warning: " << printable(msg) << '\n';
 }
 void log_verbose(const std::string& msg) {
   if (g_level >= LogLevel::verbose) std::cerr << g_tool << ": " << msg << '\n';

@@ -27,6 +27,16 @@ void ignore_sigpipe();
 // True when errno says the last write failed because the reader went away (EPIPE).
 bool last_error_was_broken_pipe();
 
+// Temporary files (AtomicFile's) that a signal ending the process must not leave behind. The
+// first registration installs, for SIGINT/SIGTERM/SIGHUP still at their default action, a
+// handler that unlinks the registered files and then dies of the signal as before; a StopSignals
+// handler does the same when a second signal kills the process. Returns a slot for
+// unregister_temp_file (-1 when all slots are taken: the file is then not cleaned up).
+int register_temp_file(const char* path);
+void unregister_temp_file(int slot);
+// Unlinks every registered temporary file (async-signal-safe).
+void remove_temp_files();
+
 // RAII: installs the SIGINT/SIGTERM/SIGHUP handlers and restores the previous ones when destroyed.
 class StopSignals {
  public:

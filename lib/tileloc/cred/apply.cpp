@@ -9,6 +9,7 @@ CredApplyStats apply_credibility(const std::string& input, RecordWriter& out, co
   CredApplyStats st;
   st.skipped = for_each_record({input}, in, [&](Json& rec, const Where& w) {
     const MatchView m = read_match(rec, w);
+    require_frame_id(rec, w);  // frame and t are checked where they are read
     const CredibilityResult r = assess_match(m, params);
     rec["cred"] = to_json(r);
     out.write(rec);

@@ -400,7 +400,8 @@ double trusted_variance(const AxisCredibilityParams& p, double sigma, double con
   const double v = p.variance_scale * std::pow(sigma, p.variance_sigma_exponent) *
                    (use_contrast ? std::pow(contrast, p.variance_contrast_exponent) : 1.0) *
                    (photometric ? p.variance_photometric_factor : 1.0);
-  return std::isfinite(v) && v > 0 ? v : p.variance;
+  if (!std::isfinite(v)) return std::numeric_limits<double>::quiet_NaN();  // a sigma of 1e215: no information
+  return v > 0 ? v : p.variance;
 }
 
 void apply_depth_tests(CredibilityResult& r, const LineEvidence& evidence, const CredibilityParams& params) {
@@ -436,7 +437,11 @@ CredibilityResult assess_credibility(const ConfidenceFunction& theta, const Conf
   for (auto [a, p, s, c] : {std::tuple{&r.x, &params.x, fit.x, evidence.contrast_x},
                             std::tuple{&r.y, &params.y, fit.y, evidence.contrast_y},
                             std::tuple{&r.theta, &params.theta, fit.theta, evidence.contrast_theta()}})
-    if (a->trusted) a->variance = trusted_variance(*p, s, c, fit.photometric);
+    if (a->trusted) {
+      const double v = trusted_variance(*p, s, c, fit.photometric);
+      a->trusted = std::isfinite(v);
+      if (a->trusted) a->variance = v; else a->variance.reset();
+    }
   if (std::isfinite(fit.xy) && std::isfinite(fit.xtheta) && std::isfinite(fit.ytheta))
     r.correlation = std::array<double, 3>{fit.xy, fit.xtheta, fit.ytheta};
   return r;

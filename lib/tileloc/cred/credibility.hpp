@@ -109,7 +109,7 @@ struct AxisCredibilityParams : AxisThresholds {
 
 // The variance a trusted axis gets: variance_scale * sigma^p * contrast^q (times
 // variance_photometric_factor for a photometric sigma) when they are usable, else the constant
-// variance.
+// variance; NaN (the axis is not to be trusted) when the model overflows on a huge sigma.
 double trusted_variance(const AxisCredibilityParams& p, double sigma, double contrast, bool photometric = false);
 
 AxisThresholds thresholds_of(const AxisCredibilityParams& p);

@@ -63,6 +63,9 @@ Json fused_record(const FusedState& s) {
   Json c = Json::array();
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) c.push_back(s.cov(i, j));
+  // (JSON has no NaN: it would be written as null.) Bounded odometry keeps the filter finite.
+  if (!s.cov.allFinite() || !std::isfinite(s.pose.x) || !std::isfinite(s.pose.y) || !std::isfinite(s.pose.theta))
+    throw Error(ExitCode::internal, "fused pose at t = " + std::to_string(s.t) + " is not finite");
   r["cov"] = std::move(c);
   return r;
 }
@@ -364,7 +367,11 @@ FuseRun fuse_streams(const std::string& odom_path, const std::string& meas_path,
   next_odom();
   next_meas();
   while (oh || mh) {
-    if (oh && (!mh || oh->t <= mh_arrival)) {
+    // A measurement more than the history ahead of the odometry (a t far beyond it) waits in the
+    // filter, not in the merge: else all odometry would be read past the measurements after it,
+    // and those would arrive too old.
+    const bool far_ahead = oh && mh && mh_arrival - oh->t > opt.filter.history;
+    if (oh && !far_ahead && (!mh || oh->t <= mh_arrival)) {
       fusion.add_odometry(*oh, odom.where());
       if (opt.keep) run.odometry.push_back(*oh);
       next_odom();

@@ -125,9 +125,45 @@ std::string jpeg_structure_error(const unsigned char* data, size_t size) {
   return "";
 }
 
+namespace {
+
+// A PNG with only its critical chunks (IHDR, PLTE, IDAT, IEND): the ancillary ones (colour
+// profiles, text, gamma; a lower-case first letter) mean nothing to a gray frame, and libpng,
+// reached through OpenCV, prints its own warnings about bad ones on stderr.
+std::vector<unsigned char> png_critical_chunks(const unsigned char* data, size_t size) {
+  std::vector<unsigned char> out(data, data + 8);
+  for (size_t at = 8; at + 12 <= size;) {
+    const size_t len = be32(data + at);
+    if (!(data[at + 4] & 0x20)) out.insert(out.end(), data + at, data + at + 12 + len);
+    at += 12 + len;
+  }
+  return out;
+}
+
+// The size a PNG's IHDR claims, checked against kMaxImagePixels before anything is decoded.
+std::string png_size_error(const unsigned char* d, size_t n) {
+  if (n < 24) return "";
+  const unsigned long long w = be32(d + 16), h = be32(d + 20);
+  if (w == 0 || h == 0) return "PNG header claims a zero size";
+  if (w * h > kMaxImagePixels)
+    return "PNG header claims " + std::to_string(w) + "x" + std::to_string(h) + " pixels, more than the " +
+           std::to_string(kMaxImagePixels) + " an image may have";
+  return "";
+}
+
+std::string file_kind_error(const fs::path& path) {
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) return "image not found";
+  if (fs::is_directory(st)) return "not an image file (a directory)";
+  return "not an image file (not a regular file: a FIFO, socket or device)";
+}
+
+}  // namespace
+
 std::string read_image_file(const fs::path& path, cv::Mat& img) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) return "image not found";
+  if (!fs::is_regular_file(path, ec)) return file_kind_error(path);
   const auto size = fs::file_size(path, ec);
   if (ec) return "unreadable image (" + ec.message() + ")";
   // One buffer per thread for the file's bytes: tools read an image per frame, and a fresh
@@ -143,8 +179,16 @@ std::string read_image_file(const fs::path& path, cv::Mat& img) {
   const size_t n = buf.size();
   std::string format, why;
   PnmHeader pnm;
-  if (png_signature(d, n))
+  if (n >= 2 && d[0] == 'P' && d[1] >= '1' && d[1] <= '4')
+    return std::string("unreadable image (plain PNM P") + char(d[1]) +
+           " is not supported: write binary PGM P5, e.g. with pnmtopnm or convert)";
+  if (png_signature(d, n)) {
     format = "PNG", why = png_structure_error(d, n);
+    if (why.empty()) {
+      if (const std::string big = png_size_error(d, n); !big.empty()) return "unreadable or corrupt image (" + big + ")";
+      buf = png_critical_chunks(d, n);
+    }
+  }
   else if (pnm_signature(d, n))
     format = d[1] == '5' ? "PGM" : "PPM", why = pnm_header(d, n, pnm);
   else if (jpeg_signature(d, n))

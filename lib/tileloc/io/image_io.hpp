@@ -14,6 +14,9 @@ namespace tileloc {
 // PGM/PPM's header and raster size, a JPEG's end-of-image marker. libpng, libjpeg and OpenCV's
 // PNM reader report a damaged file on stderr themselves (libjpeg then decodes it anyway), which
 // would put a second line of their own beside the tool's one-line error.
+// Files that are not regular (a directory, FIFO or device) are refused, and a PNG whose header
+// claims more than kMaxImagePixels is refused before it is decoded.
+inline constexpr unsigned long long kMaxImagePixels = 1ull << 26;  // 8192 x 8192
 std::string read_image_file(const std::filesystem::path& path, cv::Mat& img);
 // What is wrong with the bytes of a PNG file ("" when its chunk structure is sound).
 std::string png_structure_error(const unsigned char* data, size_t size);

@@ -10,12 +10,24 @@
 
 namespace tileloc {
 
+namespace {
+std::string num(double v) {
+  std::ostringstream o;
+  o.precision(10);
+  o << v;
+  return o.str();
+}
+}  // namespace
+
 OdomSample parse_odometry(const Json& rec, const Where& w) {
   OdomSample s;
   s.t = require_number(rec, "t", w);
   s.pose.x = require_number(rec, "x", w);
   s.pose.y = require_number(rec, "y", w);
   s.pose.theta = require_number(rec, "theta", w);
+  for (const auto& [field, v] : {std::pair{"x", s.pose.x}, std::pair{"y", s.pose.y}})
+    if (std::abs(v) > kMaxOdomPosition)
+      throw_field_error(w, field, num(v) + " m is beyond the odometry bound of " + num(kMaxOdomPosition) + " m");
   return s;
 }
 
@@ -39,14 +51,6 @@ Pose2 interpolate_pose(const OdomSample& a, const OdomSample& b, double t) {
   return p;
 }
 
-namespace {
-std::string num(double v) {
-  std::ostringstream o;
-  o.precision(10);
-  o << v;
-  return o.str();
-}
-}  // namespace
 
 void OdometryTrack::push(const OdomSample& s, const Where& w) {
   if (!std::isfinite(s.t)) throw InputError(w.file, w.line, "t", "must be a finite number");
@@ -92,11 +96,25 @@ bool OdometryReader::next(OdomSample& s) {
   if (!reader_->next(rec)) return false;
   const Where& w = reader_->where();
   s = parse_odometry(rec, w);
-  if (last_t_ && !(s.t > *last_t_))
+  if (last_ && !(s.t > last_->t))
     throw InputError(w.file, w.line, "t",
-                     (s.t == *last_t_ ? "duplicate odometry time " : "odometry out of order: t = ") + num(s.t) +
-                         " is not after the previous sample's t = " + num(*last_t_));
-  last_t_ = s.t;
+                     (s.t == last_->t ? "duplicate odometry time " : "odometry out of order: t = ") + num(s.t) +
+                         " is not after the previous sample's t = " + num(last_->t));
+  if (last_) {
+    const double dt = s.t - last_->t;
+    const double speed = std::hypot(s.pose.x - last_->pose.x, s.pose.y - last_->pose.y) / dt;
+    const double rate = std::abs(angle_diff(s.pose.theta, last_->pose.theta)) / dt;
+    if (speed > kMaxOdomSpeed)
+      throw InputError(w.file, w.line, "x",
+                       "odometry moves at " + num(speed) + " m/s since the previous sample, beyond the bound of " +
+                           num(kMaxOdomSpeed) + " m/s");
+    // (a wrapped heading difference is at most pi: only samples far apart in time can hide a turn)
+    if (rate > kMaxOdomTurnRate)
+      throw InputError(w.file, w.line, "theta",
+                       "odometry turns at " + num(rate) + " rad/s since the previous sample, beyond the bound of " +
+                           num(kMaxOdomTurnRate) + " rad/s");
+  }
+  last_ = s;
   return true;
 }
 

@@ -15,6 +15,12 @@
 
 namespace tileloc {
 
+// Physical bounds of odometry (tileloc-records(5)): a sample beyond them is bad input (exit 3),
+// not a pose for the filter. A floor robot is far inside them; 1e300 is not.
+inline constexpr double kMaxOdomPosition = 1e6;  // m from the odometry origin
+inline constexpr double kMaxOdomSpeed = 50;      // m/s between consecutive samples
+inline constexpr double kMaxOdomTurnRate = 50;   // rad/s between consecutive samples
+
 struct OdomSample {
   double t = 0;  // s
   Pose2 pose;    // cumulative pose in the odometry frame
@@ -74,7 +80,7 @@ class OdometryReader {
 
  private:
   std::unique_ptr<RecordReader> reader_;
-  std::optional<double> last_t_;
+  std::optional<OdomSample> last_;
 };
 
 // Reads a whole odometry file into a track (errors propagate; with skip_invalid, bad records

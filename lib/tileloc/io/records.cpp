@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "tileloc/core/errors.hpp"
+#include "tileloc/core/signals.hpp"
 
 namespace tileloc {
 namespace fs = std::filesystem;
@@ -41,6 +42,25 @@ void check_version(const Json& rec, const Where& w) {
                          std::to_string(kRecordVersion) + ")");
 }
 
+std::string json_nesting_error(std::string_view text) {
+  int depth = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : text) {
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+      continue;
+    }
+    if (c == '"') in_string = true;
+    else if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth)
+        return "nested deeper than " + std::to_string(kMaxJsonDepth) + " arrays or objects";
+    } else if (c == ']' || c == '}') --depth;
+  }
+  return "";
+}
+
 bool RecordReader::next(Json& rec) {
   std::string line;
   while (std::getline(*in_, line)) {
@@ -50,6 +70,8 @@ bool RecordReader::next(Json& rec) {
     for (char c : line)
       if (!std::isspace(static_cast<unsigned char>(c))) { blank = false; break; }
     if (blank) continue;
+    if (const std::string deep = json_nesting_error(line); !deep.empty())
+      throw InputError(where_.file, where_.line, "", "malformed JSON: " + deep);
     try {
       rec = Json::parse(line);
     } catch (const nlohmann::json::exception& e) {
@@ -138,7 +160,10 @@ long long require_int(const Json& rec, std::string_view path, const Where& w) {
 std::string require_string(const Json& rec, std::string_view path, const Where& w) {
   const Json& v = need(rec, path, w);
   if (!v.is_string()) throw_field_error(w, path, std::string("expected a string, got ") + v.type_name());
-  return v.get<std::string>();
+  std::string s = v.get<std::string>();
+  // A path cut at the NUL would open another file; no field of the format holds one.
+  if (s.find('\0') != std::string::npos) throw_field_error(w, path, "contains a NUL character (\\u0000)");
+  return s;
 }
 
 bool require_bool(const Json& rec, std::string_view path, const Where& w) {
@@ -161,6 +186,21 @@ std::vector<double> require_number_array(const Json& rec, std::string_view path,
   for (size_t i = 0; i < v.size(); ++i)
     out.push_back(as_finite(v[i], std::string(path) + "[" + std::to_string(i) + "]", w));
   return out;
+}
+
+FrameId require_frame_id(const Json& rec, const Where& w) {
+  FrameId id;
+  id.frame = require_int(rec, "frame", w);
+  if (id.frame < 0) throw_field_error(w, "frame", "must be >= 0");
+  id.t = require_number(rec, "t", w);
+  return id;
+}
+
+void FrameNumbers::check(long long frame, const Where& w) {
+  const auto [it, fresh] = seen_.emplace(frame, w.line);
+  if (!fresh)
+    throw_field_error(w, "frame", "frame " + std::to_string(frame) + " appears twice (first at line " +
+                                      std::to_string(it->second) + "); files are named by frame number");
 }
 
 namespace {
@@ -196,8 +236,12 @@ AtomicFile::AtomicFile(fs::path final_path, std::ios::openmode mode) : final_(st
   const fs::path dir = final_.has_parent_path() ? final_.parent_path() : fs::path(".");
   temp_ = dir / ("." + final_.filename().string() + ".tmp" + std::to_string(::getpid()) + "_" +
                  std::to_string(rd() % 1000000));
+  temp_slot_ = register_temp_file(temp_.c_str());  // a signal ending the process removes it
   out_.open(temp_, mode | std::ios::out | std::ios::trunc);
-  if (!out_) throw IoError(final_.string() + ": cannot create (directory missing or not writable?)");
+  if (!out_) {
+    unregister_temp_file(temp_slot_);
+    throw IoError(final_.string() + ": cannot create (directory missing or not writable?)");
+  }
 }
 
 AtomicFile::~AtomicFile() {
@@ -206,6 +250,7 @@ AtomicFile::~AtomicFile() {
     std::error_code ec;
     fs::remove(temp_, ec);
   }
+  unregister_temp_file(temp_slot_);
 }
 
 void AtomicFile::commit() {
@@ -221,6 +266,8 @@ void AtomicFile::commit() {
   fs::rename(temp_, final_, ec);
   if (ec) throw IoError(final_.string() + ": cannot rename into place: " + ec.message());
   committed_ = true;
+  unregister_temp_file(temp_slot_);
+  temp_slot_ = -1;
 }
 
 RecordOutput::RecordOutput(const std::string& path) {
@@ -249,6 +296,8 @@ Json read_json_file(const fs::path& path) {
   if (!in) throw IoError(path.string() + ": cannot open for reading");
   std::stringstream ss;
   ss << in.rdbuf();
+  if (const std::string deep = json_nesting_error(ss.str()); !deep.empty())
+    throw InputError(path.string() + ": malformed JSON: " + deep);
   try {
     return Json::parse(ss.str());
   } catch (const nlohmann::json::exception& e) {

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -21,6 +22,13 @@ using Json = nlohmann::ordered_json;
 // The major version of the record format. Writers put "version": kRecordVersion in every record;
 // readers accept a record without "version" as the current version and reject any other integer.
 inline constexpr int kRecordVersion = 1;
+
+// The deepest nesting of arrays and objects a record or JSON document may have. Records nest a
+// few levels; nlohmann's parser, dump and destructor recurse once per level, so a line of 100,000
+// brackets would overflow the stack. Deeper input is malformed (exit 3) before it is parsed.
+inline constexpr int kMaxJsonDepth = 64;
+// "" when text nests at most kMaxJsonDepth levels (brackets inside strings do not count), else why.
+std::string json_nesting_error(std::string_view text);
 
 // Where a record came from, for error messages and for resolving relative paths.
 struct Where {
@@ -69,6 +77,22 @@ std::string require_string(const Json& rec, std::string_view path, const Where& 
 bool require_bool(const Json& rec, std::string_view path, const Where& w);
 const Json& require_object(const Json& rec, std::string_view path, const Where& w);
 std::vector<double> require_number_array(const Json& rec, std::string_view path, const Where& w);
+// A frame record's identity, checked where frame records are read (tileplan, tilematch, tilecred,
+// tilecap): "frame" an integer >= 0 and "t" a finite number (tileloc-records(5)). Throws InputError.
+struct FrameId {
+  long long frame = 0;
+  double t = 0;
+};
+FrameId require_frame_id(const Json& rec, const Where& w);
+// Frame numbers name output files (tilecap --out-dir, tileplan --save-plan): a number seen
+// before would overwrite the first frame's file. check() throws InputError naming "frame" then.
+class FrameNumbers {
+ public:
+  void check(long long frame, const Where& w);
+
+ private:
+  std::unordered_map<long long, long> seen_;  // frame -> line
+};
 [[noreturn]] void throw_field_error(const Where& w, std::string_view path, const std::string& what);
 
 // Writes one record per line and flushes, so pipes stream record by record.
@@ -104,6 +128,7 @@ class AtomicFile {
   std::filesystem::path final_, temp_;
   std::ofstream out_;
   bool committed_ = false;
+  int temp_slot_ = -1;  // signals.hpp: removed if a signal ends the process
 };
 
 // Output that is either stdout ("-") or an atomically written file.

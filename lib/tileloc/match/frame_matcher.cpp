@@ -33,6 +33,7 @@ FrameMatcher::FrameMatcher(const FrameMatcherOptions& opt, fs::path base_dir)
 // gray: receives the frame's gray image when it is at hand (in-process edges)
 PlanEdges FrameMatcher::edges_of(Json& rec, const Where& w, long index, double heading, cv::Mat* gray) const {
   if (runner_) return runner_->process(rec, w, base_dir_, index, heading, gray);
+  require_frame_id(rec, w);  // frame and t are checked where they are read
   if (!has_field(rec, "plan.image"))
     throw InputError(w.file, w.line, "plan.image",
                      has_field(rec, "image") ? "missing (a frame record: give --calib to find its edges in-process)"

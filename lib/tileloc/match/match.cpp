@@ -878,6 +878,17 @@ void validate(const MatchOptions& o) {
   if (!(o.window > 0) || o.window > deg2rad(45)) bad("--window: must be in (0, 45deg]");
   if (!(o.theta_step > 0) || o.theta_step > o.window) bad("--theta-step: must be in (0, window]");
   if (o.rho_step < 0) bad("--rho-step: must not be negative");
+  {
+    // What the work costs (tileloc(7), LIMITS): the Hough window and mod space hold headings x
+    // rho bins, the rho bins spanning the plan view (a few metres) or a tile period if larger.
+    constexpr double kMaxHoughCells = 5e7;  // 200 MB of votes
+    const double headings = 2 * o.window / o.theta_step + 1;
+    const double rho = o.rho_step > 0 ? o.rho_step : 1e-3;  // 0: the plan cell (about 3 mm)
+    const double cells = headings * std::max({5.0, o.grid.period_x, o.grid.period_y}) / rho;
+    if (!(cells <= kMaxHoughCells))
+      bad("--window, --theta-step, --rho-step: " + std::to_string(static_cast<long long>(std::min(cells, 1e18))) +
+          " Hough cells, more than 50000000: take coarser steps or a narrower window");
+  }
   if (!(o.alpha >= 0 && o.alpha <= 1)) bad("--alpha: must be in [0, 1]");
   if (o.smooth < 0) bad("--smooth: must not be negative");
   if (!(o.inlier_band > 0)) bad("--inlier-band: must be positive");

@@ -116,6 +116,9 @@ NoiseLearnResult learn_process_noise(const OdometryTrack& odom, const OdometryTr
   if (odom.empty() || truth.empty()) throw InputError("learn: the odometry and the truth must both have samples");
   const double t_begin = std::max(odom.t_begin(), truth.t_begin());
   const double t_end = std::min(odom.t_end(), truth.t_end());
+  // One stretch is compared per segment: a drive of hours in 1 ms stretches is already 1e7.
+  if ((t_end - t_begin) / opt.segment > 1e7)
+    throw UsageError("--segment: " + std::to_string(opt.segment) + " s makes more than 10000000 stretches of the drive");
   std::vector<double> ex2, ey2, et2, dist, turn;
   NoiseLearnResult r;
   r.segment = opt.segment;

@@ -650,8 +650,8 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
   PlanOptions po = opt_.plan;
   if (po.edges.direction_tolerance > 0)
     po.edges.heading = std::isnan(heading) ? require_number(rec, "prior.theta", w) : heading;
-  long long frame = index;
-  if (rec.contains("frame")) frame = require_int(rec, "frame", w);
+  static_cast<void>(index);  // (the frame number comes from the record)
+  const long long frame = require_frame_id(rec, w).frame;
   const FrameImage fi = load_frame_gray(rec, w, base_dir, opt_.bayer);
   if (fi.gray.cols != calib_.image_width || fi.gray.rows != calib_.image_height)
     throw InputError(w.file, w.line, "image",
@@ -659,6 +659,7 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
                          " but " + opt_.calib_name + " is for " + std::to_string(calib_.image_width) + "x" +
                          std::to_string(calib_.image_height) + " images");
   const double load_ms = ms_since(t0);
+  const fs::path& out_base = opt_.output_base.empty() ? base_dir : opt_.output_base;
 
   PlanStats st;
   PlanEdges edges = plan_edges(fi.gray, calib_, po, &st);
@@ -672,19 +673,19 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
     const bool gradients = po.gradients && edges.gradient.size() == edges.points.size();
     plan_edges_to_image(edges, plan_image_, gradients ? &gradient_image_ : nullptr);
     write_image(p, plan_image_);
-    image_rel = path_relative_to(p, base_dir);
+    image_rel = path_relative_to(p, out_base);
     if (gradients) {
       std::snprintf(name, sizeof name, "grad-%06lld.pgm", frame);
       const fs::path q = opt_.save_plan_dir / name;
       write_image(q, gradient_image_);
-      gradient_rel = path_relative_to(q, base_dir);
+      gradient_rel = path_relative_to(q, out_base);
     }
   }
   if (!opt_.preview_dir.empty()) {
     std::snprintf(name, sizeof name, "preview-%06lld.png", frame);
     const fs::path p = opt_.preview_dir / name;
     write_image(p, plan_view_gray(fi.gray, calib_));
-    preview_rel = path_relative_to(p, base_dir);
+    preview_rel = path_relative_to(p, out_base);
   }
   const double save_ms = ms_since(t1);
 

@@ -33,34 +33,112 @@ void add_common_options(CLI::App& app, CommonOptions& o) {
   add_record_options(app, o);
 }
 
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+namespace {
+std::string range_text(const Range& r) {
+  const bool deg = std::string(r.unit) == "deg";
+  auto b = [&](double v) { return short_number(deg ? rad2deg(v) : v); };
+  const std::string u = *r.unit ? std::string(" ") + r.unit : std::string();
+  if (r.hi >= kUnbounded) return (r.lo_open ? "> " : ">= ") + b(r.lo) + u;
+  return (r.lo_open ? "(" : "[") + b(r.lo) + ", " + b(r.hi) + "]" + u;
+}
+// "" when v is finite and in r, else why.
+std::string range_error(double v, const Range& r) {
+  if (!std::isfinite(v)) return "is not a finite number";
+  if (v < r.lo || v > r.hi || (r.lo_open && v == r.lo))
+    return std::string(r.hi >= kUnbounded ? "must be " : "must be within ") + range_text(r);
+  return "";
+}
+}  // namespace
+
+CLI::Validator in_range(Range r) {
+  return CLI::Validator(
+      [r](std::string& s) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(s.c_str(), &end);
+        if (end == s.c_str()) return "'" + s + "' is not a number";
+        const std::string why = range_error(v, r);
+        return why.empty() ? why : "'" + s + "' " + why;
+      },
+      range_text(r));
+}
+
 namespace {
 CLI::Option* add_parsed(CLI::App& app, const std::string& name, double& target, const std::string& desc,
                         double (*parse)(const std::string&, const std::string&), const char* unit,
-                        const char* type) {
+                        const char* type, std::optional<Range> range) {
   auto* opt = app.add_option_function<std::string>(
       name,
-      [&target, parse, unit, name](const std::string& s) {
+      [&target, parse, unit, name, range](const std::string& s) {
+        double v;
         try {
-          target = parse(s, unit);
+          v = parse(s, unit);
         } catch (const UsageError& e) {
           throw CLI::ValidationError(name, e.what());
         }
+        if (range)
+          if (const std::string why = range_error(v, *range); !why.empty())
+            throw CLI::ValidationError(name, "'" + s + "' " + why);
+        target = v;
       },
-      desc);
+      range ? desc + " " + range_text(*range) : desc);
   opt->type_name(type);
   return opt;
 }
 }  // namespace
 
-CLI::Option* add_length_option(CLI::App& app, const std::string& name, double& target, const std::string& desc) {
-  return add_parsed(app, name, target, desc, &parse_length, "m", "LEN");
+CLI::Option* add_length_option(CLI::App& app, const std::string& name, double& target, const std::string& desc,
+                               std::optional<Range> range) {
+  return add_parsed(app, name, target, desc, &parse_length, "m", "LEN", range);
 }
-CLI::Option* add_angle_option(CLI::App& app, const std::string& name, double& target, const std::string& desc) {
-  return add_parsed(app, name, target, desc, &parse_angle, "deg", "ANGLE");
+CLI::Option* add_angle_option(CLI::App& app, const std::string& name, double& target, const std::string& desc,
+                              std::optional<Range> range) {
+  return add_parsed(app, name, target, desc, &parse_angle, "deg", "ANGLE", range);
 }
-CLI::Option* add_duration_option(CLI::App& app, const std::string& name, double& target, const std::string& desc) {
-  return add_parsed(app, name, target, desc, &parse_duration, "s", "TIME");
+CLI::Option* add_duration_option(CLI::App& app, const std::string& name, double& target, const std::string& desc,
+                                 std::optional<Range> range) {
+  return add_parsed(app, name, target, desc, &parse_duration, "s", "TIME", range);
 }
+
+namespace {
+// Option values that are files, directories or words, not numbers ("inf" may name a file).
+bool names_a_thing(const CLI::Option& o) {
+  const std::string t = o.get_type_name();
+  for (const char* k : {"FILE", "DIR", "INPUT", "IMAGE", "PATH", "NAME", "KIND", "METHOD", "MODE", "HEX"})
+    if (t.find(k) != std::string::npos) return true;
+  return o.get_positional();
+}
+// Each comma-separated item of a value that reads as a non-finite number: "nan", "inf", "1e999",
+// "-Infinity", also with a unit suffix ("nanm", "infdeg").
+bool non_finite_item(const std::string& value) {
+  std::stringstream ss(value);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const char* s = item.c_str();
+    while (std::isspace(static_cast<unsigned char>(*s))) ++s;
+    char* end = nullptr;
+    const double v = std::strtod(s, &end);
+    if (end != s && !std::isfinite(v)) return true;
+  }
+  return false;
+}
+// The central NaN/infinity check, run after parsing over the options of the app and its
+// subcommands: CLI11 reads "nan" into a double option as a number.
+void refuse_non_finite(const CLI::App& app) {
+  for (const CLI::Option* o : app.get_options()) {
+    if (o->count() == 0 || names_a_thing(*o)) continue;
+    for (const std::string& v : o->results())
+      if (non_finite_item(v)) throw UsageError(o->get_name() + ": '" + v + "' is not a finite number");
+  }
+  for (const CLI::App* sub : app.get_subcommands())
+    if (sub->parsed()) refuse_non_finite(*sub);
+}
+}  // namespace
 
 ProcessNoise ProcessNoiseOptions::resolve() const {
   ProcessNoise q = file.empty() ? ProcessNoise{} : ProcessNoise::load(file);
@@ -107,12 +185,13 @@ void add_tile_options(CLI::App& app, TileGrid& grid) {
            } catch (const UsageError& e) {
              throw CLI::ValidationError("--tile", e.what());
            }
-           if (!(grid.period_x > 0)) throw CLI::ValidationError("--tile", "must be positive");
+           if (!(grid.period_x >= kTileRange.lo && grid.period_x <= kTileRange.hi))
+             throw CLI::ValidationError("--tile", "'" + s + "' must be within " + range_text(kTileRange));
          },
-         "Square tile period (default 12in)")
+         "Square tile period (default 12in) " + range_text(kTileRange))
       ->type_name("LEN");
-  add_length_option(app, "--tile-x", grid.period_x, "Tile period along world x (rectangular tiles)");
-  add_length_option(app, "--tile-y", grid.period_y, "Tile period along world y (rectangular tiles)");
+  add_length_option(app, "--tile-x", grid.period_x, "Tile period along world x (rectangular tiles)", kTileRange);
+  add_length_option(app, "--tile-y", grid.period_y, "Tile period along world y (rectangular tiles)", kTileRange);
   app.add_option_function<std::string>(
          "--grid-origin",
          [&grid](const std::string& s) {
@@ -148,7 +227,13 @@ int run_tool(CLI::App& app, int argc, char** argv, CommonOptions& common, const 
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << app.get_name() << ": " << e.what() << " (see --help)\n";
+    std::cerr << app.get_name() << ": " << printable(e.what()) << " (see --help)\n";
+    return static_cast<int>(ExitCode::usage);
+  }
+  try {
+    refuse_non_finite(app);
+  } catch (const UsageError& e) {
+    std::cerr << app.get_name() << ": " << printable(e.what()) << " (see --help)\n";
     return static_cast<int>(ExitCode::usage);
   }
   set_log_level(common.quiet ? LogLevel::quiet : common.verbose ? LogLevel::verbose : LogLevel::normal);
@@ -156,13 +241,13 @@ int run_tool(CLI::App& app, int argc, char** argv, CommonOptions& common, const 
     body();
     return static_cast<int>(ExitCode::ok);
   } catch (const Error& e) {
-    std::cerr << app.get_name() << ": " << e.what() << '\n';
+    std::cerr << app.get_name() << ": " << printable(e.what()) << '\n';
     return static_cast<int>(e.code());
   } catch (const CLI::ParseError& e) {
-    std::cerr << app.get_name() << ": " << e.what() << '\n';
+    std::cerr << app.get_name() << ": " << printable(e.what()) << '\n';
     return static_cast<int>(ExitCode::usage);
   } catch (const std::exception& e) {
-    std::cerr << app.get_name() << ": internal error: " << e.what() << '\n';
+    std::cerr << app.get_name() << ": internal error: " << printable(e.what()) << '\n';
     return static_cast<int>(ExitCode::internal);
   }
 }

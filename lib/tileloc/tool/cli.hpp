@@ -18,6 +18,7 @@
 
 #include "tileloc/core/geometry.hpp"
 #include "tileloc/core/log.hpp"
+#include "tileloc/core/units.hpp"
 #include "tileloc/motion/process_noise.hpp"
 
 namespace tileloc {
@@ -39,10 +40,30 @@ void add_common_options(CLI::App& app, CommonOptions& o);
 void add_tile_options(CLI::App& app, TileGrid& grid);
 // --plan-x-min ... --plan-cell: the plan-view area.
 void add_plan_options(CLI::App& app, PlanGeometry& plan);
+// A numeric option's documented range, in SI units (metres, radians, seconds) for the options
+// with unit suffixes: values outside [lo, hi] are a usage error (exit 2) naming the option and the
+// range. Size-like options get bounds from what the work would cost (tileloc(7), LIMITS).
+struct Range {
+  double lo = -1e300, hi = 1e300;
+  const char* unit = "";  // how the bounds print: "m", "deg" (printed in degrees), "s" or ""
+  bool lo_open = false;   // (lo, hi]: lo itself is out
+};
+inline constexpr double kUnbounded = 1e300;  // a hi of this prints as "> lo" or ">= lo"
+// Every option of every tool refuses NaN and infinities (checked by run_tool after parsing, for
+// all options whose value looks like a number); this validator adds the range.
+CLI::Validator in_range(Range r);
+// The tile period's range: a tile of 1 cm to 10 m (tileloc(7), LIMITS; mod space and the
+// offset functions grow with the period over the Hough rho step).
+inline constexpr Range kTileRange{0.01, 10.0, "m"};
 // A length/angle/duration option parsed with unit suffixes (units.hpp) into SI.
-CLI::Option* add_length_option(CLI::App& app, const std::string& name, double& target, const std::string& desc);
-CLI::Option* add_angle_option(CLI::App& app, const std::string& name, double& target, const std::string& desc);
-CLI::Option* add_duration_option(CLI::App& app, const std::string& name, double& target, const std::string& desc);
+CLI::Option* add_length_option(CLI::App& app, const std::string& name, double& target, const std::string& desc,
+                               std::optional<Range> range = std::nullopt);
+CLI::Option* add_angle_option(CLI::App& app, const std::string& name, double& target, const std::string& desc,
+                              std::optional<Range> range = std::nullopt);
+CLI::Option* add_duration_option(CLI::App& app, const std::string& name, double& target, const std::string& desc,
+                                 std::optional<Range> range = std::nullopt);
+// "1e+300" and not a 300-digit number: how option values and bounds print in messages.
+std::string short_number(double v);
 
 // The odometry error model's options (tilefuse, tilematch's tracking mode): --noise FILE (a
 // process noise file, e.g. from `tilefuse --learn-noise`) and --noise-forward/-lateral/-turn/

@@ -15,19 +15,19 @@ void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& p
       ->check(CLI::IsMember({"sobel", "canny", "laplace", "wlv"}));
   app.add_option("--low", o.low, prefix + "lower edge threshold, in the detector's strength units (see tileplan(1))")
       ->type_name("T")
-      ->check(CLI::NonNegativeNumber);
+      ->check(in_range({0, kUnbounded}));
   app.add_option("--high", o.high, prefix + "upper edge threshold (canny: hysteresis seeds; the others drop stronger responses)")
       ->type_name("T")
-      ->check(CLI::NonNegativeNumber);
+      ->check(in_range({0, kUnbounded}));
   app.add_flag("--fixed-threshold", o.fixed_threshold,
                prefix + "fixed thresholds instead of ones from each frame's response histogram");
   app.add_option("--guard", o.guard,
                  prefix + "sobel: no edge near a gradient above F times the upper threshold (default 1.5; 0 = off)")
       ->type_name("F")
-      ->check(CLI::NonNegativeNumber);
+      ->check(in_range({0, kUnbounded}));
   app.add_option("--guard-radius", o.guard_radius, prefix + "sobel: the guard's reach in pixels (default 3)")
       ->type_name("PX")
-      ->check(CLI::Range(0, 50));
+      ->check(in_range({0, 50}));
   app.add_option("--bayer", o.bayer, prefix + "Bayer RGGB to gray: direct (default) or demosaic")
       ->type_name("METHOD")
       ->check(CLI::IsMember({"direct", "demosaic"}));
@@ -35,7 +35,7 @@ void add_edge_cli_options(CLI::App& app, EdgeCliOptions& o, const std::string& p
       ->type_name("FILE");
   app.add_option(smooth_names, o.smooth, prefix + "Gaussian pre-smoothing sigma in pixels (default 2; 0 = none)")
       ->type_name("SIGMA")
-      ->check(CLI::Range(0.0, 20.0));
+      ->check(in_range({0.0, 20.0}));
   app.add_option("--weight", o.weight, prefix + "vote weight of an edge point: none (default), strength, area, strength+area")
       ->type_name("W")
       ->check(CLI::IsMember({"none", "strength", "area", "strength+area"}));

@@ -175,8 +175,11 @@ void assess_learned(const std::vector<CredSample>& samples, const LearnOptions& 
     }
     for (size_t i = 0; i < samples.size(); ++i) {
       AxisCredibility& ac = axis_result(res.assessed[i], a);
-      if (ac.trusted)
-        ac.variance = trusted_variance(p, samples[i].sigma[a], samples[i].contrast[a], samples[i].photometric);
+      if (ac.trusted) {
+        const double v = trusted_variance(p, samples[i].sigma[a], samples[i].contrast[a], samples[i].photometric);
+        ac.trusted = std::isfinite(v);
+        if (ac.trusted) ac.variance = v; else ac.variance.reset();
+      }
     }
   }
   // the prior gate (it needs the assigned variances), then the confusion of what is trusted
