@@ -115,10 +115,10 @@ ok_case
 # 5. Two records with the same frame: tilecap --out-dir and tileplan --save-plan would write both
 # to one file (tilematch then matched the wrong image); a frame number may not come twice there.
 # (Without saved files, tileplan is a per-record stage: any order, test_reliability_order.sh.)
-expect_exit 0 tileplan -q --calib calib-exact.json dup.jsonl -o dup-out.jsonl
-rm dup-out.jsonl
 { sed -n 1p frames.jsonl; sed -n 2p frames.jsonl | sed 's/"frame":1,/"frame":0,/'; } > dup.jsonl
 grep -q '"frame":0,.*"frame":0,' <(tr '\n' ' ' < dup.jsonl) || fail "dup.jsonl has no duplicate frame"
+expect_exit 0 tileplan -q --calib calib-exact.json dup.jsonl -o dup-out.jsonl
+rm dup-out.jsonl
 expect_exit 3 tileplan -q --calib calib-exact.json --save-plan dupplans dup.jsonl -o dup-out.jsonl
 expect_err "dup.jsonl:2: frame: frame 0 appears twice \(first at line 1\)"
 [ ! -e dup-out.jsonl ] || fail "tileplan wrote output"
