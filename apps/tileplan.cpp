@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
                        calib_path + " is for " + std::to_string(calib.image_width) + "x" +
                        std::to_string(calib.image_height) + " images");
     PlanRunner runner(calib, ro);
+    PlanWorkspace ws;
     auto reader = RecordReader::open(input, common.root);
     RecordOutput out(output);
     long index = 0, skipped = 0, edges = 0;
@@ -65,7 +66,7 @@ int main(int argc, char** argv) {
       try {
         if (!reader->next(rec)) break;
         const long i = index++;
-        edges += static_cast<long>(runner.process(rec, reader->where(), reader->base_dir(), i).points.size());
+        edges += static_cast<long>(runner.process(rec, reader->where(), reader->base_dir(), i, ws).points.size());
         out.write(rec);
       } catch (const InputError& e) {
         if (!common.skip_invalid) throw;

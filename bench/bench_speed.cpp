@@ -210,19 +210,26 @@ struct OurResult {
   size_t points = 0;
 };
 
+// One thread's buffers for our_frame (as a tool's worker holds them).
+struct OurWorkspace {
+  MatchWorkspace match;
+  PlanWorkspace plan;
+  PlanEdges edges;
+};
+
 // The whole in-process path for one frame.
-OurResult our_frame(const Frame& f, const CalibTable& calib, const OurConfig& cfg, cv::Mat& gray, MatchWorkspace& ws) {
+OurResult our_frame(const Frame& f, const PlanTable& table, const OurConfig& cfg, cv::Mat& gray, OurWorkspace& ws) {
   OurResult r;
   const cv::Mat* g = &f.raw;  // never alias `gray` to a frame's buffer (it is written next frame)
   if (f.bayer) {
     bayer_rggb_to_gray(f.raw, gray, BayerMethod::direct);
     g = &gray;
   }
-  thread_local PlanEdges pe;  // one per thread, reused frame after frame (as a tool's worker holds it)
-  plan_edges(*g, calib, cfg.plan, pe);
+  PlanEdges& pe = ws.edges;
+  plan_edges(*g, table, cfg.plan, ws.plan, pe);
   r.points = pe.points.size();
-  r.m = match_frame(pe, f.prior, cfg.match, &ws);
-  if (cfg.floor) refine_match_photometric(r.m, *g, *cfg.floor, cfg.match, &ws.photo, f.bayer);
+  r.m = match_frame(pe, f.prior, cfg.match, &ws.match);
+  if (cfg.floor) refine_match_photometric(r.m, *g, *cfg.floor, cfg.match, &ws.match.photo, f.bayer);
   r.c = assess_match(view_of(r.m), cfg.cred);
   return r;
 }
@@ -515,6 +522,7 @@ int main(int argc, char** argv) {
     cfg.match.timing = false;
     cfg.plan.gradients = true;  // as tilematch --calib: the points carry their gradients
     const FloorPixels floor = FloorPixels::from_calib(d.calib, cfg.match.photo.sample);
+    const PlanTable table(d.calib);
     cfg.floor = &floor;
     try {
       cfg.cred = CredibilityParams::load(share_file("credibility.json"));
@@ -522,11 +530,11 @@ int main(int argc, char** argv) {
     }
     if (a.profile_s > 0) {
       // Nothing but the whole path, frame after frame, so that a profiler sees only it.
-      MatchWorkspace ws;
+      OurWorkspace ws;
       cv::Mat gray;
       size_t done = 0;
       const double t0 = thread_cpu_ms();
-      while (thread_cpu_ms() - t0 < 1000 * a.profile_s) our_frame(d.frames[done++ % nf], d.calib, cfg, gray, ws);
+      while (thread_cpu_ms() - t0 < 1000 * a.profile_s) our_frame(d.frames[done++ % nf], table, cfg, gray, ws);
       const double per = (thread_cpu_ms() - t0) / static_cast<double>(done);
       std::cout << "profile: " << done << " frames, " << fmt(per) << " ms per frame (CPU time)\n";
       return 0;
@@ -616,7 +624,7 @@ int main(int argc, char** argv) {
     Stats b_bayer, b_sobel, b_remap, b_hough, b_peak, b_total;
     Stats n_points, n_cells, n_lines;
     ErrStats e_ours, e_base;
-    MatchWorkspace ws;
+    OurWorkspace ws;
     BaselineWork bw;
     cv::Mat gray, gray_b, alt_plan, alt_gx, alt_gy, alt_mag, alt_edges;
     Stats b_alt;
@@ -633,16 +641,17 @@ int main(int argc, char** argv) {
         t1 = thread_cpu_ms();
         s_edges.add(t1 - t0);
         t0 = thread_cpu_ms();
-        const PlanEdges pe_sep = plan_edges_from_map(em, d.calib, cfg.plan);
+        const PlanEdges pe_sep = plan_edges_from_map(em, table, cfg.plan);
         t1 = thread_cpu_ms();
         s_map.add(t1 - t0);
         t0 = thread_cpu_ms();
-        const PlanEdges pe = plan_edges(f.gray, d.calib, cfg.plan);
+        PlanEdges pe, pe_ng;  // fresh per frame, as PlanRunner returns them
+        plan_edges(f.gray, table, cfg.plan, ws.plan, pe);
         t1 = thread_cpu_ms();
         s_fused.add(t1 - t0);
         n_points.add(static_cast<double>(pe.points.size()));
         t0 = thread_cpu_ms();
-        const PlanEdges pe_ng = plan_edges(f.gray, d.calib, plan_noguard);
+        plan_edges(f.gray, table, plan_noguard, ws.plan, pe_ng);
         t1 = thread_cpu_ms();
         s_fused_noguard.add(t1 - t0);
         (void)pe_ng;
@@ -651,7 +660,7 @@ int main(int argc, char** argv) {
         MatchOptions mo = cfg.match;
         mo.timing = true;
         t0 = thread_cpu_ms();
-        const MatchResult m = match_frame(pe, f.prior, mo, &ws);
+        const MatchResult m = match_frame(pe, f.prior, mo, &ws.match);
         t1 = thread_cpu_ms();
         s_match.add(t1 - t0);
         s_quant.add(std::max(0.0, m.time.total - m.time.hough - m.time.modspace - m.time.refine));
@@ -666,7 +675,7 @@ int main(int argc, char** argv) {
             po.photometric = mode;
             MatchResult mr = m;
             const double ta = thread_cpu_ms();
-            refine_match_photometric(mr, f.gray, floor, po, &ws.photo, f.bayer);
+            refine_match_photometric(mr, f.gray, floor, po, &ws.match.photo, f.bayer);
             return std::pair{mr.photometric.has_value(), thread_cpu_ms() - ta};
           };
           const auto [refined, auto_ms] = refine_timed(mo.photometric);
@@ -681,7 +690,7 @@ int main(int argc, char** argv) {
         s_cred.add(t1 - t0);
         (void)c;
         // whole path in one go (for the answers; its time is measured in the stream below)
-        const OurResult r = our_frame(f, d.calib, cfg, gray, ws);
+        const OurResult r = our_frame(f, table, cfg, gray, ws);
         if (pass == 0) add_err(e_ours, r.m.ok, r.m.pose, f);
         if (pass == 0 && a.verbose)
           std::fprintf(stderr, "frame %ld: ok %d dx %+.4f dy %+.4f dth %+.4f deg  prior dth %+.3f  points %zu\n", f.id,
@@ -721,7 +730,7 @@ int main(int argc, char** argv) {
     for (int pass = 0; pass < a.passes; ++pass) {
       for (size_t i = 0; i < nf; ++i) {
         const double t0 = thread_cpu_ms();
-        const OurResult r = our_frame(d.frames[i], d.calib, cfg, gray, ws);
+        const OurResult r = our_frame(d.frames[i], table, cfg, gray, ws);
         s_total.add(thread_cpu_ms() - t0);
         (void)r;
       }
@@ -808,7 +817,7 @@ int main(int argc, char** argv) {
     constexpr int kRounds = 5;
     std::map<int, double> fps_ours, fps_base, cores_used;
     std::map<int, Stats> fo_rounds, cores_rounds;
-    std::map<int, std::vector<MatchWorkspace>> wss;
+    std::map<int, std::vector<OurWorkspace>> wss;
     std::map<int, std::vector<cv::Mat>> grays;
     for (int n : tcounts) wss[n].resize(static_cast<size_t>(n)), grays[n].resize(static_cast<size_t>(n));
     Stats ratios;
@@ -818,7 +827,7 @@ int main(int argc, char** argv) {
         fo_rounds[n].add(throughput(
             nf, a.passes, n,
             [&](int t, size_t i) {
-              our_frame(d.frames[i], d.calib, cfg, grays[n][static_cast<size_t>(t)], wss[n][static_cast<size_t>(t)]);
+              our_frame(d.frames[i], table, cfg, grays[n][static_cast<size_t>(t)], wss[n][static_cast<size_t>(t)]);
             },
             &cores));
         cores_rounds[n].add(cores);
@@ -858,11 +867,12 @@ int main(int argc, char** argv) {
       const size_t ns = std::min<size_t>(nf, 20);
       auto time_ours = [&](const CalibTable& cal, const OurConfig& c, Stats& pts) {
         Stats st;
-        MatchWorkspace w2;
+        const PlanTable t2(cal);
+        OurWorkspace w2;
         cv::Mat g2;
         for (size_t i = 0; i < ns; ++i) {
           const double t0 = thread_cpu_ms();
-          const OurResult r = our_frame(d.frames[i], cal, c, g2, w2);
+          const OurResult r = our_frame(d.frames[i], t2, c, g2, w2);
           st.add(thread_cpu_ms() - t0);
           pts.add(static_cast<double>(r.points));
         }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include <opencv2/core.hpp>
 
@@ -388,6 +389,25 @@ TEST_CASE("plan: the fast fused pass gives exactly the reference's edge points o
   CHECK(cut_pts.points.size() < def.points.size());
   CHECK(plan_edges(gray, table, PlanOptions{}).points.size() == def.points.size());
   CHECK(plan_edges(gray, cut, PlanOptions{}).points.size() == cut_pts.points.size());
+
+  // One workspace across both tables' PlanTables, back and forth: the workspace holds buffers
+  // only, each call follows the table handed in.
+  const PlanTable pt(table), pt_cut(cut);
+  PlanWorkspace ws;
+  PlanEdges e;
+  for (int round = 0; round < 2; ++round) {
+    plan_edges(gray, pt_cut, PlanOptions{}, ws, e);
+    CHECK(e.points.size() == cut_pts.points.size());
+    plan_edges(gray, pt, PlanOptions{}, ws, e);
+    CHECK(e.points.size() == def.points.size());
+  }
+  // a table built without gradients refuses options that want them
+  const PlanTable no_gradients(table, false);
+  PlanOptions want;
+  want.gradients = true;
+  CHECK_THROWS_AS(plan_edges(gray, no_gradients, want, ws, e), std::logic_error);
+  plan_edges(gray, no_gradients, PlanOptions{}, ws, e);
+  CHECK(e.points.size() == def.points.size());
 }
 
 TEST_CASE("plan: filling one PlanEdges frame after frame gives each frame's own points") {
@@ -404,6 +424,8 @@ TEST_CASE("plan: filling one PlanEdges frame after frame gives each frame's own 
   PlanOptions with_gradients;
   with_gradients.gradients = true;
   const PlanOptions without_gradients;
+  const PlanTable plan_table(table);
+  PlanWorkspace ws;
   PlanEdges reused;
   struct Step {
     const cv::Mat* image;
@@ -412,7 +434,7 @@ TEST_CASE("plan: filling one PlanEdges frame after frame gives each frame's own 
   size_t previous = 0;
   for (const Step& st : {Step{&busy, &with_gradients}, Step{&quiet, &with_gradients}, Step{&busy, &without_gradients}}) {
     PlanStats a, b;
-    plan_edges(*st.image, table, *st.options, reused, &a);
+    plan_edges(*st.image, plan_table, *st.options, ws, reused, &a);
     const PlanEdges fresh = plan_edges(*st.image, table, *st.options, &b);
     REQUIRE(reused.points.size() == fresh.points.size());
     CHECK(reused.points.size() != previous);  // the frames differ, so a stale size would show

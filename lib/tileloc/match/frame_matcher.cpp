@@ -31,8 +31,9 @@ FrameMatcher::FrameMatcher(const FrameMatcherOptions& opt, fs::path base_dir)
 
 // heading: the prior's, for the direction filter of the in-process edges
 // gray: receives the frame's gray image when it is at hand (in-process edges)
-PlanEdges FrameMatcher::edges_of(Json& rec, const Where& w, long index, double heading, cv::Mat* gray) const {
-  if (runner_) return runner_->process(rec, w, base_dir_, index, heading, gray);
+PlanEdges FrameMatcher::edges_of(Json& rec, const Where& w, long index, double heading, PlanWorkspace& ws,
+                                  cv::Mat* gray) const {
+  if (runner_) return runner_->process(rec, w, base_dir_, index, ws, heading, gray);
   if (!has_field(rec, "plan.image"))
     throw InputError(w.file, w.line, "plan.image",
                      has_field(rec, "image") ? "missing (a frame record: give --calib to find its edges in-process)"
@@ -66,12 +67,12 @@ PlanEdges FrameMatcher::edges_of(Json& rec, const Where& w, long index, double h
 }
 
 MatchResult FrameMatcher::match(Json& rec, const Where& w, long index, const Pose2& prior,
-                                const std::optional<std::array<double, 9>>& prior_cov, MatchWorkspace& ws) const {
+                                const std::optional<std::array<double, 9>>& prior_cov, FrameWorkspace& ws) const {
   cv::Mat gray;
-  const PlanEdges e = edges_of(rec, w, index, prior.theta, floor_ ? &gray : nullptr);
-  MatchResult r = match_frame(e, prior, opt_.match, &ws);
+  const PlanEdges e = edges_of(rec, w, index, prior.theta, ws.plan, floor_ ? &gray : nullptr);
+  MatchResult r = match_frame(e, prior, opt_.match, &ws.match);
   if (floor_)
-    refine_match_photometric(r, gray, *floor_, opt_.match, &ws.photo,
+    refine_match_photometric(r, gray, *floor_, opt_.match, &ws.match.photo,
                              frame_pixel_format(rec, w) == PixelFormat::bayer_rggb8);
   r.prior_cov = prior_cov;
   rec["match"] = to_json(r, opt_.match);

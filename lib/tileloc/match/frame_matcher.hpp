@@ -27,6 +27,12 @@ struct FrameMatcherOptions {
   bool use_polarity = true;           // read plan.gradient_image when a record names one
 };
 
+// One thread's buffers for FrameMatcher::match, owned by the caller (one per thread).
+struct FrameWorkspace {
+  MatchWorkspace match;
+  PlanWorkspace plan;  // the in-process edges (with a calibration)
+};
+
 class FrameMatcher {
  public:
   // Creates the overlay directory (IoError when that fails). base_dir: where the records' relative
@@ -36,11 +42,11 @@ class FrameMatcher {
   // is recorded with it. Throws InputError for a bad record or image. The workspace is the
   // caller's, one per thread.
   MatchResult match(Json& rec, const Where& w, long index, const Pose2& prior,
-                    const std::optional<std::array<double, 9>>& prior_cov, MatchWorkspace& ws) const;
+                    const std::optional<std::array<double, 9>>& prior_cov, FrameWorkspace& ws) const;
   const MatchOptions& match_options() const { return opt_.match; }
 
  private:
-  PlanEdges edges_of(Json& rec, const Where& w, long index, double heading, cv::Mat* gray) const;
+  PlanEdges edges_of(Json& rec, const Where& w, long index, double heading, PlanWorkspace& ws, cv::Mat* gray) const;
   void write_pictures(const Json& rec, long index, const PlanEdges& e, const MatchResult& r) const;
 
   FrameMatcherOptions opt_;

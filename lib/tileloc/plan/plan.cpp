@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
 
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
@@ -39,11 +40,9 @@ cv::Vec2f floor_at_subpixel(const cv::Mat& F, int u, int v, float du, float dv) 
 // points' floor gradients (PlanOptions::gradients): only the sign of a gradient's component along
 // a grid normal is used, and the Jacobian turns by a fraction of a degree across a block, while
 // the per-pixel central differences cost four table reads per point (0.2 ms per frame).
-// Built once per table and cached per thread like the floor bits below.
+// Built once per table (PlanTable).
 constexpr int kJacobianBlock = 8;
 struct JacobianBlocks {
-  const uchar* data = nullptr;  // image_to_floor buffer this was built from
-  cv::Mat hold;                 // keeps that buffer alive, so its address cannot be reused
   int w = 0, h = 0, bw = 0, bh = 0;
   std::vector<cv::Vec4f> J;  // per block (xu, xv, yu, yv); NaN when no pixel of it has the four neighbours
   const cv::Vec4f& at(int u, int v) const {
@@ -80,41 +79,18 @@ void build_jacobian_blocks(const cv::Mat& F, JacobianBlocks& jb) {
     }
 }
 
-// What build(table, T&) makes of calib's table, cached per thread for the last table seen (T has
-// the members data, hold, w, h). The cache holds a reference to the table's buffer: while it
-// lives no other table can be allocated at the same address, so "same data pointer" means "same
-// table" (tables are not modified after loading). Tables over foreign, non-reference-counted
-// memory are built into scratch on every call.
-template <class T, class Build>
-const T& cached_for_table(const CalibTable& calib, T& scratch, Build build) {
-  thread_local T cache;
-  const cv::Mat& F = calib.image_to_floor;
-  if (F.u == nullptr) {
-    build(F, scratch);
-    return scratch;
-  }
-  if (cache.data != F.data || cache.w != F.cols || cache.h != F.rows) {
-    cache.hold = F;
-    cache.data = F.data;
-    build(F, cache);
-  }
-  return cache;
-}
-
-const JacobianBlocks& jacobian_blocks_of(const CalibTable& calib, JacobianBlocks& scratch) {
-  return cached_for_table(calib, scratch, build_jacobian_blocks);
-}
-
 // Maps accepted edge pixels to floor points: the part shared by the fused and the generic path.
 class PointSink {
  public:
-  PointSink(const CalibTable& calib, const PlanOptions& opt, EdgeThresholds thr, PlanEdges& out, PlanStats& st)
+  // blocks: the table's Jacobian blocks when opt.gradients, else null.
+  PointSink(const CalibTable& calib, const JacobianBlocks* blocks, const PlanOptions& opt, EdgeThresholds thr,
+            PlanEdges& out, PlanStats& st)
       : F_(calib.image_to_floor), opt_(opt), out_(out), st_(st),
         filter_(opt.edges.direction_tolerance > 0 && opt.edges.heading
                     ? DirectionFilter(*opt.edges.heading, opt.edges.direction_tolerance)
                     : DirectionFilter()),
         need_jacobian_(filter_.enabled() || opt.weight_area),
-        blocks_(opt.gradients ? &jacobian_blocks_of(calib, blocks_scratch_) : nullptr),
+        blocks_(blocks),
         inv_cell2_(1.0 / (calib.plan.cell * calib.plan.cell)),
         inv_high_(thr.high > 0 ? 1.0 / thr.high : 0.0) {}
 
@@ -196,7 +172,6 @@ class PointSink {
   PlanStats& st_;
   DirectionFilter filter_;
   bool need_jacobian_;
-  JacobianBlocks blocks_scratch_;  // for a table over foreign memory (not cached)
   const JacobianBlocks* blocks_;
   double inv_cell2_, inv_high_;
 };
@@ -217,8 +192,6 @@ constexpr int kWord = 64;
 inline int words_of(int w) { return w > 2 ? (w - 2 + kWord - 1) / kWord : 0; }
 
 struct FloorBits {
-  const uchar* data = nullptr;  // image_to_floor buffer this was built from
-  cv::Mat hold;                 // keeps that buffer alive, so its address cannot be reused
   int w = 0, h = 0, nw = 0;
   std::vector<uint64_t> bits;   // h * nw
   std::vector<int> lo, hi;      // per row: first pixel with a floor point and one past the last (lo >= hi: none)
@@ -244,11 +217,6 @@ void build_floor_bits(const cv::Mat& F, FloorBits& fb) {
     fb.lo[static_cast<size_t>(v)] = lo;
     fb.hi[static_cast<size_t>(v)] = hi;
   }
-}
-
-// The floor bits of calib's table, cached per thread (cached_for_table).
-const FloorBits& floor_bits_of(const CalibTable& calib, FloorBits& scratch) {
-  return cached_for_table(calib, scratch, build_floor_bits);
 }
 
 // The 3x3 Sobel gradient of g at (u, v), 1 <= u < cols - 1, 1 <= v < rows - 1 (detect_edges'
@@ -382,9 +350,50 @@ void check_sizes(const cv::Mat& gray, const CalibTable& calib, const PlanOptions
                      std::to_string(m.rows));
 }
 
+// The table's image_to_floor as plan_edges needs it (check_sizes' test of the table).
+bool table_usable(const CalibTable& calib) {
+  const cv::Mat& F = calib.image_to_floor;
+  return F.type() == CV_32FC2 && F.rows == calib.image_height && F.cols == calib.image_width;
+}
+
+}  // namespace
+
+struct PlanTable::Derived {
+  FloorBits floor;
+  JacobianBlocks jacobian;
+  bool gradients = false;  // jacobian was built
+};
+
+PlanTable::PlanTable(const CalibTable& calib, bool gradients) : calib_(&calib) {
+  auto d = std::make_unique<Derived>();
+  // A table of the wrong type or size is left empty: plan_edges' size check rejects it per frame.
+  if (table_usable(calib)) {
+    build_floor_bits(calib.image_to_floor, d->floor);
+    if (gradients) build_jacobian_blocks(calib.image_to_floor, d->jacobian);
+    d->gradients = gradients;
+  }
+  derived_ = std::move(d);
+}
+PlanTable::~PlanTable() = default;
+PlanTable::PlanTable(PlanTable&&) noexcept = default;
+PlanTable& PlanTable::operator=(PlanTable&&) noexcept = default;
+
+namespace {
+// The table's Jacobian blocks when the options want gradients, else null.
+const JacobianBlocks* jacobian_for(const PlanTable& table, const PlanOptions& opt) {
+  if (!opt.gradients) return nullptr;
+  if (!table.derived().gradients)
+    throw std::logic_error("plan_edges: PlanOptions::gradients on a PlanTable built without gradients");
+  return &table.derived().jacobian;
+}
 }  // namespace
 
 PlanEdges plan_edges_from_map(const EdgeMap& e, const CalibTable& calib, const PlanOptions& opt, PlanStats* stats) {
+  return plan_edges_from_map(e, PlanTable(calib, opt.gradients), opt, stats);
+}
+
+PlanEdges plan_edges_from_map(const EdgeMap& e, const PlanTable& table, const PlanOptions& opt, PlanStats* stats) {
+  const CalibTable& calib = table.calib();
   PlanStats local;
   PlanStats& st = stats ? *stats : local;
   const auto t0 = std::chrono::steady_clock::now();
@@ -395,7 +404,7 @@ PlanEdges plan_edges_from_map(const EdgeMap& e, const CalibTable& calib, const P
   if (e.strength.size() != cv::Size(calib.image_width, calib.image_height))
     calib.check_image_size(e.strength.cols, e.strength.rows, "image");
   out.points.reserve(static_cast<size_t>(e.count));
-  PointSink sink(calib, opt, e.thresholds, out, st);
+  PointSink sink(calib, jacobian_for(table, opt), opt, e.thresholds, out, st);
   const bool thin = e.thin;
   size_t k = 0;  // thin: the index of the pixel's entry in e.offset
   const cv::Mat& F = calib.image_to_floor;
@@ -419,40 +428,30 @@ PlanEdges plan_edges_from_map(const EdgeMap& e, const CalibTable& calib, const P
 }
 
 PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt, PlanStats* stats) {
+  const PlanTable table(calib, opt.gradients);
+  PlanWorkspace ws;
   PlanEdges out;
-  plan_edges(gray, calib, opt, out, stats);
+  plan_edges(gray, table, opt, ws, out, stats);
   return out;
 }
 
-namespace {
-// The fused pass's scratch, one per worker thread: a frame in steady state touches no fresh
-// memory (fresh pages cost a page fault each; with the smoothed image and the point arrays
-// allocated per frame, a loop over frames ran at 4.0 ms per frame instead of 2.3).
-struct FusedScratch {
-  cv::Mat smoothed;
-  std::vector<int16_t> parts;
-  std::vector<uint64_t> acc, strong, tmp;
-};
-}  // namespace
-
-void plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt, PlanEdges& out,
-                PlanStats* stats) {
+void plan_edges(const cv::Mat& gray, const PlanTable& table, const PlanOptions& opt, PlanWorkspace& ws,
+                PlanEdges& out, PlanStats* stats) {
+  const CalibTable& calib = table.calib();
   check_sizes(gray, calib, opt);
   PlanStats local;
   PlanStats& st = stats ? *stats : local;
   if (opt.edges.detector != EdgeDetector::sobel) {
     const auto t0 = std::chrono::steady_clock::now();
-    thread_local EdgeMap e;  // one per worker thread, its buffers reused frame after frame
-    detect_edges_into(gray, opt.edges, e);
+    detect_edges_into(gray, opt.edges, ws.edges);
     const double edges_ms = ms_since(t0);
-    out = plan_edges_from_map(e, calib, opt, &st);
+    out = plan_edges_from_map(ws.edges, table, opt, &st);
     st.edges_ms = edges_ms;
     return;
   }
   const auto t0 = std::chrono::steady_clock::now();
   st = PlanStats{};
-  thread_local FusedScratch scratch_buffers;
-  FusedScratch& sb = scratch_buffers;
+  PlanWorkspace& sb = ws;
   const cv::Mat& g = smooth_for_edges(gray, opt.edges, sb.smoothed);
   const EdgeThresholds thr = resolve_thresholds_smoothed(g, opt.edges);
   st.thresholds = thr;
@@ -470,10 +469,9 @@ void plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions&
   out.points.clear();
   out.gradient.clear();
   out.points.reserve(32768);
-  PointSink sink(calib, opt, thr, out, st);
+  PointSink sink(calib, jacobian_for(table, opt), opt, thr, out, st);
   const int w = g.cols, h = g.rows;
-  FloorBits scratch;
-  const FloorBits& fb = floor_bits_of(calib, scratch);
+  const FloorBits& fb = table.derived().floor;
   const int nw = fb.nw, nblk = nw * (kWord / kBlock);
   // Ring of the horizontal Sobel parts of three rows; padded so full blocks can be read past the
   // row's end (those lanes are cleared by the block's valid-pixel mask).
@@ -633,7 +631,8 @@ std::string path_relative_to(const fs::path& p, const fs::path& base) {
   return (rel.empty() ? ap : rel).generic_string();
 }
 
-PlanRunner::PlanRunner(const CalibTable& calib, PlanRunOptions opt) : calib_(calib), opt_(std::move(opt)) {
+PlanRunner::PlanRunner(const CalibTable& calib, PlanRunOptions opt)
+    : calib_(calib), opt_(std::move(opt)), table_(calib_, opt_.plan.gradients) {
   for (const fs::path& d : {opt_.save_plan_dir, opt_.preview_dir}) {
     if (d.empty()) continue;
     std::error_code ec;
@@ -644,8 +643,8 @@ PlanRunner::PlanRunner(const CalibTable& calib, PlanRunOptions opt) : calib_(cal
     calib_.check_image_size(opt_.plan.edges.mask.cols, opt_.plan.edges.mask.rows, "mask");
 }
 
-PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_dir, long index, double heading,
-                              cv::Mat* gray) {
+PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_dir, long index, PlanWorkspace& ws,
+                              double heading, cv::Mat* gray) const {
   const auto t0 = std::chrono::steady_clock::now();
   PlanOptions po = opt_.plan;
   if (po.edges.direction_tolerance > 0)
@@ -661,7 +660,8 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
   const double load_ms = ms_since(t0);
 
   PlanStats st;
-  PlanEdges edges = plan_edges(fi.gray, calib_, po, &st);
+  PlanEdges edges;
+  plan_edges(fi.gray, table_, po, ws, edges, &st);
 
   const auto t1 = std::chrono::steady_clock::now();
   char name[64];
@@ -670,13 +670,13 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
     std::snprintf(name, sizeof name, "plan-%06lld.pgm", frame);
     const fs::path p = opt_.save_plan_dir / name;
     const bool gradients = po.gradients && edges.gradient.size() == edges.points.size();
-    plan_edges_to_image(edges, plan_image_, gradients ? &gradient_image_ : nullptr);
-    write_image(p, plan_image_);
+    plan_edges_to_image(edges, ws.plan_image, gradients ? &ws.gradient_image : nullptr);
+    write_image(p, ws.plan_image);
     image_rel = path_relative_to(p, base_dir);
     if (gradients) {
       std::snprintf(name, sizeof name, "grad-%06lld.pgm", frame);
       const fs::path q = opt_.save_plan_dir / name;
-      write_image(q, gradient_image_);
+      write_image(q, ws.gradient_image);
       gradient_rel = path_relative_to(q, base_dir);
     }
   }

@@ -8,8 +8,11 @@
 // cells its pixel covers (|det J| / cell^2, J = local Jacobian of image -> floor), so the votes
 // add up as those of a full remap; by default every edge pixel is one vote.
 #include <filesystem>
+#include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -38,21 +41,52 @@ struct PlanStats {
   double plan_ms = 0;          // mapping to the floor
 };
 
-// Gray frame -> plan-view edge points. The sobel detector runs as one fused integer pass
-// (gradient, dual threshold, mask, strong-edge guard, table lookup) whose points, weights and
-// counts equal those of detect_edges() + plan_edges_from_map() bit for bit; other detectors go
-// through detect_edges(). Its scratch (the smoothed image, the bit rows) is kept per thread, so a
-// loop over frames into one PlanEdges (the second overload) allocates nothing in steady state.
-// The pass keeps, per thread, which pixels of the last table it saw have
-// a floor point (built on first use, a few ms, recognised by the table's buffer, which the cache
-// holds on to): do not modify a table's image_to_floor in place after using it here (clone it).
+// A calibration table made ready for plan_edges: what the fused pass derives from the table
+// (which pixels have a floor point, as bit rows; with gradients, the image-to-floor Jacobian per
+// 8x8 pixel block for the points' floor gradients), computed once here (a few ms). Read-only
+// afterwards, so threads share one. It refers to calib, which must outlive it unchanged.
+class PlanTable {
+ public:
+  // gradients: also build what PlanOptions::gradients needs (plan_edges throws std::logic_error
+  // for such options on a table built without).
+  explicit PlanTable(const CalibTable& calib, bool gradients = true);
+  ~PlanTable();
+  PlanTable(PlanTable&&) noexcept;
+  PlanTable& operator=(PlanTable&&) noexcept;
+  const CalibTable& calib() const { return *calib_; }
+
+  struct Derived;  // defined in plan.cpp
+  const Derived& derived() const { return *derived_; }
+
+ private:
+  const CalibTable* calib_;
+  std::unique_ptr<const Derived> derived_;
+};
+
+// One thread's reusable buffers for the plan stage, owned by the caller and never shared between
+// threads: a loop over frames through one workspace touches no fresh memory in steady state.
+struct PlanWorkspace {
+  cv::Mat smoothed;                        // the fused pass: the smoothed image
+  std::vector<int16_t> parts;              // its rows' horizontal Sobel parts
+  std::vector<uint64_t> acc, strong, tmp;  // its accepted and strong bit rows
+  EdgeMap edges;                           // the other detectors' edge map
+  cv::Mat plan_image, gradient_image;      // PlanRunner's --save-plan images
+};
+
+// Gray frame -> plan-view edge points, into out, whose buffers are reused. The sobel detector
+// runs as one fused integer pass (gradient, dual threshold, mask, strong-edge guard, table lookup)
+// whose points, weights and counts equal those of detect_edges() + plan_edges_from_map() bit for
+// bit; other detectors go through detect_edges().
 // Throws InputError when the image size does not match the table (or the mask).
+void plan_edges(const cv::Mat& gray, const PlanTable& table, const PlanOptions& opt, PlanWorkspace& ws,
+                PlanEdges& out, PlanStats* stats = nullptr);
+// The same with a PlanTable and a workspace of its own (a few ms more per call: for one-off use).
 PlanEdges plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt,
                      PlanStats* stats = nullptr);
-// The same into out, whose buffers are reused (a loop over frames then allocates nothing).
-void plan_edges(const cv::Mat& gray, const CalibTable& calib, const PlanOptions& opt, PlanEdges& out,
-                PlanStats* stats = nullptr);
 // An edge map (any detector) -> plan-view edge points.
+PlanEdges plan_edges_from_map(const EdgeMap& edges, const PlanTable& table, const PlanOptions& opt,
+                              PlanStats* stats = nullptr);
+// The same with a PlanTable of its own.
 PlanEdges plan_edges_from_map(const EdgeMap& edges, const CalibTable& calib, const PlanOptions& opt,
                               PlanStats* stats = nullptr);
 
@@ -77,7 +111,9 @@ struct PlanRunOptions {
 
 class PlanRunner {
  public:
-  // Creates the output directories (IoError when that fails).
+  // Creates the output directories (IoError when that fails) and the PlanTable of calib, which
+  // must outlive the runner unchanged. process() is const: threads share one runner, each with
+  // its own workspace.
   PlanRunner(const CalibTable& calib, PlanRunOptions opt);
   // Adds (or replaces) rec["plan"], keeping every other field; returns the edge points.
   // index: the record's position in its input (names the images when the record has no
@@ -85,13 +121,13 @@ class PlanRunner {
   // relative to it. Throws InputError "file:line: field: ..." for bad records/images.
   // heading: the robot's world heading for the direction filter; NaN = the record's prior.theta.
   // gray: when given, receives the frame's gray image (tilematch's photometric refinement).
-  PlanEdges process(Json& rec, const Where& w, const std::filesystem::path& base_dir, long index,
-                    double heading = std::numeric_limits<double>::quiet_NaN(), cv::Mat* gray = nullptr);
+  PlanEdges process(Json& rec, const Where& w, const std::filesystem::path& base_dir, long index, PlanWorkspace& ws,
+                    double heading = std::numeric_limits<double>::quiet_NaN(), cv::Mat* gray = nullptr) const;
 
  private:
   const CalibTable& calib_;
   PlanRunOptions opt_;
-  cv::Mat plan_image_, gradient_image_;  // --save-plan: one buffer each for every frame's images
+  PlanTable table_;
 };
 
 // p relative to base when both are on the same root (lexically, after making them absolute),

@@ -73,7 +73,7 @@ void run_sequential(RecordReader& in, const FrameMatcher& matcher, const RunMatc
     tracker.emplace(t.odometry, t.start, std::nullopt, t.noise, t.start_cov);
     tracker->set_gate_reset(t.gate_reset, t.gate_reset_time);
   }
-  MatchWorkspace ws;
+  FrameWorkspace ws;
   long index = 0;
   for (;;) {
     Job j;
@@ -123,7 +123,7 @@ class ParallelRun {
 
   void run(RecordReader& in, InvalidRecords& invalid) {
     std::vector<std::thread> workers;
-    std::vector<MatchWorkspace> ws(static_cast<size_t>(threads_));
+    std::vector<FrameWorkspace> ws(static_cast<size_t>(threads_));
     for (int t = 0; t < threads_; ++t) workers.emplace_back([this, &ws, t] { work(ws[static_cast<size_t>(t)]); });
     std::thread writer([this] { write(); });
     std::exception_ptr read_error;
@@ -168,7 +168,7 @@ class ParallelRun {
     }
   }
 
-  void work(MatchWorkspace& ws) {
+  void work(FrameWorkspace& ws) {
     for (;;) {
       Job* j = nullptr;
       {
