@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
                        calib_path + " is for " + std::to_string(calib.image_width) + "x" +
                        std::to_string(calib.image_height) + " images");
     PlanRunner runner(calib, ro);
+    PlanWorkspace ws;
     auto reader = RecordReader::open(input, common.root);
     RecordOutput out(output);
     long index = 0, skipped = 0, edges = 0;
@@ -71,7 +72,7 @@ int main(int argc, char** argv) {
         const long long frame = require_frame_id(rec, reader->where()).frame;
         if (!save_plan.empty() || !preview.empty()) frames.check(frame, reader->where());  // files named by frame
         const long i = index++;
-        edges += static_cast<long>(runner.process(rec, reader->where(), reader->base_dir(), i).points.size());
+        edges += static_cast<long>(runner.process(rec, reader->where(), reader->base_dir(), i, ws).points.size());
         out.write(rec);
       } catch (const InputError& e) {
         if (!common.skip_invalid) throw;
