@@ -1,5 +1,7 @@
 #include "tileloc/cred/credibility.hpp"
 
+#include "tileloc/core/tile_lengths.hpp"
+
 #include <Eigen/Core>
 
 #include <algorithm>
@@ -382,7 +384,7 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, doub
   if (p.baseline != CredibilityBaseline::none) g = &(without_baseline = subtract_baseline(f, p.baseline));
   a.rms = credibility_rms(*g, peak_index);
   a.mse = credibility_mse(*g, peak_index);
-  if (g->period > 0) a.rival = credibility_rival(*g, peak_index, kRivalSeparation, rival_window);
+  if (g->period > 0) a.rival = credibility_rival(*g, peak_index, tile_length(kRivalSeparation, g->period), rival_window);
   a.trusted = passes_thresholds(a.rms, a.mse, contrast, a.rival, polarity, p);
   if (a.trusted) a.variance = p.variance;
   return a;

@@ -58,7 +58,9 @@ double credibility_rival(const ConfidenceFunction& f, size_t peak_index, double 
 // when the gate is off or either value is missing.
 double rival_window(double prior_variance, double fit_sigma, double gate);
 // The separation credibility_rival() uses for the offset functions: beyond the peak's own
-// shoulders (the confidence functions are smoothed over +-18 mm by default).
+// shoulders (the confidence functions are smoothed over +-18 mm at a 12 in tile by default).
+// At a 12 in tile; a function of another period gets tile_length(kRivalSeparation, period)
+// (0.098 of its period).
 inline constexpr double kRivalSeparation = 0.03;  // m
 // Largest |exponent| of the variance model a parameter file may hold.
 inline constexpr double kMaxVarianceExponent = 8;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <type_traits>
+#include <utility>
 
 #include <Eigen/Dense>
 #include <opencv2/core/hal/intrin.hpp>
@@ -14,6 +15,7 @@
 #include "tileloc/core/errors.hpp"
 #include "tileloc/match/pose.hpp"
 #include "tileloc/core/stopwatch.hpp"
+#include "tileloc/core/tile_lengths.hpp"
 
 namespace tileloc {
 
@@ -63,11 +65,11 @@ struct Refined {
 // under a quarter of the other's weight (one edge hidden) gets the plain Tukey step.
 double balanced_offset(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
                        size_t begin, size_t end, bool x_family, double theta, double r, double P, double band,
-                       std::vector<double>& hist) {
+                       double side, std::vector<double>& hist) {
   // With the heading fixed a change of offset shifts every residual alike, so the residuals are
-  // binned once (0.1 mm bins, out to 5 mm past the band: the reach of the search) and the
-  // search runs on the bins.
-  constexpr double kBin = 1e-4, kReach = 0.005;
+  // binned once (0.1 mm bins, out to 5 mm past the band: the reach of the search; both at a
+  // 12 in tile, scaled with the tile's side) and the search runs on the bins.
+  const double kBin = tile_length(1e-4, side), kReach = tile_length(0.005, side);
   const double R = band + kReach;
   const int nb = static_cast<int>(std::ceil(2 * R / kBin));
   hist.assign(static_cast<size_t>(nb), 0.0);
@@ -325,7 +327,7 @@ bool refine_pair(const std::vector<float>& X, const std::vector<float>& Y, const
   // A Newton step longer than this (the heading weighed over a 1 m lever arm) is not trusted;
   // the reweighting step is taken instead. The pass starts from a converged single-line fit,
   // so its steps are a fraction of a millimetre.
-  constexpr double kMaxNewtonStep = 0.005;
+  const double kMaxNewtonStep = tile_length(0.005, tile_side(o.grid));  // m at a 12 in tile
   Mat5 m;
   Vec5 b, step;
   for (int it = 0; it < o.refine_iterations; ++it) {
@@ -425,13 +427,13 @@ SingleSums single_sums(const std::vector<float>& X, const std::vector<float>& Y,
 struct LineEvidenceValues {
   double contrast = kNaN, polarity = kNaN;
 };
-constexpr double kContrastEdgeZone = 0.004;      // m, half-width of the zone around each edge
+constexpr double kContrastEdgeZone = 0.004;      // m at a 12 in tile: half-width of the zone around each edge
 constexpr double kContrastBackgroundOuter = 1.8;  // inlier bands: outer edge of the background zone
 template <bool x_family>
 LineEvidenceValues line_evidence(const std::vector<float>& X, const std::vector<float>& Y, const std::vector<float>& W,
                                  const std::vector<float>& S, size_t begin, size_t end, double cs, double sn, double r,
-                                 double h, double P, double band) {
-  const double a = kContrastEdgeZone, outer = kContrastBackgroundOuter * band;
+                                 double h, double P, double band, double side) {
+  const double a = tile_length(kContrastEdgeZone, side), outer = kContrastBackgroundOuter * band;
   const bool signs = S.size() >= end;
   // Single precision, branch-free (four points per SSE register), as pair_sums.
   const float csf = static_cast<float>(cs), snf = static_cast<float>(sn), rf = static_cast<float>(r);
@@ -805,8 +807,8 @@ Refined fit_grid(const PlanEdges& e, bool weighted, double theta, double rx, dou
     if (std::abs(dt) < 1e-6 && std::abs(d1) < 1e-6 && std::abs(d2) < 1e-6) break;  // 0.00006 deg, 1 um
   }
   if (o.balance_sides && final_pass) {  // single-line model, or the pair model failed
-    if (res.nx >= 10) res.rx = balanced_offset(X, Y, W, 0, n_x, true, res.theta, res.rx, Px, band, ws.side_hist);
-    if (res.ny >= 10) res.ry = balanced_offset(X, Y, W, n_x, n_all, false, res.theta, res.ry, Py, band, ws.side_hist);
+    if (res.nx >= 10) res.rx = balanced_offset(X, Y, W, 0, n_x, true, res.theta, res.rx, Px, band, tile_side(o.grid), ws.side_hist);
+    if (res.ny >= 10) res.ry = balanced_offset(X, Y, W, n_x, n_all, false, res.theta, res.ry, Py, band, tile_side(o.grid), ws.side_hist);
   }
   return res;
 }
@@ -822,9 +824,9 @@ Refined refine_grid(const PlanEdges& e, bool weighted, double theta, double rx, 
     const auto& Y = ws.in_y;
     const auto& W = ws.in_w;
     const LineEvidenceValues vx =
-        line_evidence<true>(X, Y, W, ws.in_g, 0, r.sel_x, cs, sn, r.rx, r.hx, o.grid.period_x, band);
+        line_evidence<true>(X, Y, W, ws.in_g, 0, r.sel_x, cs, sn, r.rx, r.hx, o.grid.period_x, band, tile_side(o.grid));
     const LineEvidenceValues vy =
-        line_evidence<false>(X, Y, W, ws.in_g, r.sel_x, r.sel_all, cs, sn, r.ry, r.hy, o.grid.period_y, band);
+        line_evidence<false>(X, Y, W, ws.in_g, r.sel_x, r.sel_all, cs, sn, r.ry, r.hy, o.grid.period_y, band, tile_side(o.grid));
     r.contrast_x = vx.contrast, r.polarity_x = vx.polarity;
     r.contrast_y = vy.contrast, r.polarity_y = vy.polarity;
     fit_sigmas(X, Y, W, r.sel_x, r.sel_all, o, r);
@@ -872,9 +874,20 @@ ConfidenceFunction offset_function(const ModSpace& ms, int k, double smooth_bins
 
 }  // namespace
 
-void validate(const MatchOptions& o) {
+MatchOptions resolve_tile_lengths(const MatchOptions& o) {
+  MatchOptions r = o;
+  const double side = tile_side(o.grid);
+  for (auto [v, at_reference] : {std::pair{&r.smooth, MatchLengths::smooth}, std::pair{&r.inlier_band, MatchLengths::inlier_band},
+                                 std::pair{&r.pair_band, MatchLengths::pair_band}})
+    if (from_tile(*v)) *v = tile_length(at_reference, side);
+  r.photo = resolve_tile_lengths(o.photo, o.grid);
+  return r;
+}
+
+void validate(const MatchOptions& o_in) {
   auto bad = [](const std::string& m) { throw UsageError(m); };
-  if (!(o.grid.period_x > 0) || !(o.grid.period_y > 0)) bad("--tile: tile periods must be positive");
+  if (!(o_in.grid.period_x > 0) || !(o_in.grid.period_y > 0)) bad("--tile: tile periods must be positive");
+  const MatchOptions o = resolve_tile_lengths(o_in);
   if (!(o.window > 0) || o.window > deg2rad(45)) bad("--window: must be in (0, 45deg]");
   if (!(o.theta_step > 0) || o.theta_step > o.window) bad("--theta-step: must be in (0, window]");
   if (o.rho_step < 0) bad("--rho-step: must not be negative");
@@ -888,7 +901,7 @@ void validate(const MatchOptions& o) {
   if (!(o.photo_contrast >= 0) || !std::isfinite(o.photo_contrast)) bad("--photo-contrast: must be a non-negative number");
   if (!(o.photo_noise >= 0) || !std::isfinite(o.photo_noise)) bad("--photo-noise: must be a non-negative number");
   if (!(o.photo_polarity >= -1 && o.photo_polarity <= 1)) bad("--photo-polarity: must be in [-1, 1]");
-  validate(o.photo);
+  validate(o.photo, o.grid);
 }
 
 std::string to_string(PhotometricMode m) {
@@ -915,8 +928,9 @@ MatchResult no_result(const Pose2& prior, const std::string& reason) {
   return r;
 }
 
-MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const MatchOptions& o, MatchWorkspace* ws_in) {
+MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const MatchOptions& o_in, MatchWorkspace* ws_in) {
   const auto t0 = Clock::now();
+  const MatchOptions o = resolve_tile_lengths(o_in);
   MatchWorkspace local;
   MatchWorkspace& ws = ws_in ? *ws_in : local;
   MatchResult r;

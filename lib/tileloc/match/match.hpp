@@ -48,6 +48,15 @@ enum class PhotometricMode {
   always,
 };
 
+// The matcher's length defaults at a 12 in tile (kReferenceTile); other tiles get them scaled by
+// their shorter side (tile_lengths.hpp). As fractions of the tile: smoothing 0.059, inlier band
+// 0.082, pair band 0.049.
+struct MatchLengths {
+  static constexpr double smooth = 0.018;       // m, about a grout line's two edges
+  static constexpr double inlier_band = 0.025;  // m
+  static constexpr double pair_band = 0.015;    // m
+};
+
 struct MatchOptions {
   TileGrid grid;
   double window = deg2rad(2.0);       // half-width of the heading window around the prior (rad)
@@ -58,14 +67,16 @@ struct MatchOptions {
                                       // P / round(P / rho_step), so that it divides the period.
   bool weighted = false;              // vote with the edge strength instead of 1
   double alpha = 0.5;                 // band normalization weight
-  double smooth = 0.018;              // m: triangular cyclic smoothing half-width of the offset
+  // The lengths below left at kFromTile follow the tile (resolve_tile_lengths): their value at a
+  // 12 in tile (MatchLengths) scaled by the tile's shorter side.
+  double smooth = kFromTile;          // m: triangular cyclic smoothing half-width of the offset
                                       // functions (about the grout line width; 0 = none)
   bool refine = true;                 // least-squares refinement on the inlier points
-  double inlier_band = 0.025;         // m: points within this of a grid line are inliers
+  double inlier_band = kFromTile;     // m: points within this of a grid line are inliers
   int refine_iterations = 10;         // most steps per pass (Newton: usually 2-3; see tilematch(1))
   int refine_passes = 2;              // inlier selections (each around the previous estimate)
   LineModel line_model = LineModel::edge_pair;  // the last pass's model of a grout line's points
-  double pair_band = 0.015;           // m: edge-pair model: Tukey band of |d| - h
+  double pair_band = kFromTile;       // m: edge-pair model: Tukey band of |d| - h
   bool balance_sides = true;          // single-line model: offsets where both edges of the lines weigh alike
   size_t min_points = 20;             // fewer edge points: no result
   bool keep_modspace = false;         // keep the mod spaces in the result (for pictures)
@@ -152,7 +163,12 @@ struct MatchWorkspace {
   PhotometricWorkspace photo;           // refine_match_photometric
 };
 
-// Checks the options (throws UsageError naming the option).
+// The options with every length left at kFromTile set from the tile (o.grid), the photometric
+// ones too (resolve_tile_lengths(PhotometricOptions, TileGrid)); match_frame() does this itself.
+MatchOptions resolve_tile_lengths(const MatchOptions& o);
+
+// Checks the options, their lengths as resolve_tile_lengths() sets them (throws UsageError naming
+// the option).
 void validate(const MatchOptions& o);
 
 // "off", "auto", "always" and back (UsageError for other names).

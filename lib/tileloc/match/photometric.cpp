@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <Eigen/Dense>
 
@@ -22,9 +23,9 @@ namespace {
 constexpr double kFootprintVariance = 7.0 / 12.0;
 // Pixels this close to the other family's line are left out of a profile: the crossing grout
 // would darken the whole stretch of it they cover.
-constexpr double kCrossingGap = 0.003;  // m, beyond the window
+constexpr double kCrossingGap = 0.003;  // m beyond the window, at a 12 in tile
 // Lines that moved less than this anywhere in view are not re-binned.
-constexpr double kRebinShift = 0.003;  // m
+constexpr double kRebinShift = 0.003;  // m at a 12 in tile
 // Tukey constant for the slices' normalized residuals (95% efficiency under Gaussian errors).
 constexpr double kTukey = 4.685;
 
@@ -161,7 +162,18 @@ void drop_deep_dips(std::vector<PhotometricSlice>& rows, double grout_sign, doub
 
 }  // namespace
 
-void validate(const PhotometricOptions& o) {
+PhotometricOptions resolve_tile_lengths(const PhotometricOptions& o, const TileGrid& grid) {
+  PhotometricOptions r = o;
+  const double side = tile_side(grid);
+  for (auto [v, at_reference] :
+       {std::pair{&r.window, PhotometricLengths::window}, std::pair{&r.bin, PhotometricLengths::bin},
+        std::pair{&r.slice, PhotometricLengths::slice}, std::pair{&r.grout_width, PhotometricLengths::grout_width}})
+    if (from_tile(*v)) *v = tile_length(at_reference, side);
+  return r;
+}
+
+void validate(const PhotometricOptions& o_in, const TileGrid& grid) {
+  const PhotometricOptions o = resolve_tile_lengths(o_in, grid);
   if (!(o.window > 0) || !std::isfinite(o.window)) throw UsageError("--photo-window: must be a positive length");
   if (!(o.bin > 0) || !(o.bin <= o.window / 5)) throw UsageError("photometric bin: must be positive and at most a fifth of --photo-window");
   if (!(o.slice > 0) || !std::isfinite(o.slice)) throw UsageError("--photo-slice: must be a positive length");
@@ -291,8 +303,9 @@ double FloorPixels::footprint(double x, double y, double nx, double ny) const {
 }
 
 PhotometricResult refine_photometric(const cv::Mat& gray_in, const FloorPixels& fp, const TileGrid& grid,
-                                     const Pose2& start, const PhotometricOptions& o, PhotometricWorkspace* ws_in) {
+                                     const Pose2& start, const PhotometricOptions& o_in, PhotometricWorkspace* ws_in) {
   const auto t0 = std::chrono::steady_clock::now();
+  const PhotometricOptions o = resolve_tile_lengths(o_in, grid);
   PhotometricWorkspace local;
   PhotometricWorkspace& ws = ws_in ? *ws_in : local;
   PhotometricResult res;
@@ -316,7 +329,7 @@ PhotometricResult refine_photometric(const cv::Mat& gray_in, const FloorPixels& 
   const int nb = static_cast<int>(std::lround(2 * o.window / o.bin));
   const double bin = 2 * o.window / nb;
   const float ibin = static_cast<float>(1 / bin);
-  const float excl = W + static_cast<float>(kCrossingGap);
+  const float excl = W + static_cast<float>(tile_length(kCrossingGap, tile_side(grid)));
   const double grout_var = o.grout_width * o.grout_width / 12;
   // the farthest floor point from the robot: how far a heading change moves a line in view
   const double max_range = std::hypot(std::max(std::abs(fp.x_min), std::abs(fp.x_max)),
@@ -494,7 +507,7 @@ PhotometricResult refine_photometric(const cv::Mat& gray_in, const FloorPixels& 
     const double moved = std::max(std::abs(pose.x - binned_at.x), std::abs(pose.y - binned_at.y)) +
                          std::abs(pose.theta - binned_at.theta) * max_range;
     res.rounds = round + 1;
-    if (moved < kRebinShift) break;
+    if (moved < tile_length(kRebinShift, tile_side(grid))) break;
   }
   res.shift = {pose.x - start.x, pose.y - start.y, pose.theta - start.theta};
   if (std::max(std::abs(res.shift.x), std::abs(res.shift.y)) > o.window)

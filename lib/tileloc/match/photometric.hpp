@@ -40,14 +40,25 @@
 #include "tileloc/calib/table.hpp"
 #include "tileloc/match/evidence.hpp"
 #include "tileloc/core/geometry.hpp"
+#include "tileloc/core/tile_lengths.hpp"
 
 namespace tileloc {
 
+// The lengths of PhotometricOptions at a 12 in tile (kReferenceTile), scaled by the tile's shorter
+// side for other tiles (as fractions: window 0.049, bin 0.0016, slice 0.49, grout width 0.0098).
+struct PhotometricLengths {
+  static constexpr double window = 0.015;       // m
+  static constexpr double bin = 0.0005;         // m
+  static constexpr double slice = 0.15;         // m
+  static constexpr double grout_width = 0.003;  // m
+};
+
+// The lengths left at kFromTile follow the tile (resolve_tile_lengths).
 struct PhotometricOptions {
-  double window = 0.015;       // m: half-width of each line's profile (|d| < window)
-  double bin = 0.0005;         // m: profile bin
-  double slice = 0.15;         // m: length of a slice along its line
-  double grout_width = 0.003;  // m: nominal grout width (with the footprint: the dip's width)
+  double window = kFromTile;       // m: half-width of each line's profile (|d| < window)
+  double bin = kFromTile;          // m: profile bin
+  double slice = kFromTile;        // m: length of a slice along its line
+  double grout_width = kFromTile;  // m: nominal grout width (with the footprint: the dip's width)
   int iterations = 2;          // binning rounds at most (another only when the lines moved)
   int sample = 2;              // 1: every floor pixel, 2: every other one (a checkerboard)
   int min_slices = 3;          // per family; fewer: no photometric result
@@ -57,8 +68,12 @@ struct PhotometricOptions {
   double deep_dip = 4.0;
 };
 
-// Throws UsageError naming the option.
-void validate(const PhotometricOptions& o);
+// The options with every length left at kFromTile set from the tile: its PhotometricLengths
+// value scaled by the grid's shorter side.
+PhotometricOptions resolve_tile_lengths(const PhotometricOptions& o, const TileGrid& grid);
+
+// Throws UsageError naming the option; lengths still at kFromTile are checked as `grid` sets them.
+void validate(const PhotometricOptions& o, const TileGrid& grid = TileGrid{});
 
 // The pixel noise of an 8-bit gray image (a standard deviation, in gray levels), from the
 // median of |p(u-1) - 2 p(u) + p(u+1)| along every row_step-th row: a second difference cancels
