@@ -17,3 +17,12 @@ foreach(script ${TILELOC_CLI_TESTS})
     LABELS cli SKIP_RETURN_CODE 77 TIMEOUT 600
     ENVIRONMENT "TILELOC_BIN=${CMAKE_BINARY_DIR}/bin;TILELOC_SRC=${CMAKE_SOURCE_DIR};TILELOC_SCRATCH=${CMAKE_CURRENT_BINARY_DIR}/scratch/${name};TILELOC_SHARE=${CMAKE_SOURCE_DIR}/share/tileloc")
 endforeach()
+
+# board_picks (tests/tools): the real-photo test's corner finder, a test utility and not a tool;
+# it needs OpenCV's calib3d (cv::findChessboardCornersSB), which the library does not.
+find_package(OpenCV 4.5 QUIET COMPONENTS core imgproc imgcodecs calib3d)
+if(OpenCV_FOUND)
+  add_executable(board_picks ${CMAKE_CURRENT_SOURCE_DIR}/tools/board_picks.cpp)
+  target_include_directories(board_picks SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(board_picks PRIVATE ${OpenCV_LIBS})
+endif()

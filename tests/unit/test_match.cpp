@@ -437,3 +437,22 @@ TEST_CASE("match: the JSON object follows the record schema") {
   // Deterministic: the same input gives the same JSON.
   CHECK(to_json(match_frame(grid_plan(truth, o.grid), {0.31, 0.1, deg2rad(10.5)}, o), o).dump() == j.dump());
 }
+
+TEST_CASE("match: the heading does not depend on where the prior falls inside the window") {
+  // The heading bins lie on a lattice of whole steps, not at the prior: priors a fraction of a
+  // bin apart, and whole bins apart within the window, give the same coarse heading and so the
+  // same fit.
+  MatchOptions o;
+  const Pose2 truth{1.7, 0.4, deg2rad(12.34)};
+  const PlanEdges e = textured_plan(truth, o.grid);
+  double lo = 1e9, hi = -1e9, coarse_lo = 1e9, coarse_hi = -1e9;
+  for (const double off : {1.47, -1.33, 0.81, -0.56, 0.03, 0.57}) {
+    const MatchResult m = match_frame(e, {truth.x + 0.05, truth.y - 0.04, truth.theta + deg2rad(off)}, o);
+    REQUIRE(m.ok);
+    lo = std::min(lo, m.pose.theta), hi = std::max(hi, m.pose.theta);
+    coarse_lo = std::min(coarse_lo, m.theta_coarse), coarse_hi = std::max(coarse_hi, m.theta_coarse);
+  }
+  MESSAGE("heading spread over six priors: ", rad2deg(hi - lo), " deg, coarse ", rad2deg(coarse_hi - coarse_lo), " deg");
+  CHECK(rad2deg(coarse_hi - coarse_lo) < 0.01);  // 0.048 deg with the bins laid from the prior
+  CHECK(rad2deg(hi - lo) < 0.001);
+}

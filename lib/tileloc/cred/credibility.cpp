@@ -384,6 +384,12 @@ AxisCredibility assess_axis(const ConfidenceFunction& f, size_t peak_index, doub
   if (p.baseline != CredibilityBaseline::none) g = &(without_baseline = subtract_baseline(f, p.baseline));
   a.rms = credibility_rms(*g, peak_index);
   a.mse = credibility_mse(*g, peak_index);
+  // A position function's MSE is a spread over its period (m^2): it is measured in the 12 in
+  // tile's units, so that the thresholds hold for any tile (0.6 m tiles: 3.9 times the m^2).
+  if (g->period > 0) {
+    const double k = g->period / kReferenceTile;
+    a.mse /= k * k;
+  }
   if (g->period > 0) a.rival = credibility_rival(*g, peak_index, tile_length(kRivalSeparation, g->period), rival_window);
   a.trusted = passes_thresholds(a.rms, a.mse, contrast, a.rival, polarity, p);
   if (a.trusted) a.variance = p.variance;

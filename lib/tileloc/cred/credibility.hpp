@@ -38,7 +38,8 @@ double credibility_rms(const ConfidenceFunction& f, size_t peak_index);
 // Thesis eq. 5.3.4: sum_i f_i (r_i - r*)^2 / sum_i f_i with r* = f.at(peak_index). Distances are
 // cyclic (smallest difference modulo f.period) when f.period > 0. Negative values weigh 0.
 // Two equal spikes at separation s give s^2 / 2. A function with no positive value is treated
-// as flat (uniform weights). Units: the square of the abscissa's unit.
+// as flat (uniform weights). Units: the square of the abscissa's unit (assess_axis() scales a
+// position function's to a 12 in tile).
 double credibility_mse(const ConfidenceFunction& f, size_t peak_index);
 
 // The rival peak: the largest local maximum of f at least min_separation and at most

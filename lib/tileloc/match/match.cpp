@@ -948,11 +948,16 @@ MatchResult match_frame(const PlanEdges& edges_in, const Pose2& prior, const Mat
     return nr;
   }
 
-  // Heading bins theta_k = theta_0 + k * step around the prior.
+  // Heading bins theta_k = theta_0 + k * step around the prior, on a lattice of whole steps rather
+  // than at the prior itself: the coarse heading is the sub-bin peak of a flat-topped function,
+  // and bins laid from the prior moved it, and with it the offsets' row and the refinement's
+  // inliers, with wherever the prior fell inside a bin: five priors 0.03-1.47 deg off gave the
+  // same frame headings up to 0.06 deg apart on the tilesim noise preset (seed 6), 0.016 on the
+  // lattice (the rest: the window's rows that the band normalization sees).
   const int half = std::max(1, static_cast<int>(std::lround(o.window / o.theta_step)));
   const int nk = 2 * half + 1;
   const double step = o.theta_step;
-  const double theta0 = prior.theta - half * step;
+  const double theta0 = (std::round(prior.theta / step) - half) * step;
   const double cell = o.rho_step > 0 ? o.rho_step : plan.cell;
   const double Px = o.grid.period_x, Py = o.grid.period_y;
   const int nrx = bins_per_period(Px, cell), nry = bins_per_period(Py, cell);
