@@ -65,12 +65,12 @@ int main(int argc, char** argv) {
   add_angle_option(app, "--theta-step", opt.theta_step, "Heading bin (default 0.1deg)");
   add_length_option(app, "--rho-step", opt.rho_step, "Hough rho bin (default: the plan cell)");
   app.add_option("--alpha", opt.alpha, "Band normalization weight in [0, 1] (default 0.5)")->type_name("A");
-  add_length_option(app, "--smooth", opt.smooth, "Cyclic smoothing half-width of the mod-space rows and offset functions (default 0.059 tile: 18mm at 12in)");
+  add_length_option(app, "--smooth", opt.smooth, "Cyclic smoothing half-width of the mod-space rows and offset functions (default 18mm at 12in and larger tiles, 0.059 tile on smaller ones)");
   app.add_flag("--weighted", opt.weighted, "Vote with the points' weights (a plan-view image's edge strength) instead of 1; with --calib, --weight implies it");
   app.add_option("--hough-stride", opt.hough_stride, "Heading search on every N-th edge point (default 1)")
       ->type_name("N");
   app.add_flag("--no-refine", no_refine, "Skip the least-squares refinement (Hough peaks only)");
-  add_length_option(app, "--inlier-band", opt.inlier_band, "Refinement: Tukey band, points this close to a grid line (default 0.082 tile: 25mm at 12in)");
+  add_length_option(app, "--inlier-band", opt.inlier_band, "Refinement: Tukey band, points this close to a grid line (default 25mm at 12in and larger tiles, 0.082 tile on smaller ones)");
   app.add_option("--refine-iterations", opt.refine_iterations, "Most refinement steps per pass (default 10)")->type_name("N");
   app.add_option("--refine-passes", opt.refine_passes,
                  "Refinement passes, each selecting the inliers around the previous one's grid (default 2)")
@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
                  "Refinement: a grout line's points as two edges at a fitted distance (pair, default) or one line (single)")
       ->type_name("NAME")
       ->check(CLI::IsMember({"pair", "single"}));
-  add_length_option(app, "--pair-band", opt.pair_band, "Refinement, pair model: Tukey band around each edge (default 0.049 tile: 15mm at 12in)");
+  add_length_option(app, "--pair-band", opt.pair_band, "Refinement, pair model: Tukey band around each edge (default 15mm at 12in and larger tiles, 0.049 tile on smaller ones)");
   bool no_side_balance = false;
   app.add_flag("--no-side-balance", no_side_balance,
                "Refinement, single model: offsets from all points, without weighing the two edges of the lines alike");
@@ -110,11 +110,11 @@ int main(int argc, char** argv) {
                  "below P (default 0.4; -1: not for the polarity)")
       ->type_name("P");
   add_length_option(app, "--grout-width", opt.photo.grout_width,
-                    "Photometric refinement: nominal grout width (default 0.0098 tile: 3mm at 12in)");
+                    "Photometric refinement: nominal grout width (default 3mm at 12in and larger tiles, 0.0098 tile on smaller ones)");
   add_length_option(app, "--photo-window", opt.photo.window,
-                    "Photometric refinement: half-width of each grout line's brightness profile (default 0.049 tile: 15mm at 12in)");
+                    "Photometric refinement: half-width of each grout line's brightness profile (default 15mm at 12in and larger tiles, 0.049 tile on smaller ones)");
   add_length_option(app, "--photo-slice", opt.photo.slice,
-                    "Photometric refinement: length of the stretches of line fitted one by one (default 0.49 tile: 15cm at 12in)");
+                    "Photometric refinement: length of the stretches of line fitted one by one (default 15cm at 12in and larger tiles, 0.49 tile on smaller ones)");
   app.add_option("--photo-sample", opt.photo.sample,
                  "Photometric refinement: every floor pixel (1) or every other one, a checkerboard (2, default)")
       ->type_name("N")

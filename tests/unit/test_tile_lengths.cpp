@@ -51,6 +51,11 @@ TEST_CASE("tile lengths: the 12 in tile keeps the reference values exactly, othe
   rect.grid.period_x = 0.6;
   rect.grid.period_y = 0.3;
   CHECK(resolve_tile_lengths(rect).inlier_band == doctest::Approx(0.025 * 0.3 / 0.3048));
+  // larger tiles keep the 12 in values
+  MatchOptions large;
+  large.grid.period_x = large.grid.period_y = 0.5;
+  CHECK(resolve_tile_lengths(large).smooth == 0.018);
+  CHECK(resolve_tile_lengths(large).photo.slice == 0.15);
 
   // explicit values (0 included) are kept
   board.smooth = 0;
