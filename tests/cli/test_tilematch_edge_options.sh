@@ -31,10 +31,12 @@ PY
 read -r dp dt < <(python3 cmp.py fastw.jsonl sloww.jsonl) || fail "bad records"
 read -r dpw dtw < <(python3 cmp.py plain.jsonl fastw.jsonl) || fail "bad records"
 # Plan-view cells keep the largest weight of their points, so the two paths differ by a few mm
-# on the noisiest frames (measured 2.4 mm, 0.02 deg); what the weights themselves change is
-# several times that (9.6 mm, 0.27 deg).
+# on the noisiest frames (measured 2.4 mm, 0.02 deg; 4.9 mm, 0.19 deg since the heading bins lie
+# on a lattice: the last frame, read noise 12 DN, is 6-10 mm off on both paths and 32 mm
+# unweighted); what the weights themselves change is several times that (9.6 mm, 0.27 deg;
+# since the lattice 22 mm, 0.68 deg).
 echo "weighted: in-process vs plan-view images $dp mm, $dt deg; in-process weighted vs not $dpw mm, $dtw deg"
-python3 -c "import sys; a, b = map(float, sys.argv[1:]); sys.exit(0 if a < 4.0 and a < 0.5 * b else 1)" "$dp" "$dpw" \
+python3 -c "import sys; a, b = map(float, sys.argv[1:]); sys.exit(0 if a < 6.0 and a < 0.5 * b else 1)" "$dp" "$dpw" \
   || fail "--weight strength in-process is not what tileplan --weight strength gives (${dp} mm off; weights change ${dpw} mm)"
 
 expect_exit 2 tilematch --calib run/calib-exact.json --weighted run/prior.jsonl
