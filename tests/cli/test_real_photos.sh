@@ -14,9 +14,10 @@ ls "$data"/*_left.jpg >/dev/null 2>&1 || { echo "SKIP: $data/*_left.jpg missing 
 
 s=0.034
 n=0
-# The board's edges are the strongest in the photo, and the automatic thresholds and the strong-edge
-# guard drop them (issue 36, item 2); until the edge stage sees such floors by itself the
-# thresholds are given. TILELOC_REAL_PHOTO_EDGES overrides them (empty: the defaults).
+# The board's edges are the strongest in the photo. The automatic thresholds' strong-edged-floor
+# rule sees it on 7 of the 8 photos but not on 2_left.jpg (thresholds 8.7/21.7, its guard drops the
+# board: with the defaults 35 of 40 within s/20 and 0.5 deg), so the thresholds are given for now.
+# TILELOC_REAL_PHOTO_EDGES overrides them (empty: the defaults).
 read -r -a edge_flags <<< "${TILELOC_REAL_PHOTO_EDGES---fixed-threshold --low 40 --high 5000 --guard 0}"
 for img in "$data"/*_left.jpg "$data"/*_right.jpg; do
   name=$(basename "$img" .jpg)
