@@ -49,9 +49,6 @@ int main(int argc, char** argv) {
     // the points' gradients only go somewhere through the saved images
     ro.plan.gradients = !save_plan.empty() && !no_polarity;
     ro.preview_dir = preview;
-    // records on stdout are read against the working directory (or --root), a file against its own
-    ro.output_base = output == "-" ? (common.root.empty() ? std::filesystem::current_path() : std::filesystem::path(common.root))
-                                   : std::filesystem::absolute(output).parent_path();
     ro.timing = !no_timing;
     ro.calib_name = calib_path;
     const cv::Mat& mask = ro.plan.edges.mask;

@@ -3,7 +3,7 @@
 # command can rot. Each page's examples run in order in a fresh directory holding a small tilesim
 # run under the names the pages use (run, sim, cal.json, frames.jsonl, ...). tilesim commands get
 # --threads 1 and a few frames (--frames 3, or --snapshots 2 for the calib preset); commands with a
-# "..." placeholder, a live camera or no end (--loop) are listed and skipped, not run.
+# "..." placeholder, a live camera, no end (--loop) or a ROS bag (the rosbag tests run those) are listed and skipped, not run.
 source "$TILELOC_SRC/tests/cli/lib.sh"
 limit=${TILELOC_EXAMPLE_TIMEOUT:-300}
 
@@ -60,7 +60,7 @@ for page in "$TILELOC_SRC"/man/*.1 "$TILELOC_SRC"/man/tileloc.7; do
   while IFS= read -r cmd; do
     [ -n "$cmd" ] || continue
     case "$cmd" in
-      *...*|*--list*|*--guid*|*--device*|*--loop*|"tilecap --duration"*) echo "skip ($name): $cmd"; skipped=$((skipped + 1)); continue ;;
+      *...*|*.bag*|*--list*|*--guid*|*--device*|*--loop*|"tilecap --duration"*) echo "skip ($name): $cmd"; skipped=$((skipped + 1)); continue ;;
     esac
     # tileloc(7)'s pipeline starts at a live camera: replay the run instead
     run=${cmd/#tilecap |/tilecap --replay frames.jsonl |}

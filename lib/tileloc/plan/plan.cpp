@@ -658,7 +658,7 @@ PlanEdges PlanRunner::process(Json& rec, const Where& w, const fs::path& base_di
                          " but " + opt_.calib_name + " is for " + std::to_string(calib_.image_width) + "x" +
                          std::to_string(calib_.image_height) + " images");
   const double load_ms = ms_since(t0);
-  const fs::path& out_base = opt_.output_base.empty() ? base_dir : opt_.output_base;
+  const fs::path& out_base = base_dir;  // the record's other paths resolve against it too
 
   PlanStats st;
   PlanEdges edges;

@@ -105,9 +105,6 @@ struct PlanRunOptions {
   // With plan.edges.direction_tolerance > 0 the heading comes from each record's prior.theta.
   std::filesystem::path save_plan_dir;  // empty: do not write plan-view edge images
   std::filesystem::path preview_dir;    // empty: no gray plan-view previews
-  // Where the written records are read from (the -o file's directory, or the working directory
-  // for standard output): the saved images' paths are relative to it. Empty: the input's.
-  std::filesystem::path output_base;
   bool timing = true;                   // put "time_ms" in the plan object
   std::string calib_name = "calibration";  // for messages
 };
