@@ -65,7 +65,8 @@ TEST_CASE("sim families: every family renders a floor that is neither flat nor s
   const auto families = sim_floor_families();
   CHECK(families.size() >= 11);
   for (const auto& [name, desc] : families) {
-    CAPTURE(name);
+    const std::string family = name;  // a copy: clang cannot capture a structured binding
+    CAPTURE(family);
     const SimScene sc = family_scene(name, 3, pose);
     const SimRenderer r(sc.camera, 1);
     const cv::Mat L = r.radiance(sc, {pose}, 0.0);
@@ -211,7 +212,8 @@ TEST_CASE("sim families: checkerboard tiles alternate by the family's contrast")
 
 TEST_CASE("sim families: draws are deterministic by seed and the camera mounts keep their lens monotonic") {
   for (const auto& [name, desc] : sim_floor_families()) {
-    CAPTURE(name);
+    const std::string family = name;  // a copy: clang cannot capture a structured binding
+    CAPTURE(family);
     CHECK(sim_draw_floor(name, 7).to_json() == sim_draw_floor(name, 7).to_json());
     SimScene a, b;
     sim_apply_floor(a, sim_draw_floor(name, 7), false);
