@@ -47,7 +47,8 @@ printf '{"version":1,"frame":0,"t":0,"image":"frames/000000.pgm"}\n{"version":1,
 rm -rf copies
 tilecap -q --replay bigrec.jsonl --out-dir copies -o big-out.jsonl 2> sig.err &
 pid=$!
-for _ in $(seq 1 1200); do  # up to 60 s: the copy starts late on a loaded machine ls -A copies 2>/dev/null | grep -q '\.tmp' && break; sleep 0.05; done
+# up to 60 s: the copy starts late on a loaded machine (the sanitizer build)
+for _ in $(seq 1 1200); do ls -A copies 2>/dev/null | grep -q '\.tmp' && break; sleep 0.05; done
 kill -TERM $pid
 set +e; timeout 20 tail --pid=$pid -f /dev/null; wait $pid; rc=$?; set -e
 [ "$rc" -eq 0 ] || { cat sig.err >&2; fail "tilecap stopped by SIGTERM during a copy exited $rc"; }
